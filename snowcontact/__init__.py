@@ -1,0 +1,45 @@
+"""snowcontact: vehicles riding over obstacles hidden under snow.
+
+Reproduces and extends the ERDC report "Snow-Covered Obstacles' Effect on
+Vehicle Mobility" (2020): rigid and deformable-snow quarter-car models.
+"""
+
+from snowcontact.errors import ParameterError, SimulationDiverged
+from snowcontact.output import RunMetrics
+from snowcontact.params import VEHICLES, SnowCover, VehicleCorner, vehicle
+from snowcontact.quarter_car import QuarterCarResult, simulate_quarter_car, state_space
+from snowcontact.scenario import Scenario, chirp_scenario, obstacle_scenario
+from snowcontact.snow import RutMemory, WongSnowLaw, tire_contact
+from snowcontact.terrain import (
+    OBSTACLES,
+    ChirpGround,
+    CircularBump,
+    FlatGround,
+    iso_8608_road,
+    wheel_following,
+)
+
+__all__ = [
+    "OBSTACLES",
+    "VEHICLES",
+    "ChirpGround",
+    "CircularBump",
+    "FlatGround",
+    "ParameterError",
+    "QuarterCarResult",
+    "RunMetrics",
+    "RutMemory",
+    "Scenario",
+    "SimulationDiverged",
+    "SnowCover",
+    "VehicleCorner",
+    "WongSnowLaw",
+    "chirp_scenario",
+    "iso_8608_road",
+    "obstacle_scenario",
+    "simulate_quarter_car",
+    "state_space",
+    "tire_contact",
+    "vehicle",
+    "wheel_following",
+]

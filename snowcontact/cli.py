@@ -1,0 +1,268 @@
+"""``snowcontact``: command-line entry point.
+
+Bad input prints one line naming the option, its value and the valid range,
+and exits with status 2 (DEVELOPERS.md, "Errors").
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import numpy as np
+
+from snowcontact.errors import ParameterError, SimulationDiverged
+from snowcontact.output import RunMetrics, check_writable, write_csv
+from snowcontact.params import FINAL_DENSITY_READINGS, SNOW_MEMORIES, VEHICLES, SnowCover, vehicle
+from snowcontact.quarter_car import simulate_quarter_car, state_space
+from snowcontact.scenario import DEFAULT_DT_S, TIRE_CONTACTS, Scenario, chirp_scenario, obstacle_scenario
+from snowcontact.snow import WongSnowLaw
+from snowcontact.terrain import OBSTACLES, PROFILE_MODES
+
+MODELS = ("quarter",)
+REPORT_TEST_DENSITY_GCC = 0.25
+"""The test day's density is not in the report; its simulation density is used (model-notes 5)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block) and exit status 2."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _add_snow_options(parser: argparse.ArgumentParser, depth_default: float) -> None:
+    parser.add_argument(
+        "--snow-depth-m",
+        type=float,
+        default=depth_default,
+        metavar="H",
+        help=f"snow depth, m; 0 = bare ground (default {depth_default})",
+    )
+    parser.add_argument(
+        "--snow-density-gcc",
+        type=float,
+        default=REPORT_TEST_DENSITY_GCC,
+        metavar="RHO",
+        help="initial snow density, g/cm^3 (default 0.25, the report's)",
+    )
+    parser.add_argument(
+        "--final-density",
+        choices=FINAL_DENSITY_READINGS,
+        default="literal",
+        help="reading of the report's effective final density (default literal)",
+    )
+
+
+def _add_vehicle_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--vehicle", choices=tuple(VEHICLES), default="hmmwv", help="vehicle preset (default hmmwv)"
+    )
+    parser.add_argument(
+        "--ground-pressure-kpa",
+        type=float,
+        metavar="P",
+        help="static ground pressure, kPa (default: the preset's, 55 or 13.8)",
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="snowcontact", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    run = commands.add_parser("run", help="simulate one run and write a CSV")
+    run.add_argument("--model", choices=MODELS, default="quarter", help="vehicle model (default quarter)")
+    _add_vehicle_options(run)
+    run.add_argument(
+        "--obstacle",
+        choices=("flat", *OBSTACLES),
+        default="bump1",
+        help="ground obstacle, report table 1 (default bump1)",
+    )
+    run.add_argument(
+        "--speed-kmh",
+        type=float,
+        metavar="V",
+        help="forward speed, km/h (default: the report's test speed of the bump, "
+        "8 for bumps 1-2, 16 for bump 3; 8 for flat and chirp)",
+    )
+    run.add_argument(
+        "--run-up-m",
+        type=float,
+        default=5.0,
+        metavar="L",
+        help="distance from the start to the bump's leading edge, m (default 5)",
+    )
+    run.add_argument(
+        "--run-out-m",
+        type=float,
+        default=5.0,
+        metavar="L",
+        help="distance after the bump's trailing edge, m (default 5)",
+    )
+    run.add_argument(
+        "--chirp", action="store_true", help="replace the obstacle by the report's chirp ground input in time"
+    )
+    run.add_argument(
+        "--chirp-f0-hz", type=float, default=0.0, metavar="F", help="chirp start frequency, Hz (default 0)"
+    )
+    run.add_argument(
+        "--chirp-f1-hz", type=float, default=15.0, metavar="F", help="chirp end frequency, Hz (default 15)"
+    )
+    run.add_argument(
+        "--chirp-duration-s", type=float, default=60.0, metavar="T", help="chirp duration, s (default 60)"
+    )
+    run.add_argument(
+        "--chirp-amplitude-m",
+        type=float,
+        default=0.0254,
+        metavar="A",
+        help="chirp amplitude, m (default 0.0254)",
+    )
+    _add_snow_options(run, depth_default=0.0)
+    run.add_argument(
+        "--snow-memory",
+        choices=SNOW_MEMORIES,
+        default="elastic",
+        help="elastic: the report's memoryless law; plastic: ruts stay (default elastic)",
+    )
+    run.add_argument(
+        "--profile",
+        choices=PROFILE_MODES,
+        default="point",
+        help="wheel-following profile (default point, the report's quarter-car)",
+    )
+    run.add_argument(
+        "--tire-contact",
+        choices=TIRE_CONTACTS,
+        default="unilateral",
+        help="unilateral: the tyre cannot pull (default); bilateral: the report's linear spring",
+    )
+    run.add_argument(
+        "--dt-s",
+        type=float,
+        default=DEFAULT_DT_S,
+        metavar="DT",
+        help=f"integration step, s (default {DEFAULT_DT_S})",
+    )
+    run.add_argument("--out", metavar="FILE.csv", help="write the time series to this CSV file")
+
+    describe = commands.add_parser("describe", help="print a vehicle's derived quantities")
+    _add_vehicle_options(describe)
+    _add_snow_options(describe, depth_default=0.145)
+    return parser
+
+
+def _scenario(args: argparse.Namespace) -> Scenario:
+    corner = vehicle(args.vehicle, args.ground_pressure_kpa)
+    snow = SnowCover(args.snow_depth_m, args.snow_density_gcc, args.final_density, args.snow_memory)
+    options = dict(snow=snow, profile=args.profile, tire_contact=args.tire_contact, dt_s=args.dt_s)
+    if args.chirp:
+        return chirp_scenario(
+            corner,
+            args.chirp_amplitude_m,
+            args.chirp_f0_hz,
+            args.chirp_f1_hz,
+            args.chirp_duration_s,
+            args.speed_kmh,
+            **options,
+        )
+    return obstacle_scenario(corner, args.obstacle, args.speed_kmh, args.run_up_m, args.run_out_m, **options)
+
+
+def _summary(args: argparse.Namespace, scenario: Scenario, metrics: RunMetrics) -> str:
+    ground = "chirp ground input" if args.chirp else args.obstacle
+    if scenario.snow.is_bare:
+        cover = "bare ground"
+    else:
+        cover = (
+            f"{scenario.snow.depth_m:g} m of {scenario.snow.density_gcc:g} g/cm^3 snow "
+            f"({scenario.snow.memory}, {scenario.snow.final_density} final density)"
+        )
+    lift_off = " The wheel left the ground." if metrics.min_normal_force_n <= 0.0 else ""
+    return (
+        f"{args.model} {args.vehicle} ({scenario.corner.static_ground_pressure_pa / 1e3:.4g} kPa) over "
+        f"{ground} at {scenario.speed_kmh:g} km/h on {cover}, {scenario.profile} profile, "
+        f"{scenario.tire_contact} tyre: normal force variation {metrics.normal_force_variation_n:.1f} N "
+        f"(min {metrics.min_normal_force_n:.1f} N), peak body acceleration "
+        f"{metrics.peak_body_accel_mps2:.3f} m/s^2 ({metrics.peak_body_accel_mps2 / 9.80665:.3f} g), "
+        f"body acceleration variation {metrics.body_accel_variation_mps2:.3f} m/s^2, "
+        f"max rut depth {metrics.max_sinkage_m * 100:.2f} cm.{lift_off}"
+    )
+
+
+def _run(args: argparse.Namespace) -> None:
+    if args.out is not None:
+        check_writable("out", args.out)
+    scenario = _scenario(args)
+    result = simulate_quarter_car(scenario)
+    metrics = RunMetrics.of(result.normal_force_n, result.body_accel_mps2, result.sinkage_m)
+    if args.out is not None:
+        write_csv(args.out, result.columns())
+    print(_summary(args, scenario, metrics))
+    if args.out is not None:
+        print(f"wrote {len(result.time_s)} rows to {args.out}")
+
+
+def _describe(args: argparse.Namespace) -> None:
+    corner = vehicle(args.vehicle, args.ground_pressure_kpa)
+    snow = SnowCover(args.snow_depth_m, args.snow_density_gcc, args.final_density)
+    law = WongSnowLaw.for_corner(snow, corner)
+    eigenvalues = np.linalg.eigvals(state_space(corner)[0])
+    modes = sorted({round(abs(v.imag) / (2 * math.pi), 6) for v in eigenvalues if v.imag > 0})
+    damping = sorted(-v.real / abs(v) for v in eigenvalues if v.imag > 0)
+    pressure_pa = corner.static_ground_pressure_pa
+    rows = [
+        ("sprung mass m_s", f"{corner.sprung_mass_kg:.1f} kg"),
+        ("unsprung mass m_u", f"{corner.unsprung_mass_kg:.1f} kg"),
+        ("static wheel load", f"{corner.static_load_n:.0f} N"),
+        ("body frequency sqrt(k_s/m_s)/2pi", f"{corner.sprung_frequency_hz:.3f} Hz"),
+        ("wheel frequency sqrt(k_u/m_u)/2pi", f"{corner.unsprung_frequency_hz:.3f} Hz"),
+        ("coupled damped modes (eq. 1 eigenvalues)", ", ".join(f"{f:.3f} Hz" for f in modes)),
+        ("coupled modal damping ratios", ", ".join(f"{z:.3f}" for z in damping)),
+        ("body damping ratio c_s/(2 sqrt(k_s m_s))", f"{corner.body_damping_ratio:.3f}"),
+        ("wheel-hop damping ratio c_s/(2 sqrt((k_s+k_u) m_u))", f"{corner.wheel_hop_damping_ratio:.3f}"),
+        ("static tyre deflection (m_s+m_u) g / k_u", f"{corner.static_tire_deflection_m * 100:.2f} cm"),
+        ("contact area A_c", f"{corner.contact_area_m2:.4f} m^2"),
+        ("static ground pressure", f"{pressure_pa / 1e3:.2f} kPa"),
+        (
+            "snow",
+            f"{snow.depth_m:g} m at {snow.density_gcc:g} g/cm^3, {snow.final_density} final density "
+            f"{snow.effective_final_density_gcc(corner.tire_width_m):.4g} g/cm^3",
+        ),
+        ("snow strength P_w = C_r rho_0", f"{law.strength_pa / 1e3:.3f} kPa"),
+        ("max sinkage z_w", f"{law.max_sinkage_m * 100:.2f} cm"),
+        ("static sinkage", f"{float(law.sinkage_at_pressure_m(pressure_pa)) * 100:.2f} cm"),
+    ]
+    width = max(len(name) for name, _ in rows)
+    print(f"{args.vehicle}:")
+    for name, value in rows:
+        print(f"  {name:<{width}}  {value}")
+
+
+def _option_name(parser: argparse.ArgumentParser, name: str) -> str:
+    option = "--" + name.replace("_", "-")
+    subparsers = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    known = {
+        o for sub in subparsers for p in sub.choices.values() for a in p._actions for o in a.option_strings
+    }
+    return option if option in known else name
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        {"run": _run, "describe": _describe}[args.command](args)
+    except ParameterError as error:
+        print(f"snowcontact: error: {error.message(_option_name(parser, error.name))}", file=sys.stderr)
+        return 2
+    except SimulationDiverged as error:
+        print(f"snowcontact: error: {error}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,78 @@
+"""The one error users see for bad input, and the checks that raise it.
+
+Every message is one line naming the parameter, the value given and the valid
+range (DEVELOPERS.md, "Errors"). The CLI prints it and exits with status 2; the
+Python API raises it as a ``ValueError``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+
+class ParameterError(ValueError):
+    """A parameter value outside its valid range.
+
+    Attributes:
+        name: parameter name as the user spells it in the API (``speed_kmh``);
+            the CLI turns it into its option (``--speed-kmh``).
+        value: the rejected value.
+        valid: the valid range or choices, in words.
+    """
+
+    def __init__(self, name: str, value: object, valid: str) -> None:
+        self.name = name
+        self.value = value
+        self.valid = valid
+        super().__init__(self.message(name))
+
+    def message(self, display_name: str) -> str:
+        return f"{display_name} = {self.value!r} is invalid: valid range is {self.valid}"
+
+
+def check_finite(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ParameterError(name, value, "a finite number")
+    if not math.isfinite(value):
+        raise ParameterError(name, value, "a finite number")
+    return float(value)
+
+
+def check_positive(name: str, value: float) -> float:
+    value = check_finite(name, value)
+    if value <= 0.0:
+        raise ParameterError(name, value, "> 0")
+    return value
+
+
+def check_non_negative(name: str, value: float) -> float:
+    value = check_finite(name, value)
+    if value < 0.0:
+        raise ParameterError(name, value, ">= 0")
+    return value
+
+
+def check_below(name: str, value: float, upper: float, upper_text: str) -> float:
+    """Check 0 < value < upper; ``upper_text`` says where the bound comes from."""
+    value = check_positive(name, value)
+    if value >= upper:
+        raise ParameterError(name, value, f"> 0 and < {upper_text}")
+    return value
+
+
+def check_choice(name: str, value: str, choices: Iterable[str]) -> str:
+    choices = tuple(choices)
+    if value not in choices:
+        raise ParameterError(name, value, "one of " + ", ".join(choices))
+    return value
+
+
+class SimulationDiverged(RuntimeError):
+    """A run left the physically possible states; raised instead of writing NaN."""
+
+    def __init__(self, time_s: float, step: int, quantity: str, value: float) -> None:
+        super().__init__(f"simulation diverged at t = {time_s:.6g} s (step {step}): {quantity} = {value!r}")
+        self.time_s = time_s
+        self.step = step
+        self.quantity = quantity

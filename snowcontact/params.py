@@ -1,0 +1,207 @@
+"""Physical parameters: one home for every number, each with its source.
+
+Sources:
+    [R] Bodie, Parker, Stott, Elder, "Snow-Covered Obstacles' Effect on Vehicle
+        Mobility", ERDC report, Nov 2020 (``../shared/reference``), section 3.
+    [N] ``model-notes.md`` of this project: readings of the report's gaps.
+    [T] 37x12.5R16.5 HMMWV tyre: unloaded radius 0.4699 m as in public HMMWV
+        multibody models (assumption, the report gives none).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+from snowcontact.errors import check_choice, check_non_negative, check_positive
+
+STANDARD_GRAVITY_MPS2 = 9.80665
+"""Standard gravity (assumption: the report does not state its g)."""
+
+# Modified Wong sinkage regression constants [R] eqs. 4-6.
+SNOW_STRENGTH_PA_PER_GCC = 48.36e3
+"""C_r: snow strength per unit initial density, Pa per g/cm^3 [R]."""
+FINAL_DENSITY_GCC = 0.416604
+"""rho_f: final-density regression constant, g/cm^3 [R]."""
+FINAL_DENSITY_WIDTH_M = 0.614817
+"""b_s: final-density width constant, m [R]."""
+
+FinalDensityReading = Literal["literal", "alternative"]
+FINAL_DENSITY_READINGS: tuple[str, ...] = ("literal", "alternative")
+SnowMemory = Literal["elastic", "plastic"]
+SNOW_MEMORIES: tuple[str, ...] = ("elastic", "plastic")
+
+
+@dataclass(frozen=True)
+class VehicleCorner:
+    """One corner of the vehicle: the report's quarter-car [R] section 3.
+
+    Attributes:
+        sprung_mass_kg: body mass carried by this corner, kg.
+        unsprung_mass_kg: wheel, hub and axle share, kg.
+        spring_stiffness_n_per_m: suspension spring k_s, N/m.
+        damping_n_s_per_m: suspension damper c_s, N s/m.
+        tire_stiffness_n_per_m: tyre vertical stiffness k_u, N/m.
+        tire_radius_m: unloaded tyre radius r_t, m.
+        tire_width_m: tyre section width b, m (enters the snow law, [R] eq. 6).
+        contact_area_m2: constant tyre-snow contact area A_c, m^2 ([R] eq. 7).
+        ride_height_m: body reference point above the wheel centre at static
+            equilibrium, m (assumption: it only offsets ``body_z_m``).
+    """
+
+    sprung_mass_kg: float
+    unsprung_mass_kg: float
+    spring_stiffness_n_per_m: float
+    damping_n_s_per_m: float
+    tire_stiffness_n_per_m: float
+    tire_radius_m: float
+    tire_width_m: float
+    contact_area_m2: float
+    ride_height_m: float = 0.5
+
+    def __post_init__(self) -> None:
+        check_positive("sprung_mass_kg", self.sprung_mass_kg)
+        check_positive("unsprung_mass_kg", self.unsprung_mass_kg)
+        check_positive("spring_stiffness_n_per_m", self.spring_stiffness_n_per_m)
+        check_non_negative("damping_n_s_per_m", self.damping_n_s_per_m)
+        check_positive("tire_stiffness_n_per_m", self.tire_stiffness_n_per_m)
+        check_positive("tire_radius_m", self.tire_radius_m)
+        check_positive("tire_width_m", self.tire_width_m)
+        check_positive("contact_area_m2", self.contact_area_m2)
+        check_positive("ride_height_m", self.ride_height_m)
+
+    @property
+    def static_load_n(self) -> float:
+        """Weight on the tyre at rest, N."""
+        return (self.sprung_mass_kg + self.unsprung_mass_kg) * STANDARD_GRAVITY_MPS2
+
+    @property
+    def static_ground_pressure_pa(self) -> float:
+        return self.static_load_n / self.contact_area_m2
+
+    @property
+    def static_tire_deflection_m(self) -> float:
+        return self.static_load_n / self.tire_stiffness_n_per_m
+
+    @property
+    def sprung_frequency_hz(self) -> float:
+        """sqrt(k_s / m_s) / 2 pi, the report's 1.74 Hz."""
+        return math.sqrt(self.spring_stiffness_n_per_m / self.sprung_mass_kg) / (2 * math.pi)
+
+    @property
+    def unsprung_frequency_hz(self) -> float:
+        """sqrt(k_u / m_u) / 2 pi, the report's 11.5 Hz."""
+        return math.sqrt(self.tire_stiffness_n_per_m / self.unsprung_mass_kg) / (2 * math.pi)
+
+    @property
+    def body_damping_ratio(self) -> float:
+        """c_s / (2 sqrt(k_s m_s)): the body (sprung) mode."""
+        return self.damping_n_s_per_m / (2 * math.sqrt(self.spring_stiffness_n_per_m * self.sprung_mass_kg))
+
+    @property
+    def wheel_hop_damping_ratio(self) -> float:
+        """c_s / (2 sqrt((k_s + k_u) m_u)): the wheel-hop mode, the report's "42 %"."""
+        return self.damping_n_s_per_m / (
+            2
+            * math.sqrt((self.spring_stiffness_n_per_m + self.tire_stiffness_n_per_m) * self.unsprung_mass_kg)
+        )
+
+    def with_ground_pressure(self, static_ground_pressure_kpa: float) -> VehicleCorner:
+        """The same corner with the contact area that gives this static ground pressure."""
+        pressure_kpa = check_positive("ground_pressure_kpa", static_ground_pressure_kpa)
+        return dataclasses.replace(self, contact_area_m2=self.static_load_n / (pressure_kpa * 1e3))
+
+
+# Left-front HMMWV corner [R] section 4: vehicle-scale spring rates, estimated
+# unsprung mass, selected damper, tyre width.
+HMMWV_SPRING_STIFFNESS_N_PER_M = 79_000.0
+HMMWV_TIRE_STIFFNESS_N_PER_M = 339_000.0
+HMMWV_UNSPRUNG_MASS_KG = 65.0
+HMMWV_DAMPING_N_S_PER_M = 4_325.0
+HMMWV_TIRE_WIDTH_M = 0.33
+HMMWV_TIRE_RADIUS_M = 0.4699  # [T]
+HMMWV_SPRUNG_FREQUENCY_HZ = 1.74
+"""[R]: m_s is not given; it follows from this frequency [N] section 2."""
+HMMWV_GROUND_PRESSURE_KPA = 55.0
+"""Assumption [N] section 7: not in [R], consistent with its chirp results."""
+LGP_GROUND_PRESSURE_KPA = 13.8
+"""[R] section 5: low-ground-pressure vehicle, HMMWV vibration properties."""
+
+HMMWV_SPRUNG_MASS_KG = HMMWV_SPRING_STIFFNESS_N_PER_M / (2 * math.pi * HMMWV_SPRUNG_FREQUENCY_HZ) ** 2
+
+
+def _hmmwv_corner(ground_pressure_kpa: float) -> VehicleCorner:
+    weight_n = (HMMWV_SPRUNG_MASS_KG + HMMWV_UNSPRUNG_MASS_KG) * STANDARD_GRAVITY_MPS2
+    return VehicleCorner(
+        sprung_mass_kg=HMMWV_SPRUNG_MASS_KG,
+        unsprung_mass_kg=HMMWV_UNSPRUNG_MASS_KG,
+        spring_stiffness_n_per_m=HMMWV_SPRING_STIFFNESS_N_PER_M,
+        damping_n_s_per_m=HMMWV_DAMPING_N_S_PER_M,
+        tire_stiffness_n_per_m=HMMWV_TIRE_STIFFNESS_N_PER_M,
+        tire_radius_m=HMMWV_TIRE_RADIUS_M,
+        tire_width_m=HMMWV_TIRE_WIDTH_M,
+        contact_area_m2=weight_n / (ground_pressure_kpa * 1e3),
+    )
+
+
+VEHICLES: dict[str, VehicleCorner] = {
+    "hmmwv": _hmmwv_corner(HMMWV_GROUND_PRESSURE_KPA),
+    "lgp": _hmmwv_corner(LGP_GROUND_PRESSURE_KPA),
+}
+"""Vehicle presets by name: the report's HMMWV and its low-ground-pressure twin."""
+
+
+def vehicle(name: str, ground_pressure_kpa: float | None = None) -> VehicleCorner:
+    """A preset corner, optionally with another static ground pressure."""
+    corner = VEHICLES[check_choice("vehicle", name, VEHICLES)]
+    if ground_pressure_kpa is not None:
+        corner = corner.with_ground_pressure(ground_pressure_kpa)
+    return corner
+
+
+@dataclass(frozen=True)
+class SnowCover:
+    """A uniform snow cover over the ground, bumps included ([N] section 3).
+
+    Attributes:
+        depth_m: snow depth h, m; 0 is bare ground.
+        density_gcc: initial snow density rho_0, g/cm^3 (the unit of [R] and of
+            users; ``density_kg_m3`` gives SI).
+        final_density: which reading of [R] eq. 6's garbled effective final
+            density: ``literal`` rho_f (1 + b_s/b) (default) or ``alternative``
+            rho_f (1 + b/b_s) ([N] section 3).
+        memory: ``elastic`` (the report's memoryless law) or ``plastic``
+            (compacted snow keeps its rut, [N] section 4).
+    """
+
+    depth_m: float = 0.0
+    density_gcc: float = 0.25
+    final_density: FinalDensityReading = "literal"
+    memory: SnowMemory = "elastic"
+
+    def __post_init__(self) -> None:
+        check_non_negative("snow_depth_m", self.depth_m)
+        check_positive("snow_density_gcc", self.density_gcc)
+        check_choice("final_density", self.final_density, FINAL_DENSITY_READINGS)
+        check_choice("snow_memory", self.memory, SNOW_MEMORIES)
+
+    @property
+    def density_kg_m3(self) -> float:
+        return self.density_gcc * 1e3
+
+    @property
+    def is_bare(self) -> bool:
+        return self.depth_m == 0.0
+
+    def effective_final_density_gcc(self, tire_width_m: float) -> float:
+        """rho_eff of [R] eq. 6 for a tyre of this width, g/cm^3."""
+        ratio = FINAL_DENSITY_WIDTH_M / tire_width_m
+        if self.final_density == "alternative":
+            ratio = 1.0 / ratio
+        return FINAL_DENSITY_GCC * (1.0 + ratio)
+
+    def strength_pa(self) -> float:
+        """P_w = C_r rho_0 ([R] eq. 5), Pa."""
+        return SNOW_STRENGTH_PA_PER_GCC * self.density_gcc

@@ -1,0 +1,196 @@
+"""The analytic quarter-car of report section 3, rigid or on snow.
+
+Two masses: body m_s on the suspension spring k_s and damper c_s, wheel m_u on
+the tyre spring. The tyre force comes from ``snow.tire_contact`` (rigid ground is
+snow of depth 0). Integration is classical fixed-step RK4: the ground is known
+in advance at every stage (constant speed), the rut memory is committed once per
+completed step, and the same scheme is what MuJoCo's RK4 does.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from snowcontact.errors import SimulationDiverged
+from snowcontact.params import STANDARD_GRAVITY_MPS2, VehicleCorner
+from snowcontact.scenario import Scenario
+from snowcontact.snow import RutMemory, WongSnowLaw, tire_contact
+
+OUTPUT_COLUMNS: tuple[str, ...] = (
+    "time_s",
+    "x_m",
+    "ground_m",
+    "surface_m",
+    "normal_force_n",
+    "sinkage_m",
+    "body_z_m",
+    "wheel_z_m",
+    "body_accel_mps2",
+)
+
+
+def state_space(corner: VehicleCorner) -> tuple[np.ndarray, np.ndarray]:
+    """Report eq. 1: (A, B) for x = [z_s, z_u, v_s, v_u] about static equilibrium, u = z_r.
+
+    Outputs: ``C = A[2:3]`` and ``D = B[2:3]`` give body acceleration.
+    """
+    k_s, c_s = corner.spring_stiffness_n_per_m, corner.damping_n_s_per_m
+    k_u = corner.tire_stiffness_n_per_m
+    m_s, m_u = corner.sprung_mass_kg, corner.unsprung_mass_kg
+    a = np.array(
+        [
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+            [-k_s / m_s, k_s / m_s, -c_s / m_s, c_s / m_s],
+            [k_s / m_u, -(k_u + k_s) / m_u, c_s / m_u, -c_s / m_u],
+        ]
+    )
+    b = np.array([[0.0], [0.0], [0.0], [k_u / m_u]])
+    return a, b
+
+
+@dataclass(frozen=True)
+class QuarterCarResult:
+    """Time series of one quarter-car run, one sample per step, shape (n,) each.
+
+    Attributes:
+        time_s: time, s.
+        x_m: distance travelled, m.
+        ground_m: ground height under the wheel centre, m.
+        surface_m: height the tyre spring stands on (wheel-following profile,
+            plus snow, minus sinkage), m.
+        normal_force_n: tyre normal force, N.
+        sinkage_m: rut depth under the wheel below the virgin snow surface, m.
+        body_z_m: body reference height, m.
+        wheel_z_m: wheel centre height, m.
+        body_accel_mps2: body vertical acceleration, m/s^2.
+        scenario: the inputs.
+    """
+
+    time_s: np.ndarray
+    x_m: np.ndarray
+    ground_m: np.ndarray
+    surface_m: np.ndarray
+    normal_force_n: np.ndarray
+    sinkage_m: np.ndarray
+    body_z_m: np.ndarray
+    wheel_z_m: np.ndarray
+    body_accel_mps2: np.ndarray
+    scenario: Scenario = field(repr=False)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The CSV columns in order."""
+        return {name: getattr(self, name) for name in OUTPUT_COLUMNS}
+
+
+class _QuarterCarDynamics:
+    """Right-hand side of the quarter-car with its contact law."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        corner = scenario.corner
+        self.k_s = corner.spring_stiffness_n_per_m
+        self.c_s = corner.damping_n_s_per_m
+        self.m_s = corner.sprung_mass_kg
+        self.m_u = corner.unsprung_mass_kg
+        self.tire_radius_m = corner.tire_radius_m
+        self.ride_height_m = corner.ride_height_m
+        self.law: WongSnowLaw = scenario.snow_law
+        self.unilateral = scenario.unilateral
+
+    def suspension_force_n(self, z_s, z_u, v_s, v_u):
+        """Force on the body, up; equal to the body weight at static equilibrium."""
+        stretch = z_u - z_s + self.ride_height_m
+        return self.k_s * stretch + self.m_s * STANDARD_GRAVITY_MPS2 + self.c_s * (v_u - v_s)
+
+    def derivative(self, state, surface_m, rut_m):
+        """(d state / dt, normal force, sinkage) for state [z_s, z_u, v_s, v_u]."""
+        z_s, z_u, v_s, v_u = state
+        overlap = surface_m - (z_u - self.tire_radius_m)
+        force, sinkage = tire_contact(self.law, overlap, rut_m, self.unilateral)
+        suspension = self.suspension_force_n(z_s, z_u, v_s, v_u)
+        a_s = suspension / self.m_s - STANDARD_GRAVITY_MPS2
+        a_u = (float(force) - suspension) / self.m_u - STANDARD_GRAVITY_MPS2
+        return (v_s, v_u, a_s, a_u), float(force), float(sinkage)
+
+
+def static_overlap_m(law: WongSnowLaw, corner: VehicleCorner, rut_m: float = 0.0) -> float:
+    """Tyre overlap with the virgin surface at rest: report eq. 3 with snow."""
+    virgin = float(law.overlap_at_pressure_m(corner.static_ground_pressure_pa))
+    return max(virgin, rut_m + corner.static_tire_deflection_m)
+
+
+def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None) -> QuarterCarResult:
+    """Run the analytic quarter-car over a scenario.
+
+    Args:
+        scenario: the run.
+        rut: plastic rut memory to read and press (for multi-pass runs); a fresh
+            one is made for plastic snow when None. Ignored for elastic snow.
+
+    Raises:
+        SimulationDiverged: a state or force stopped being finite.
+    """
+    corner, law = scenario.corner, scenario.snow_law
+    if scenario.snow.memory == "plastic" and rut is None:
+        rut = RutMemory(0.0, scenario.distance_m)
+    elif scenario.snow.memory == "elastic":
+        rut = None
+    dynamics = _QuarterCarDynamics(scenario)
+    dt, steps, speed = scenario.dt_s, scenario.step_count, scenario.speed_mps
+    depth = scenario.snow.depth_m
+
+    time_s = dt * np.arange(steps + 1)
+    half_time_s = time_s[:-1] + dt / 2
+    profile = scenario.wheel_profile
+    surface_at_step = profile.elevation_m(speed * time_s) + depth
+    surface_at_half = profile.elevation_m(speed * half_time_s) + depth
+
+    def rut_at(time: float) -> float:
+        return 0.0 if rut is None else rut.sinkage_m(speed * time)
+
+    overlap0 = static_overlap_m(law, corner, rut_at(0.0))
+    z_u = surface_at_step[0] + corner.tire_radius_m - overlap0
+    state = (z_u + corner.ride_height_m, z_u, 0.0, 0.0)
+
+    outputs = np.empty((steps + 1, 5))  # force, sinkage, z_s, z_u, a_s
+    rate, force, sinkage = dynamics.derivative(state, surface_at_step[0], rut_at(0.0))
+    for step in range(steps):
+        outputs[step] = (force, sinkage, state[0], state[1], rate[2])
+        t = time_s[step]
+        half, h = surface_at_half[step], dt / 2
+        rut_half, rut_end = rut_at(t + h), rut_at(t + dt)
+        k1 = rate
+        k2, _, _ = dynamics.derivative(_advance(state, k1, h), half, rut_half)
+        k3, _, _ = dynamics.derivative(_advance(state, k2, h), half, rut_half)
+        k4, _, _ = dynamics.derivative(_advance(state, k3, dt), surface_at_step[step + 1], rut_end)
+        state = tuple(
+            s + dt / 6 * (a + 2 * b + 2 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True)
+        )
+        new_rate, new_force, new_sinkage = dynamics.derivative(state, surface_at_step[step + 1], rut_end)
+        if not all(math.isfinite(v) for v in (*state, new_force)):
+            raise SimulationDiverged(t + dt, step + 1, "quarter-car state", state)
+        if rut is not None:
+            rut.commit(speed * t, speed * (t + dt), sinkage, new_sinkage)
+        rate, force, sinkage = new_rate, new_force, new_sinkage
+    outputs[steps] = (force, sinkage, state[0], state[1], rate[2])
+
+    x_m = speed * time_s
+    return QuarterCarResult(
+        time_s=time_s,
+        x_m=x_m,
+        ground_m=scenario.ground.elevation_m(x_m),
+        surface_m=surface_at_step - outputs[:, 1],
+        normal_force_n=outputs[:, 0],
+        sinkage_m=outputs[:, 1],
+        body_z_m=outputs[:, 2],
+        wheel_z_m=outputs[:, 3],
+        body_accel_mps2=outputs[:, 4],
+        scenario=scenario,
+    )
+
+
+def _advance(state, rate, h):
+    return tuple(s + h * r for s, r in zip(state, rate, strict=True))

@@ -1,0 +1,163 @@
+"""A scenario: vehicle, ground, snow, speed and numerics of one run."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from snowcontact.errors import ParameterError, check_choice, check_non_negative, check_positive
+from snowcontact.params import SnowCover, VehicleCorner
+from snowcontact.snow import WongSnowLaw
+from snowcontact.terrain import (
+    OBSTACLES,
+    ChirpGround,
+    CircularBump,
+    FlatGround,
+    Ground,
+    wheel_following,
+)
+
+TIRE_CONTACTS: tuple[str, ...] = ("unilateral", "bilateral")
+DEFAULT_DT_S = 5e-4
+STEPS_PER_WHEEL_HOP_PERIOD = 20
+"""Fewest explicit steps per period of the stiffest mode accepted (accuracy bound)."""
+DEFAULT_SPEED_KMH = 8.0
+"""Speed of flat and chirp runs when none is given (the bump 1-2 test speed)."""
+
+
+def max_time_step_s(corner: VehicleCorner) -> float:
+    """Largest accepted step: 20 steps per wheel-hop period, sqrt((k_s + k_u)/m_u).
+
+    The tyre spring is the stiffest term: snow only softens it (in series), and
+    forces set by MuJoCo callbacks are explicit, so the same bound holds there.
+    """
+    stiffness = corner.spring_stiffness_n_per_m + corner.tire_stiffness_n_per_m
+    frequency_hz = math.sqrt(stiffness / corner.unsprung_mass_kg) / (2 * math.pi)
+    return 1.0 / (STEPS_PER_WHEEL_HOP_PERIOD * frequency_hz)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One constant-speed run from static equilibrium at x = 0 to x = ``distance_m``.
+
+    Attributes:
+        corner: the vehicle corner.
+        ground: the ground profile along x.
+        distance_m: length of the run, m.
+        speed_kmh: constant forward speed, km/h.
+        snow: snow cover (depth 0 is bare ground).
+        profile: wheel-following mode, ``point``, ``report`` or ``envelope``.
+        tire_contact: ``unilateral`` (tyre cannot pull, default) or ``bilateral``
+            (the report's linear spring).
+        dt_s: integration step, s.
+    """
+
+    corner: VehicleCorner
+    ground: Ground
+    distance_m: float
+    speed_kmh: float
+    snow: SnowCover = field(default_factory=SnowCover)
+    profile: str = "point"
+    tire_contact: str = "unilateral"
+    dt_s: float = DEFAULT_DT_S
+
+    def __post_init__(self) -> None:
+        check_positive("distance_m", self.distance_m)
+        check_positive("speed_kmh", self.speed_kmh)
+        check_choice("tire_contact", self.tire_contact, TIRE_CONTACTS)
+        check_positive("dt_s", self.dt_s)
+        limit_s = max_time_step_s(self.corner)
+        if self.dt_s > limit_s:
+            raise ParameterError(
+                "dt_s",
+                self.dt_s,
+                f"(0, {limit_s:.4g}] s ({STEPS_PER_WHEEL_HOP_PERIOD} steps per wheel-hop period)",
+            )
+        self.snow_law  # noqa: B018 - validates the density against this tyre
+        self.wheel_profile  # noqa: B018 - validates the profile mode for this ground
+
+    @property
+    def speed_mps(self) -> float:
+        return self.speed_kmh / 3.6
+
+    @property
+    def duration_s(self) -> float:
+        return self.distance_m / self.speed_mps
+
+    @property
+    def step_count(self) -> int:
+        return round(self.duration_s / self.dt_s)
+
+    @property
+    def snow_law(self) -> WongSnowLaw:
+        return WongSnowLaw.for_corner(self.snow, self.corner)
+
+    @property
+    def wheel_profile(self) -> Ground:
+        """The ground as this scenario's tyre follows it."""
+        return wheel_following(
+            self.ground,
+            self.profile,
+            self.corner.tire_radius_m,
+            self.corner.static_tire_deflection_m,
+            0.0,
+            self.distance_m,
+        )
+
+    @property
+    def unilateral(self) -> bool:
+        return self.tire_contact == "unilateral"
+
+
+def obstacle_scenario(
+    corner: VehicleCorner,
+    obstacle: str | CircularBump = "bump1",
+    speed_kmh: float | None = None,
+    run_up_m: float = 5.0,
+    run_out_m: float = 5.0,
+    **options,
+) -> Scenario:
+    """A run over flat ground or one bump, leading edge ``run_up_m`` from the start.
+
+    ``speed_kmh`` defaults to the report's test speed of the bump (8 km/h for flat).
+    Other keyword options go to ``Scenario``.
+    """
+    check_non_negative("run_up_m", run_up_m)
+    check_non_negative("run_out_m", run_out_m)
+    if isinstance(obstacle, CircularBump):
+        ground, chord_m = obstacle, obstacle.chord_m
+        default_speed = DEFAULT_SPEED_KMH
+    elif obstacle == "flat":
+        ground, chord_m, default_speed = FlatGround(), 0.0, DEFAULT_SPEED_KMH
+    else:
+        preset = OBSTACLES[check_choice("obstacle", obstacle, ("flat", *OBSTACLES))]
+        ground, chord_m = preset.placed(run_up_m), preset.chord_m
+        default_speed = preset.test_speed_kmh
+    return Scenario(
+        corner=corner,
+        ground=ground,
+        distance_m=run_up_m + chord_m + run_out_m,
+        speed_kmh=default_speed if speed_kmh is None else speed_kmh,
+        **options,
+    )
+
+
+def chirp_scenario(
+    corner: VehicleCorner,
+    amplitude_m: float = 0.0254,
+    f0_hz: float = 0.0,
+    f1_hz: float = 15.0,
+    duration_s: float = 60.0,
+    speed_kmh: float | None = None,
+    **options,
+) -> Scenario:
+    """The report's chirp study (section 5): a ground input in time over ``duration_s``."""
+    speed_kmh = DEFAULT_SPEED_KMH if speed_kmh is None else check_positive("speed_kmh", speed_kmh)
+    ground = ChirpGround(amplitude_m, f0_hz, f1_hz, duration_s, speed_kmh / 3.6)
+    return Scenario(
+        corner=corner,
+        ground=ground,
+        distance_m=duration_s * speed_kmh / 3.6,
+        speed_kmh=speed_kmh,
+        **options,
+    )

@@ -1,0 +1,183 @@
+"""The modified Wong snow-sinkage law and the tyre-snow contact law.
+
+Report eqs. 4-10 ([R] in ``params``), restated in ``model-notes.md`` sections 3-4.
+A tyre spring k_u on a constant contact area A_c presses on snow of strength
+P_w = C_r rho_0 and maximum sinkage z_w = h (1 - rho_0 / rho_eff). With overlap
+delta of the undeformed tyre into the virgin snow surface and sinkage d, eq. 9
+balances snow pressure against tyre pressure:
+
+    P_w (-ln(1 - d / z_w)) = k_u (delta - d) / A_c.
+
+Write r = z_w - d for the snow depth still compressible and kappa = k_u / (A_c P_w):
+eq. 9 becomes ln(kappa r) + kappa r = kappa (z_w - delta) + ln(kappa z_w), whose
+solution is r = omega(y) / kappa with omega the Wright omega function. That is
+exact to round-off, vectorised, and needs no iteration; it replaces the report's
+table of candidate sinkages. Solving for r rather than d keeps full precision when
+the snow is nearly fully compacted (d -> z_w), where 1 - d / z_w would cancel.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import wrightomega
+
+from snowcontact.errors import check_below, check_positive
+from snowcontact.params import SnowCover, VehicleCorner
+
+
+@dataclass(frozen=True)
+class WongSnowLaw:
+    """The sinkage law for one tyre on one snow cover.
+
+    Attributes:
+        max_sinkage_m: z_w, asymptotic sinkage, m (0 for bare ground).
+        strength_pa: P_w, snow strength, Pa.
+        tire_stiffness_n_per_m: k_u, N/m.
+        contact_area_m2: A_c, m^2.
+    """
+
+    max_sinkage_m: float
+    strength_pa: float
+    tire_stiffness_n_per_m: float
+    contact_area_m2: float
+
+    @classmethod
+    def for_corner(cls, snow: SnowCover, corner: VehicleCorner) -> WongSnowLaw:
+        """Build the law, rejecting a density at or above the effective final density."""
+        final_gcc = snow.effective_final_density_gcc(corner.tire_width_m)
+        check_below(
+            "snow_density_gcc",
+            snow.density_gcc,
+            final_gcc,
+            f"the effective final density {final_gcc:.4g} g/cm^3 "
+            f"({snow.final_density} reading, tire width {corner.tire_width_m} m)",
+        )
+        return cls(
+            max_sinkage_m=snow.depth_m * (1.0 - snow.density_gcc / final_gcc),
+            strength_pa=snow.strength_pa(),
+            tire_stiffness_n_per_m=corner.tire_stiffness_n_per_m,
+            contact_area_m2=corner.contact_area_m2,
+        )
+
+    def __post_init__(self) -> None:
+        check_positive("strength_pa", self.strength_pa)
+        check_positive("tire_stiffness_n_per_m", self.tire_stiffness_n_per_m)
+        check_positive("contact_area_m2", self.contact_area_m2)
+
+    @property
+    def kappa_per_m(self) -> float:
+        """k_u / (A_c P_w): tyre pressure per metre of overlap in units of P_w, 1/m."""
+        return self.tire_stiffness_n_per_m / (self.contact_area_m2 * self.strength_pa)
+
+    def sinkage_at_pressure_m(self, pressure_pa):
+        """Report eq. 4: sinkage under a ground pressure, m."""
+        return self.max_sinkage_m * -np.expm1(-np.asarray(pressure_pa) / self.strength_pa)
+
+    def compressible_depth_m(self, overlap_m):
+        """r = z_w - d at equilibrium for a tyre overlap with the virgin surface, m.
+
+        Exact closed form (module docstring); r = z_w where there is no overlap.
+        """
+        overlap_m = np.asarray(overlap_m, dtype=float)
+        if self.max_sinkage_m == 0.0:
+            return np.zeros_like(overlap_m)
+        kappa = self.kappa_per_m
+        y = kappa * (self.max_sinkage_m - overlap_m) + math.log(kappa * self.max_sinkage_m)
+        depth = np.real(wrightomega(y)) / kappa
+        return np.where(overlap_m > 0.0, np.minimum(depth, self.max_sinkage_m), self.max_sinkage_m)
+
+    def sinkage_m(self, overlap_m):
+        """Equilibrium sinkage d of report eq. 9 on virgin snow, m."""
+        return self.max_sinkage_m - self.compressible_depth_m(overlap_m)
+
+    def overlap_at_pressure_m(self, pressure_pa):
+        """Overlap at which the tyre stands at equilibrium under this ground pressure, m.
+
+        The inverse of the equilibrium solve, by eq. 4 and the tyre spring.
+        """
+        pressure_pa = np.asarray(pressure_pa, dtype=float)
+        tire_deflection_m = pressure_pa * self.contact_area_m2 / self.tire_stiffness_n_per_m
+        return self.sinkage_at_pressure_m(pressure_pa) + tire_deflection_m
+
+
+def tire_contact(
+    law: WongSnowLaw, overlap_m, rut_sinkage_m=0.0, unilateral: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
+    """The contact law: a pure function of the tyre's overlap and the rut under it.
+
+    Args:
+        law: the snow law (``max_sinkage_m == 0`` is bare, rigid ground).
+        overlap_m: overlap of the undeformed tyre with the virgin snow surface
+            (ground on bare ground), m; positive into the surface. Any shape.
+        rut_sinkage_m: sinkage already pressed into the snow here by earlier
+            loads, m (0 for virgin snow, and always 0 for the elastic law).
+            Compacted snow is rigid until the load exceeds what made the rut,
+            then follows the virgin curve ([N] section 4).
+        unilateral: the tyre cannot pull on the ground (default); False gives
+            the report's bilateral linear spring.
+
+    Returns:
+        (normal_force_n, sinkage_m), both shaped like ``overlap_m``.
+    """
+    sinkage_m = np.maximum(law.sinkage_m(overlap_m), rut_sinkage_m)
+    compression_m = overlap_m - sinkage_m
+    if unilateral:
+        compression_m = np.maximum(compression_m, 0.0)
+    return law.tire_stiffness_n_per_m * compression_m, sinkage_m
+
+
+class RutMemory:
+    """Plastic rut along one track: sinkage per node, linear between nodes.
+
+    This is the only mutable state of the snow. Simulations read it while
+    stepping and ``commit`` once per completed step, so the contact law itself
+    stays free of side effects. Outside the grid the snow is virgin.
+
+    Args:
+        start_m, end_m: track extent along x, m.
+        spacing_m: node spacing, m.
+    """
+
+    def __init__(self, start_m: float, end_m: float, spacing_m: float = 0.002) -> None:
+        check_positive("rut_spacing_m", spacing_m)
+        self.start_m = float(start_m)
+        self.spacing_m = float(spacing_m)
+        node_count = math.ceil((end_m - start_m) / spacing_m) + 1
+        self.sinkage_nodes_m = np.zeros(max(node_count, 2))
+
+    @property
+    def x_m(self) -> np.ndarray:
+        """Node positions, m."""
+        return self.start_m + self.spacing_m * np.arange(self.sinkage_nodes_m.size)
+
+    def sinkage_m(self, x_m: float) -> float:
+        """Rut sinkage at x, m (linear between nodes)."""
+        position = (x_m - self.start_m) / self.spacing_m
+        index = math.floor(position)
+        if index < 0 or index >= self.sinkage_nodes_m.size - 1:
+            return 0.0
+        fraction = position - index
+        nodes = self.sinkage_nodes_m
+        return (1.0 - fraction) * nodes[index] + fraction * nodes[index + 1]
+
+    def commit(self, x0_m: float, x1_m: float, sinkage0_m: float, sinkage1_m: float) -> None:
+        """Press the nodes a contact passed over between two step ends.
+
+        The sinkage at each node crossed is interpolated between the two ends;
+        a node keeps the deepest sinkage it has seen.
+        """
+        if x1_m < x0_m:
+            x0_m, x1_m, sinkage0_m, sinkage1_m = x1_m, x0_m, sinkage1_m, sinkage0_m
+        first = max(math.floor((x0_m - self.start_m) / self.spacing_m) + 1, 0)
+        last = min(math.floor((x1_m - self.start_m) / self.spacing_m), self.sinkage_nodes_m.size - 1)
+        if last < first:
+            return
+        nodes_x = self.start_m + self.spacing_m * np.arange(first, last + 1)
+        span = x1_m - x0_m
+        weight = (nodes_x - x0_m) / span if span > 0 else np.ones_like(nodes_x)
+        pressed = sinkage0_m + weight * (sinkage1_m - sinkage0_m)
+        window = self.sinkage_nodes_m[first : last + 1]
+        np.maximum(window, pressed, out=window)

@@ -1,0 +1,303 @@
+"""Ground profiles along the track and the wheel-following profiles a tyre sees.
+
+The terrain knows nothing of vehicles: a ground is a height function of the
+distance x along the track, vectorised over x. ``wheel_following`` turns a ground
+into the profile a round wheel of a given radius follows (model-notes section 6).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal, Protocol
+
+import numpy as np
+from scipy.signal import chirp
+
+from snowcontact.errors import (
+    ParameterError,
+    check_choice,
+    check_finite,
+    check_non_negative,
+    check_positive,
+)
+
+ProfileMode = Literal["point", "report", "envelope"]
+PROFILE_MODES: tuple[str, ...] = ("point", "report", "envelope")
+
+BUMP_LENGTH_M = 3.658
+"""Length of every table-1 bump across the lane, m (report table 1)."""
+
+
+class Ground(Protocol):
+    """A ground (or wheel-following) profile: height above the datum along x."""
+
+    def elevation_m(self, x_m: np.ndarray) -> np.ndarray:
+        """Height at each x (any shape), m."""
+        ...
+
+
+@dataclass(frozen=True)
+class FlatGround:
+    """Level ground at height 0."""
+
+    def elevation_m(self, x_m):
+        return np.zeros_like(np.asarray(x_m, dtype=float))
+
+
+@dataclass(frozen=True)
+class CircularBump:
+    """A circular-chord speed bump on flat ground (report table 1).
+
+    Attributes:
+        height_m: bump height h, m.
+        chord_m: chord length c along the track, m.
+        leading_edge_m: x of the bump's leading edge, m.
+        length_m: length across the lane, m (only for meshes).
+    """
+
+    height_m: float
+    chord_m: float
+    leading_edge_m: float = 0.0
+    length_m: float = BUMP_LENGTH_M
+
+    def __post_init__(self) -> None:
+        check_positive("obstacle_height_m", self.height_m)
+        check_positive("obstacle_chord_m", self.chord_m)
+        check_finite("leading_edge_m", self.leading_edge_m)
+        check_positive("obstacle_length_m", self.length_m)
+        if self.height_m > self.chord_m / 2:
+            raise ParameterError("obstacle_height_m", self.height_m, f"(0, chord/2 = {self.chord_m / 2:g}]")
+
+    @property
+    def radius_m(self) -> float:
+        """Circle radius r_o = (c^2/4 + h^2) / (2 h), m."""
+        return (self.chord_m**2 / 4 + self.height_m**2) / (2 * self.height_m)
+
+    @property
+    def centre_m(self) -> float:
+        return self.leading_edge_m + self.chord_m / 2
+
+    @property
+    def trailing_edge_m(self) -> float:
+        return self.leading_edge_m + self.chord_m
+
+    def elevation_m(self, x_m):
+        offset = np.asarray(x_m, dtype=float) - self.centre_m
+        radius = self.radius_m
+        inside = np.abs(offset) < self.chord_m / 2
+        arc = np.sqrt(np.maximum(radius**2 - offset**2, 0.0)) - (radius - self.height_m)
+        return np.where(inside, np.maximum(arc, 0.0), 0.0)
+
+
+@dataclass(frozen=True)
+class ObstaclePreset:
+    """A table-1 bump and the speed it was tested at (report section 2)."""
+
+    height_m: float
+    chord_m: float
+    test_speed_kmh: float
+
+    def placed(self, leading_edge_m: float) -> CircularBump:
+        return CircularBump(self.height_m, self.chord_m, leading_edge_m)
+
+
+OBSTACLES: dict[str, ObstaclePreset] = {
+    "bump1": ObstaclePreset(0.0762, 0.305, 8.0),
+    "bump2": ObstaclePreset(0.0476, 0.305, 8.0),
+    "bump3": ObstaclePreset(0.0492, 0.914, 16.0),
+}
+"""Report table 1 (cm converted to m) with the test speeds of section 2."""
+
+
+@dataclass(frozen=True)
+class ChirpGround:
+    """A linear chirp ground input in time, laid along the track at constant speed.
+
+    z(t) = A sin(2 pi (f0 t + (f1 - f0) t^2 / (2 T))) for 0 <= t <= T, t = x / v
+    (report section 5); 0 outside.
+
+    Attributes:
+        amplitude_m: A, m.
+        f0_hz, f1_hz: start and end frequency, Hz.
+        duration_s: T, s.
+        speed_mps: forward speed that maps time to x, m/s.
+    """
+
+    amplitude_m: float = 0.0254
+    f0_hz: float = 0.0
+    f1_hz: float = 15.0
+    duration_s: float = 60.0
+    speed_mps: float = 1.0
+
+    def __post_init__(self) -> None:
+        check_positive("chirp_amplitude_m", self.amplitude_m)
+        check_non_negative("chirp_f0_hz", self.f0_hz)
+        check_positive("chirp_f1_hz", self.f1_hz)
+        check_positive("chirp_duration_s", self.duration_s)
+        check_positive("speed_kmh", self.speed_mps)
+
+    def elevation_m(self, x_m):
+        time_s = np.asarray(x_m, dtype=float) / self.speed_mps
+        # phi = -90 deg turns scipy's cosine chirp into the report's sine.
+        wave = chirp(time_s, self.f0_hz, self.duration_s, self.f1_hz, method="linear", phi=-90)
+        return np.where((time_s >= 0) & (time_s <= self.duration_s), self.amplitude_m * wave, 0.0)
+
+
+@dataclass(frozen=True)
+class SampledGround:
+    """A ground known on a regular grid, linear between samples, flat beyond.
+
+    Attributes:
+        start_m: x of the first sample, m.
+        spacing_m: sample spacing, m.
+        heights_m: samples, m, shape (n,).
+    """
+
+    start_m: float
+    spacing_m: float
+    heights_m: np.ndarray = field(repr=False)
+
+    def elevation_m(self, x_m):
+        grid = self.start_m + self.spacing_m * np.arange(self.heights_m.size)
+        return np.interp(x_m, grid, self.heights_m)
+
+
+ISO_8608_CLASSES = "ABCDEFGH"
+ISO_8608_REFERENCE_FREQUENCY_CYCLES_PER_M = 0.1
+ISO_8608_BAND_CYCLES_PER_M = (0.011, 2.83)
+"""Spatial frequency band of ISO 8608's classification, cycles/m."""
+
+
+def iso_8608_reference_psd_m3(road_class: str) -> float:
+    """G_d(n0 = 0.1 cycles/m) of an ISO 8608 class (geometric mean), m^3.
+
+    Class A is 16e-6 m^3 and each later class is 4 times the one before
+    (model-notes section 9).
+    """
+    road_class = check_choice("road_class", road_class, ISO_8608_CLASSES)
+    return 16e-6 * 4.0 ** ISO_8608_CLASSES.index(road_class)
+
+
+def iso_8608_road(
+    road_class: str, length_m: float, seed: int, spacing_m: float = 0.01, start_m: float = 0.0
+) -> SampledGround:
+    """A random road of an ISO 8608 class, waviness 2, seeded.
+
+    A sum of cosines at the FFT frequencies of the sampled length with random
+    phases and amplitudes sqrt(2 G_d(n) dn), restricted to the ISO band, so the
+    road's variance equals the integral of G_d over the band.
+    """
+    reference_psd = iso_8608_reference_psd_m3(road_class)
+    check_positive("road_length_m", length_m)
+    check_positive("road_spacing_m", spacing_m)
+    count = math.ceil(length_m / spacing_m) + 1
+    frequencies = np.fft.rfftfreq(count, d=spacing_m)
+    step = frequencies[1]
+    low, high = ISO_8608_BAND_CYCLES_PER_M
+    in_band = (frequencies >= low) & (frequencies <= high)
+    psd = np.zeros_like(frequencies)
+    n0 = ISO_8608_REFERENCE_FREQUENCY_CYCLES_PER_M
+    psd[in_band] = reference_psd * (frequencies[in_band] / n0) ** -2.0
+    phases = np.random.default_rng(seed).uniform(0.0, 2 * np.pi, frequencies.size)
+    coefficients = np.sqrt(2 * psd * step) / 2 * np.exp(1j * phases) * count
+    heights = np.fft.irfft(coefficients, n=count)
+    return SampledGround(start_m, spacing_m, heights - heights[0])
+
+
+# -- wheel-following profiles -------------------------------------------------
+
+
+@dataclass(frozen=True)
+class BumpEnvelope:
+    """Exact profile followed by a rigid circle rolling over a circular bump.
+
+    The wheel centre rides at the highest of: the flat ground, the bump arc
+    offset by the wheel radius (while the contact is on the arc) and a circle
+    around each bump edge. The profile is that locus minus the radius: it keeps
+    the bump's full height and widens it by about the wheel radius.
+
+    Attributes:
+        bump: the ground bump.
+        wheel_radius_m: radius of the rolling circle (loaded radius), m.
+    """
+
+    bump: CircularBump
+    wheel_radius_m: float
+
+    def elevation_m(self, x_m):
+        x_m = np.asarray(x_m, dtype=float)
+        radius, bump = self.wheel_radius_m, self.bump
+        centre_heights = [np.full_like(x_m, radius)]
+        offset = x_m - bump.centre_m
+        reach = radius + bump.radius_m
+        on_arc = np.abs(offset) / reach <= (bump.chord_m / 2) / bump.radius_m
+        arc = (bump.height_m - bump.radius_m) + np.sqrt(np.maximum(reach**2 - offset**2, 0.0))
+        centre_heights.append(np.where(on_arc, arc, -np.inf))
+        for edge in (bump.leading_edge_m, bump.trailing_edge_m):
+            distance = x_m - edge
+            corner = np.sqrt(np.maximum(radius**2 - distance**2, 0.0))
+            centre_heights.append(np.where(np.abs(distance) <= radius, corner, -np.inf))
+        return np.maximum.reduce(centre_heights) - radius
+
+
+def sampled_envelope(
+    ground: Ground, wheel_radius_m: float, start_m: float, end_m: float, spacing_m: float = 5e-4
+) -> SampledGround:
+    """The rigid-wheel envelope of any ground, on a grid (exact up to the grid)."""
+    x = np.arange(start_m - wheel_radius_m, end_m + wheel_radius_m + spacing_m, spacing_m)
+    heights = ground.elevation_m(x)
+    reach = int(wheel_radius_m / spacing_m)
+    centre = np.full(heights.size - 2 * reach, -np.inf)
+    for shift in range(-reach, reach + 1):
+        lift = math.sqrt(max(wheel_radius_m**2 - (shift * spacing_m) ** 2, 0.0))
+        window = heights[reach + shift : heights.size - reach + shift]
+        np.maximum(centre, window + lift, out=centre)
+    return SampledGround(x[reach], spacing_m, centre - wheel_radius_m)
+
+
+def report_modified_bump(bump: CircularBump, tire_radius_m: float, deflection_m: float) -> CircularBump:
+    """The report's wheel-following bump, eqs. 11-14, read against the geometry.
+
+    Tyre centre on flat ground at r_t - dr, bump circle centre at h - r_o. At
+    first contact the centres are r_t + r_o apart and HO = r_t + r_o - dr - h
+    apart vertically (eq. 11), so the tyre centre is OG (eq. 12) ahead of the
+    bump centre: the modified half chord. The line of centres is beta above the
+    horizontal (eq. 13) and the modified height is the bump top above the
+    tangent point, h_m = r_o (1 - sin beta) (eq. 14).
+    """
+    reach = tire_radius_m + bump.radius_m
+    vertical = reach - deflection_m - bump.height_m
+    half_chord = math.sqrt(reach**2 - vertical**2)
+    height = bump.radius_m * (1.0 - vertical / reach)
+    return CircularBump(height, 2 * half_chord, bump.centre_m - half_chord, bump.length_m)
+
+
+def wheel_following(
+    ground: Ground,
+    mode: str,
+    tire_radius_m: float,
+    deflection_m: float,
+    start_m: float,
+    end_m: float,
+) -> Ground:
+    """The profile a tyre follows on ``ground`` in one of the three modes.
+
+    Args:
+        ground: the ground.
+        mode: ``point`` (the ground itself), ``report`` (eqs. 11-14, bumps only)
+            or ``envelope`` (exact rigid-wheel locus).
+        tire_radius_m: unloaded radius r_t, m.
+        deflection_m: static tyre deflection dr, m; the rolling radius is r_t - dr.
+        start_m, end_m: x range the profile is needed over (sampled envelopes).
+    """
+    check_choice("profile", mode, PROFILE_MODES)
+    if mode == "point" or isinstance(ground, FlatGround):
+        return ground
+    if isinstance(ground, CircularBump):
+        if mode == "report":
+            return report_modified_bump(ground, tire_radius_m, deflection_m)
+        return BumpEnvelope(ground, tire_radius_m - deflection_m)
+    if mode == "report":
+        raise ParameterError("profile", mode, "point or envelope for a ground that is not a bump")
+    return sampled_envelope(ground, tire_radius_m - deflection_m, start_m, end_m)

@@ -1,0 +1,99 @@
+"""The command line: the newcomer's run, the CSV contract, one-line errors."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from snowcontact.cli import main
+from snowcontact.quarter_car import OUTPUT_COLUMNS
+
+
+def test_newcomer_run_writes_the_csv_and_a_summary(tmp_path, capsys):
+    out = tmp_path / "r.csv"
+    argv = ["run", "--obstacle", "bump1", "--snow-depth-m", "0.145", "--snow-density-gcc", "0.25"]
+    assert main([*argv, "--out", str(out)]) == 0
+    summary = capsys.readouterr().out
+    assert "normal force variation" in summary and "max rut depth" in summary
+    header = out.read_text().splitlines()[0]
+    assert header.split(",") == list(OUTPUT_COLUMNS)
+    table = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert table.shape[1] == len(OUTPUT_COLUMNS) and np.all(np.isfinite(table))
+    force = table[:, OUTPUT_COLUMNS.index("normal_force_n")]
+    assert f"normal force variation {np.ptp(force):.1f} N" in summary
+    assert tmp_path.iterdir() is not None and sorted(p.name for p in tmp_path.iterdir()) == ["r.csv"]
+
+
+def test_chirp_and_describe(tmp_path, capsys):
+    out = tmp_path / "c.csv"
+    assert (
+        main(["run", "--chirp", "--chirp-duration-s", "2", "--snow-depth-m", "0.305", "--out", str(out)]) == 0
+    )
+    table = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert table[-1, 0] == pytest.approx(2.0)
+    assert main(["describe", "--vehicle", "lgp"]) == 0
+    text = capsys.readouterr().out
+    assert "13.80 kPa" in text and "1.740 Hz" in text and "0.415" in text and "0.299" in text
+
+
+BAD_INPUTS = [
+    (["--speed-kmh", "0"], "--speed-kmh"),
+    (["--speed-kmh", "-8"], "--speed-kmh"),
+    (["--speed-kmh", "nan"], "--speed-kmh"),
+    (["--speed-kmh", "abc"], "--speed-kmh"),
+    (["--ground-pressure-kpa", "0"], "--ground-pressure-kpa"),
+    (["--ground-pressure-kpa", "inf"], "--ground-pressure-kpa"),
+    (["--snow-depth-m", "-0.1"], "--snow-depth-m"),
+    (["--snow-density-gcc", "0"], "--snow-density-gcc"),
+    (["--snow-density-gcc", "-1"], "--snow-density-gcc"),
+    (["--snow-density-gcc", "1.3"], "--snow-density-gcc"),
+    (["--snow-density-gcc", "0.7", "--final-density", "alternative"], "--snow-density-gcc"),
+    (["--final-density", "garbled"], "--final-density"),
+    (["--snow-memory", "sticky"], "--snow-memory"),
+    (["--dt-s", "0.01"], "--dt-s"),
+    (["--dt-s", "0"], "--dt-s"),
+    (["--run-up-m", "-1"], "--run-up-m"),
+    (["--run-out-m", "nan"], "--run-out-m"),
+    (["--obstacle", "bump9"], "--obstacle"),
+    (["--vehicle", "tank"], "--vehicle"),
+    (["--model", "full"], "--model"),
+    (["--profile", "spline"], "--profile"),
+    (["--tire-contact", "glued"], "--tire-contact"),
+    (["--chirp", "--chirp-amplitude-m", "0"], "--chirp-amplitude-m"),
+    (["--chirp", "--chirp-duration-s", "-5"], "--chirp-duration-s"),
+    (["--chirp", "--chirp-f1-hz", "0"], "--chirp-f1-hz"),
+    (["--chirp", "--chirp-f0-hz", "-1"], "--chirp-f0-hz"),
+    (["--chirp", "--profile", "report"], "--profile"),
+]
+
+
+@pytest.mark.parametrize(("options", "option"), BAD_INPUTS)
+def test_bad_input_is_one_line_exit_2_and_no_output(tmp_path, capsys, options, option):
+    out = tmp_path / "bad.csv"
+    try:
+        status = main(["run", *options, "--out", str(out)])
+    except SystemExit as exit_:  # argparse's own errors (unknown choice, not a number)
+        status = exit_.code
+    assert status == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1
+    assert option in lines[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_installed_command_reports_bad_input_without_traceback(tmp_path):
+    completed = subprocess.run(
+        [sys.executable, "-m", "snowcontact.cli", "run", "--snow-density-gcc", "2", "--snow-depth-m", "0.1"],
+        capture_output=True,
+        text=True,
+    )
+    assert completed.returncode == 2
+    assert completed.stderr.count("\n") == 1 and "Traceback" not in completed.stderr
+    assert "--snow-density-gcc = 2.0 is invalid: valid range is > 0 and < " in completed.stderr
+
+
+def test_unwritable_output_is_rejected_before_work(tmp_path, capsys):
+    assert main(["run", "--out", str(tmp_path / "missing" / "r.csv")]) == 2
+    message = capsys.readouterr().err.strip()
+    assert message.startswith("snowcontact: error: --out = ") and "\n" not in message

@@ -1,0 +1,180 @@
+"""The modified Wong law: closed-form equilibrium, limits, memory, validation."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import brentq
+
+from snowcontact import ParameterError, RutMemory, SnowCover, WongSnowLaw, tire_contact, vehicle
+from snowcontact.params import FINAL_DENSITY_GCC, FINAL_DENSITY_WIDTH_M, VehicleCorner
+
+HMMWV = vehicle("hmmwv")
+
+
+def _corner(tire_stiffness, contact_area, width):
+    return VehicleCorner(660.0, 65.0, 79e3, 4325.0, tire_stiffness, 0.47, width, contact_area)
+
+
+laws = st.builds(
+    lambda depth, density_fraction, width, stiffness, area, reading: WongSnowLaw.for_corner(
+        SnowCover(
+            depth,
+            density_fraction * SnowCover(final_density=reading).effective_final_density_gcc(width),
+            reading,
+        ),
+        _corner(stiffness, area, width),
+    ),
+    depth=st.floats(1e-3, 2.0),
+    density_fraction=st.floats(1e-3, 0.999),
+    width=st.floats(0.05, 1.5),
+    stiffness=st.floats(1e4, 1e7),
+    area=st.floats(1e-3, 2.0),
+    reading=st.sampled_from(["literal", "alternative"]),
+)
+
+
+@settings(max_examples=400, deadline=None)
+@given(law=laws, fraction=st.floats(0.0, 1.0))
+def test_equilibrium_satisfies_eq9_to_round_off(law, fraction):
+    # Overlaps from 0 to where snow pressure reaches 600 P_w: beyond it the
+    # compressible depth is below exp(-600) z_w, under double precision's range.
+    overlap = fraction * (law.max_sinkage_m + 600.0 / law.kappa_per_m)
+    depth = float(law.compressible_depth_m(overlap))
+    tire_pressure = law.tire_stiffness_n_per_m / law.contact_area_m2 * (overlap - law.max_sinkage_m + depth)
+    snow_pressure = -law.strength_pa * math.log(depth / law.max_sinkage_m)
+    # Relative to the largest term of eq. 9, k_u max(delta, z_w) / A_c: the tyre side
+    # subtracts two lengths of that size, so round-off in d alone is of that order.
+    scale = law.tire_stiffness_n_per_m / law.contact_area_m2 * max(overlap, law.max_sinkage_m)
+    assert abs(snow_pressure - tire_pressure) <= 1e-9 * scale
+
+
+@settings(max_examples=400, deadline=None)
+@given(law=laws, overlap=st.floats(0.0, 5.0))
+def test_equilibrium_satisfies_eq10_everywhere(law, overlap):
+    # Report eq. 10 derived from eq. 9: exp(-kappa (delta - d)) + d / z_w - 1 = 0.
+    sinkage = float(law.sinkage_m(overlap))
+    residual = math.exp(-law.kappa_per_m * (overlap - sinkage)) + sinkage / law.max_sinkage_m - 1
+    # d is known to an ulp of max(delta, z_w) at best, which moves the exponent by
+    # kappa times that: the residual's own condition number.
+    condition = 1.0 + law.kappa_per_m * max(overlap, law.max_sinkage_m)
+    assert abs(residual) < 1e-13 * condition
+    assert 0.0 <= sinkage <= law.max_sinkage_m
+
+
+@settings(max_examples=100, deadline=None)
+@given(law=laws, fraction=st.floats(1e-6, 1.0))
+def test_agrees_with_bracketing_root_finder(law, fraction):
+    overlap = fraction * (law.max_sinkage_m + 30.0 / law.kappa_per_m)
+
+    def eq10(sinkage):
+        return math.exp(-law.kappa_per_m * (overlap - sinkage)) + sinkage / law.max_sinkage_m - 1
+
+    expected = brentq(eq10, 0.0, min(overlap, law.max_sinkage_m), xtol=1e-15, rtol=1e-15)
+    assert float(law.sinkage_m(overlap)) == pytest.approx(expected, rel=1e-9, abs=1e-15)
+
+
+@settings(max_examples=100, deadline=None)
+@given(law=laws)
+def test_sinkage_and_force_are_monotone_in_load(law):
+    overlap = np.linspace(0.0, 2 * law.max_sinkage_m + 20 / law.kappa_per_m, 2001)
+    force, sinkage = tire_contact(law, overlap)
+    assert np.all(np.diff(sinkage) >= 0.0)
+    assert np.all(np.diff(force) >= 0.0)
+
+
+def test_hand_derived_golden_values():
+    # rho_eff = 0.416604 (1 + 0.614817 / 0.33) = 1.192771 g/cm^3
+    # z_w = 0.145 (1 - 0.25 / 1.192771) = 0.1146086 m, P_w = 48.36e3 * 0.25 = 12090 Pa
+    snow = SnowCover(0.145, 0.25)
+    assert snow.effective_final_density_gcc(0.33) == pytest.approx(1.192771, rel=1e-6)
+    law = WongSnowLaw.for_corner(snow, HMMWV)
+    assert law.max_sinkage_m == pytest.approx(0.1146086, rel=1e-6)
+    assert law.strength_pa == pytest.approx(12090.0)
+    # At ground pressure P = P_w, eq. 4 gives d = z_w (1 - 1/e) = 0.0724470 m and
+    # the tyre is compressed by P_w A_c / k_u = 12090 * 0.1294389 / 339000 = 4.61630 mm.
+    overlap = 0.0724470 + 0.00461630
+    force, sinkage = tire_contact(law, overlap)
+    assert float(sinkage) == pytest.approx(0.0724470, abs=2e-7)
+    assert float(force) == pytest.approx(12090.0 * 0.1294389, rel=1e-4)
+
+
+def test_alternative_final_density_reading():
+    snow = SnowCover(0.145, 0.25, final_density="alternative")
+    expected = FINAL_DENSITY_GCC * (1 + 0.33 / FINAL_DENSITY_WIDTH_M)  # 0.640 g/cm^3
+    assert snow.effective_final_density_gcc(0.33) == pytest.approx(expected)
+    assert expected == pytest.approx(0.6402, abs=1e-4)
+
+
+def test_zero_snow_is_the_rigid_tire_spring():
+    law = WongSnowLaw.for_corner(SnowCover(0.0, 0.25), HMMWV)
+    overlap = np.linspace(-0.05, 0.1, 31)
+    force, sinkage = tire_contact(law, overlap)
+    np.testing.assert_array_equal(sinkage, 0.0)
+    np.testing.assert_allclose(force, HMMWV.tire_stiffness_n_per_m * np.maximum(overlap, 0.0))
+    bilateral, _ = tire_contact(law, overlap, unilateral=False)
+    np.testing.assert_allclose(bilateral, HMMWV.tire_stiffness_n_per_m * overlap)
+
+
+def test_static_sinkage_matches_eq4():
+    law = WongSnowLaw.for_corner(SnowCover(0.305, 0.25), HMMWV)
+    pressure = HMMWV.static_ground_pressure_pa
+    overlap = float(law.overlap_at_pressure_m(pressure))
+    force, sinkage = tire_contact(law, overlap)
+    assert float(force) == pytest.approx(HMMWV.static_load_n, rel=1e-9)
+    assert float(sinkage) == pytest.approx(law.max_sinkage_m * (1 - math.exp(-pressure / law.strength_pa)))
+
+
+def test_plastic_reload_below_the_rut_load_adds_no_sinkage():
+    law = WongSnowLaw.for_corner(SnowCover(0.3, 0.25), vehicle("lgp"))
+    heavy = 0.08
+    _, rut = tire_contact(law, heavy)
+    light = 0.5 * heavy
+    force, sinkage = tire_contact(law, light, rut)
+    assert float(sinkage) == float(rut)
+    # The compacted snow is rigid: the tyre spring carries the overlap beyond the rut.
+    assert float(force) == pytest.approx(law.tire_stiffness_n_per_m * max(light - float(rut), 0.0))
+    assert float(force) < float(tire_contact(law, light)[0])
+
+
+def test_plastic_reload_above_the_rut_load_follows_the_virgin_curve():
+    law = WongSnowLaw.for_corner(SnowCover(0.3, 0.25), vehicle("lgp"))
+    _, rut = tire_contact(law, 0.03)
+    force, sinkage = tire_contact(law, 0.09, rut)
+    virgin_force, virgin_sinkage = tire_contact(law, 0.09)
+    assert float(sinkage) == float(virgin_sinkage) > float(rut)
+    assert float(force) == float(virgin_force)
+
+
+def test_rut_memory_keeps_the_deepest_sinkage():
+    rut = RutMemory(0.0, 1.0, spacing_m=0.1)
+    rut.commit(0.05, 0.35, 0.01, 0.04)  # presses nodes 0.1, 0.2, 0.3
+    np.testing.assert_allclose(rut.sinkage_nodes_m[1:4], [0.015, 0.025, 0.035])
+    assert rut.sinkage_nodes_m[0] == 0.0 and rut.sinkage_nodes_m[4] == 0.0
+    rut.commit(0.15, 0.25, 0.0, 0.0)  # a lighter pass leaves the rut as it is
+    np.testing.assert_allclose(rut.sinkage_nodes_m[1:4], [0.015, 0.025, 0.035])
+    assert rut.sinkage_m(0.25) == pytest.approx(0.03)
+    assert rut.sinkage_m(-1.0) == 0.0 and rut.sinkage_m(5.0) == 0.0
+
+
+@pytest.mark.parametrize(
+    ("make", "name"),
+    [
+        (lambda: SnowCover(-0.1), "snow_depth_m"),
+        (lambda: SnowCover(0.1, 0.0), "snow_density_gcc"),
+        (lambda: SnowCover(0.1, -0.2), "snow_density_gcc"),
+        (lambda: SnowCover(0.1, float("nan")), "snow_density_gcc"),
+        (lambda: WongSnowLaw.for_corner(SnowCover(0.1, 1.2), HMMWV), "snow_density_gcc"),
+        (lambda: WongSnowLaw.for_corner(SnowCover(0.1, 0.7, "alternative"), HMMWV), "snow_density_gcc"),
+        (lambda: SnowCover(0.1, 0.25, final_density="garbled"), "final_density"),
+        (lambda: SnowCover(0.1, 0.25, memory="sticky"), "snow_memory"),
+    ],
+)
+def test_bad_snow_raises_one_line_parameter_error(make, name):
+    with pytest.raises(ParameterError) as raised:
+        make()
+    assert raised.value.name == name
+    assert isinstance(raised.value, ValueError)
+    assert "\n" not in str(raised.value) and name in str(raised.value)
