@@ -1,0 +1,48 @@
+"""Presets and parameter validation."""
+
+import dataclasses
+import math
+
+import pytest
+
+from snowcontact import ParameterError, VehicleCorner, vehicle
+from snowcontact.params import VEHICLES
+
+
+def test_hmmwv_preset_reproduces_the_reports_derived_numbers():
+    corner = vehicle("hmmwv")
+    assert corner.sprung_mass_kg == pytest.approx(79000 / (2 * math.pi * 1.74) ** 2)  # 661 kg
+    assert corner.sprung_frequency_hz == pytest.approx(1.74)
+    assert corner.unsprung_frequency_hz == pytest.approx(11.5, abs=0.01)
+    assert corner.wheel_hop_damping_ratio == pytest.approx(0.415, abs=5e-4)  # the report's "42 %"
+    assert corner.body_damping_ratio == pytest.approx(0.30, abs=0.005)
+    assert corner.static_tire_deflection_m == pytest.approx(0.021, abs=1e-4)
+    assert corner.static_ground_pressure_pa == pytest.approx(55e3)
+
+
+def test_lgp_has_hmmwv_vibration_and_13p8_kpa():
+    hmmwv, lgp = vehicle("hmmwv"), vehicle("lgp")
+    assert lgp.static_ground_pressure_pa == pytest.approx(13.8e3)
+    assert dataclasses.replace(lgp, contact_area_m2=hmmwv.contact_area_m2) == hmmwv
+    assert vehicle("hmmwv", 13.8) == lgp
+
+
+FIELDS = [f.name for f in dataclasses.fields(VehicleCorner)]
+
+
+@pytest.mark.parametrize("field", FIELDS)
+@pytest.mark.parametrize("value", [0.0, -1.0, math.nan, math.inf])
+def test_bad_corner_values_name_the_field(field, value):
+    if field == "damping_n_s_per_m" and value == 0.0:
+        pytest.skip("an undamped corner is valid")
+    with pytest.raises(ParameterError) as raised:
+        dataclasses.replace(VEHICLES["hmmwv"], **{field: value})
+    assert raised.value.name == field
+    assert str(raised.value) == f"{field} = {value!r} is invalid: valid range is {raised.value.valid}"
+
+
+def test_unknown_vehicle_and_bad_pressure():
+    with pytest.raises(ParameterError, match="vehicle = 'tank'"):
+        vehicle("tank")
+    with pytest.raises(ParameterError, match="ground_pressure_kpa"):
+        vehicle("hmmwv", -5.0)
