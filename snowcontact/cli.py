@@ -13,6 +13,7 @@ import sys
 import numpy as np
 
 from snowcontact.errors import ParameterError, SimulationDiverged
+from snowcontact.mujoco_sim import GROUND_CONTACTS, MUJOCO_MODELS, HalfCarResult, simulate_mujoco
 from snowcontact.output import RunMetrics, check_writable, write_csv
 from snowcontact.params import FINAL_DENSITY_READINGS, SNOW_MEMORIES, VEHICLES, SnowCover, vehicle
 from snowcontact.quarter_car import simulate_quarter_car, state_space
@@ -20,7 +21,7 @@ from snowcontact.scenario import DEFAULT_DT_S, TIRE_CONTACTS, Scenario, chirp_sc
 from snowcontact.snow import WongSnowLaw
 from snowcontact.terrain import OBSTACLES, PROFILE_MODES
 
-MODELS = ("quarter",)
+MODELS = ("quarter", *MUJOCO_MODELS)
 REPORT_TEST_DENSITY_GCC = 0.25
 """The test day's density is not in the report; its simulation density is used (model-notes 5)."""
 
@@ -56,9 +57,7 @@ def _add_snow_options(parser: argparse.ArgumentParser, depth_default: float) -> 
 
 
 def _add_vehicle_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--vehicle", choices=tuple(VEHICLES), default="hmmwv", help="vehicle preset (default hmmwv)"
-    )
+    parser.add_argument("--vehicle", choices=tuple(VEHICLES), default="hmmwv", help="vehicle preset (default hmmwv)")
     parser.add_argument(
         "--ground-pressure-kpa",
         type=float,
@@ -110,9 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--chirp-f1-hz", type=float, default=15.0, metavar="F", help="chirp end frequency, Hz (default 15)"
     )
-    run.add_argument(
-        "--chirp-duration-s", type=float, default=60.0, metavar="T", help="chirp duration, s (default 60)"
-    )
+    run.add_argument("--chirp-duration-s", type=float, default=60.0, metavar="T", help="chirp duration, s (default 60)")
     run.add_argument(
         "--chirp-amplitude-m",
         type=float,
@@ -138,6 +135,12 @@ def build_parser() -> argparse.ArgumentParser:
         choices=TIRE_CONTACTS,
         default="unilateral",
         help="unilateral: the tyre cannot pull (default); bilateral: the report's linear spring",
+    )
+    run.add_argument(
+        "--ground-contact",
+        choices=GROUND_CONTACTS,
+        default="wong",
+        help="MuJoCo models: wong (snow-law callback, default) or native (MuJoCo contact, bare ground only)",
     )
     run.add_argument(
         "--dt-s",
@@ -171,7 +174,7 @@ def _scenario(args: argparse.Namespace) -> Scenario:
     return obstacle_scenario(corner, args.obstacle, args.speed_kmh, args.run_up_m, args.run_out_m, **options)
 
 
-def _summary(args: argparse.Namespace, scenario: Scenario, metrics: RunMetrics) -> str:
+def _summary(args: argparse.Namespace, scenario: Scenario, metrics: dict[str, RunMetrics]) -> str:
     ground = "chirp ground input" if args.chirp else args.obstacle
     if scenario.snow.is_bare:
         cover = "bare ground"
@@ -180,15 +183,23 @@ def _summary(args: argparse.Namespace, scenario: Scenario, metrics: RunMetrics) 
             f"{scenario.snow.depth_m:g} m of {scenario.snow.density_gcc:g} g/cm^3 snow "
             f"({scenario.snow.memory}, {scenario.snow.final_density} final density)"
         )
-    lift_off = " The wheel left the ground." if metrics.min_normal_force_n <= 0.0 else ""
+    contact = f", {args.ground_contact} contact" if args.model in MUJOCO_MODELS else ""
+    parts = []
+    for wheel, m in metrics.items():
+        label = f"{wheel} " if wheel else ""
+        lift_off = ", the wheel left the ground" if m.min_normal_force_n <= 0.0 else ""
+        parts.append(
+            f"{label}normal force variation {m.normal_force_variation_n:.1f} N "
+            f"(min {m.min_normal_force_n:.1f} N{lift_off}), {label}max rut depth {m.max_sinkage_m * 100:.2f} cm"
+        )
+    body = next(iter(metrics.values()))
+    accel_label = "seat" if args.model == "half-mujoco" else "body"
     return (
         f"{args.model} {args.vehicle} ({scenario.corner.static_ground_pressure_pa / 1e3:.4g} kPa) over "
         f"{ground} at {scenario.speed_kmh:g} km/h on {cover}, {scenario.profile} profile, "
-        f"{scenario.tire_contact} tyre: normal force variation {metrics.normal_force_variation_n:.1f} N "
-        f"(min {metrics.min_normal_force_n:.1f} N), peak body acceleration "
-        f"{metrics.peak_body_accel_mps2:.3f} m/s^2 ({metrics.peak_body_accel_mps2 / 9.80665:.3f} g), "
-        f"body acceleration variation {metrics.body_accel_variation_mps2:.3f} m/s^2, "
-        f"max rut depth {metrics.max_sinkage_m * 100:.2f} cm.{lift_off}"
+        f"{scenario.tire_contact} tyre{contact}: " + "; ".join(parts) + f"; peak {accel_label} acceleration "
+        f"{body.peak_body_accel_mps2:.3f} m/s^2 ({body.peak_body_accel_mps2 / 9.80665:.3f} g), "
+        f"{accel_label} acceleration variation {body.body_accel_variation_mps2:.3f} m/s^2."
     )
 
 
@@ -196,8 +207,19 @@ def _run(args: argparse.Namespace) -> None:
     if args.out is not None:
         check_writable("out", args.out)
     scenario = _scenario(args)
-    result = simulate_quarter_car(scenario)
-    metrics = RunMetrics.of(result.normal_force_n, result.body_accel_mps2, result.sinkage_m)
+    if args.model == "quarter":
+        if args.ground_contact != "wong":
+            raise ParameterError("ground_contact", args.ground_contact, "wong for --model quarter")
+        result = simulate_quarter_car(scenario)
+    else:
+        result = simulate_mujoco(scenario, args.model, args.ground_contact)
+    if isinstance(result, HalfCarResult):
+        metrics = {
+            wheel: RunMetrics.of(w["normal_force_n"], result.body_accel_seat_mps2, w["sinkage_m"])
+            for wheel, w in result.wheels.items()
+        }
+    else:
+        metrics = {"": RunMetrics.of(result.normal_force_n, result.body_accel_mps2, result.sinkage_m)}
     if args.out is not None:
         write_csv(args.out, result.columns())
     print(_summary(args, scenario, metrics))
@@ -244,9 +266,7 @@ def _describe(args: argparse.Namespace) -> None:
 def _option_name(parser: argparse.ArgumentParser, name: str) -> str:
     option = "--" + name.replace("_", "-")
     subparsers = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
-    known = {
-        o for sub in subparsers for p in sub.choices.values() for a in p._actions for o in a.option_strings
-    }
+    known = {o for sub in subparsers for p in sub.choices.values() for a in p._actions for o in a.option_strings}
     return option if option in known else name
 
 

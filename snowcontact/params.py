@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-from snowcontact.errors import check_choice, check_non_negative, check_positive
+from snowcontact.errors import ParameterError, check_choice, check_non_negative, check_positive
 
 STANDARD_GRAVITY_MPS2 = 9.80665
 """Standard gravity (assumption: the report does not state its g)."""
@@ -104,8 +104,7 @@ class VehicleCorner:
     def wheel_hop_damping_ratio(self) -> float:
         """c_s / (2 sqrt((k_s + k_u) m_u)): the wheel-hop mode, the report's "42 %"."""
         return self.damping_n_s_per_m / (
-            2
-            * math.sqrt((self.spring_stiffness_n_per_m + self.tire_stiffness_n_per_m) * self.unsprung_mass_kg)
+            2 * math.sqrt((self.spring_stiffness_n_per_m + self.tire_stiffness_n_per_m) * self.unsprung_mass_kg)
         )
 
     def with_ground_pressure(self, static_ground_pressure_kpa: float) -> VehicleCorner:
@@ -205,3 +204,80 @@ class SnowCover:
     def strength_pa(self) -> float:
         """P_w = C_r rho_0 ([R] eq. 5), Pa."""
         return SNOW_STRENGTH_PA_PER_GCC * self.density_gcc
+
+
+# Half-car data [N] section 8 (public HMMWV multibody model data, derived from
+# Aardema, TACOM TR 13337): assumptions, since the report gives one corner only.
+HMMWV_WHEELBASE_M = 3.302
+HMMWV_CG_BEHIND_FRONT_AXLE_M = 1.593
+HMMWV_PITCH_GYRATION_RADIUS_M = 1.19
+HMMWV_SEAT_BEHIND_FRONT_AXLE_M = 0.78
+"""Driver seat position (assumption: the report's sensor location is not given)."""
+
+
+@dataclass(frozen=True)
+class HalfCar:
+    """Pitch-plane half-car: one side of the vehicle, front and rear corners.
+
+    Attributes:
+        front: front corner; its sprung mass is the front's share of the body.
+        rear: rear corner; same tyre, unsprung mass and damper, spring for the
+            same body frequency ([N] section 8).
+        wheelbase_m: distance between the wheel centres, m.
+        cg_behind_front_axle_m: body centre of gravity behind the front axle, m.
+        pitch_inertia_kg_m2: body pitch inertia about the CG, kg m^2.
+        seat_behind_front_axle_m: driver seat behind the front axle, m.
+    """
+
+    front: VehicleCorner
+    rear: VehicleCorner
+    wheelbase_m: float
+    cg_behind_front_axle_m: float
+    pitch_inertia_kg_m2: float
+    seat_behind_front_axle_m: float
+
+    def __post_init__(self) -> None:
+        check_positive("wheelbase_m", self.wheelbase_m)
+        check_positive("cg_behind_front_axle_m", self.cg_behind_front_axle_m)
+        check_positive("pitch_inertia_kg_m2", self.pitch_inertia_kg_m2)
+        check_non_negative("seat_behind_front_axle_m", self.seat_behind_front_axle_m)
+        if self.cg_behind_front_axle_m >= self.wheelbase_m:
+            raise ParameterError(
+                "cg_behind_front_axle_m", self.cg_behind_front_axle_m, f"(0, wheelbase {self.wheelbase_m})"
+            )
+
+    @property
+    def sprung_mass_kg(self) -> float:
+        return self.front.sprung_mass_kg + self.rear.sprung_mass_kg
+
+    @classmethod
+    def from_front_corner(
+        cls,
+        front: VehicleCorner,
+        wheelbase_m: float = HMMWV_WHEELBASE_M,
+        cg_behind_front_axle_m: float = HMMWV_CG_BEHIND_FRONT_AXLE_M,
+        pitch_gyration_radius_m: float = HMMWV_PITCH_GYRATION_RADIUS_M,
+        seat_behind_front_axle_m: float = HMMWV_SEAT_BEHIND_FRONT_AXLE_M,
+    ) -> HalfCar:
+        """The half-car whose front corner is ``front`` ([N] section 8).
+
+        Body mass M such that the front carries front.sprung_mass_kg by statics,
+        M = m_front L / (L - a); the rear spring gives the rear corner the front's
+        body frequency. Same tyre, so the same contact area (the report keeps A_c
+        constant): the lighter rear stands at a lower ground pressure.
+        """
+        front_share = (wheelbase_m - cg_behind_front_axle_m) / wheelbase_m
+        body_mass_kg = front.sprung_mass_kg / front_share
+        rear_sprung_kg = body_mass_kg - front.sprung_mass_kg
+        omega = 2 * math.pi * front.sprung_frequency_hz
+        rear = dataclasses.replace(
+            front, sprung_mass_kg=rear_sprung_kg, spring_stiffness_n_per_m=rear_sprung_kg * omega**2
+        )
+        return cls(
+            front=front,
+            rear=rear,
+            wheelbase_m=wheelbase_m,
+            cg_behind_front_axle_m=cg_behind_front_axle_m,
+            pitch_inertia_kg_m2=body_mass_kg * pitch_gyration_radius_m**2,
+            seat_behind_front_axle_m=seat_behind_front_axle_m,
+        )

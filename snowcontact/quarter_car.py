@@ -166,9 +166,7 @@ def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None) -> Qu
         k2, _, _ = dynamics.derivative(_advance(state, k1, h), half, rut_half)
         k3, _, _ = dynamics.derivative(_advance(state, k2, h), half, rut_half)
         k4, _, _ = dynamics.derivative(_advance(state, k3, dt), surface_at_step[step + 1], rut_end)
-        state = tuple(
-            s + dt / 6 * (a + 2 * b + 2 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True)
-        )
+        state = tuple(s + dt / 6 * (a + 2 * b + 2 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True))
         new_rate, new_force, new_sinkage = dynamics.derivative(state, surface_at_step[step + 1], rut_end)
         if not all(math.isfinite(v) for v in (*state, new_force)):
             raise SimulationDiverged(t + dt, step + 1, "quarter-car state", state)

@@ -27,9 +27,7 @@ def test_newcomer_run_writes_the_csv_and_a_summary(tmp_path, capsys):
 
 def test_chirp_and_describe(tmp_path, capsys):
     out = tmp_path / "c.csv"
-    assert (
-        main(["run", "--chirp", "--chirp-duration-s", "2", "--snow-depth-m", "0.305", "--out", str(out)]) == 0
-    )
+    assert main(["run", "--chirp", "--chirp-duration-s", "2", "--snow-depth-m", "0.305", "--out", str(out)]) == 0
     table = np.loadtxt(out, delimiter=",", skiprows=1)
     assert table[-1, 0] == pytest.approx(2.0)
     assert main(["describe", "--vehicle", "lgp"]) == 0
@@ -97,3 +95,16 @@ def test_unwritable_output_is_rejected_before_work(tmp_path, capsys):
     assert main(["run", "--out", str(tmp_path / "missing" / "r.csv")]) == 2
     message = capsys.readouterr().err.strip()
     assert message.startswith("snowcontact: error: --out = ") and "\n" not in message
+
+
+def test_mujoco_models_write_their_csv_columns(tmp_path, capsys):
+    from snowcontact.mujoco_sim import HALF_CAR_COLUMNS
+
+    quarter, half = tmp_path / "q.csv", tmp_path / "h.csv"
+    common = ["--obstacle", "bump2", "--run-up-m", "0.5", "--run-out-m", "0.5", "--snow-depth-m", "0.145"]
+    assert main(["run", "--model", "quarter-mujoco", *common, "--out", str(quarter)]) == 0
+    assert main(["run", "--model", "half-mujoco", "--snow-memory", "plastic", *common, "--out", str(half)]) == 0
+    assert quarter.read_text().splitlines()[0].split(",") == list(OUTPUT_COLUMNS)
+    assert half.read_text().splitlines()[0].split(",") == list(HALF_CAR_COLUMNS)
+    assert "seat acceleration" in capsys.readouterr().out
+    assert main(["run", "--model", "quarter-mujoco", "--ground-contact", "native", "--snow-depth-m", "0.1"]) == 2

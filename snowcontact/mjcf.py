@@ -1,0 +1,384 @@
+"""MJCF generation: the MuJoCo models under ``models/`` come from the presets.
+
+The vehicle XMLs, scene XMLs and bump meshes are written by
+``python -m snowcontact.mjcf`` from ``snowcontact.params`` and the table-1 bumps,
+so the numbers have one home; a test fails when the committed files differ from
+a fresh generation. Runs build the same XML in memory for their own vehicle and
+scenario (``vehicle_xml``, ``scene_xml``).
+
+Layout (MuJoCo Menagerie): ``models/hmmwv_quarter`` and ``models/hmmwv_half``,
+each with the vehicle XML, ``scene_*.xml`` that include it, ``assets/`` meshes.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from snowcontact.params import STANDARD_GRAVITY_MPS2, VEHICLES, HalfCar, VehicleCorner
+from snowcontact.scenario import DEFAULT_DT_S
+from snowcontact.terrain import OBSTACLES, CircularBump
+
+MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+TRAVEL_ARMATURE_KG = 1e9
+"""Armature on the forward slide: keeps the speed constant (model-notes section 10)."""
+CARRIER_MASS_FRACTION = 0.3
+"""Share of the unsprung mass in the suspension carrier; the rest is the wheel (assumption)."""
+NATIVE_TIRE_SOLIMP = "0.01 0.01 0.001 0.5 2"
+"""Constant, low impedance: the contact force is then a linear spring in penetration.
+
+A soft constraint's force also carries d times the other forces on the wheel
+(it cancels them as d -> 1), so a high impedance would stiffen the tyre in motion.
+"""
+NATIVE_TIRE_DAMPING_RATIO = 0.0
+"""Tyre damping of native contact: none, as the report's tyre spring."""
+CHASSIS_HALF_SIZE_M = {"quarter": (0.5, 0.3, 0.15), "half": (2.35, 0.3, 0.2)}
+"""Visual body box, m (no physics)."""
+SNOW_VISUAL_DEPTH_M = 0.145
+"""Depth of the snow slab drawn in ``scene_snow.xml`` (the report's test depth)."""
+
+
+def bump_mesh(bump: CircularBump, arc_segments: int = 48) -> trimesh.Trimesh:
+    """A circular-chord prism centred on the bump centre, base at z = 0, across y."""
+    half_angle = math.asin((bump.chord_m / 2) / bump.radius_m)
+    angles = np.linspace(-half_angle, half_angle, arc_segments + 1)
+    section_x = bump.radius_m * np.sin(angles)
+    section_z = np.maximum(bump.radius_m * np.cos(angles) - (bump.radius_m - bump.height_m), 0.0)
+    count = section_x.size
+    half_length = bump.length_m / 2
+    vertices = np.concatenate(
+        [
+            np.column_stack([section_x, np.full(count, -half_length), section_z]),
+            np.column_stack([section_x, np.full(count, half_length), section_z]),
+        ]
+    )
+    faces = []
+    for i in range(count):  # sides, including the base from the last point to the first
+        j = (i + 1) % count
+        faces += [[i, j, count + j], [i, count + j, count + i]]
+    for i in range(1, count - 1):  # end caps, fans from the first point
+        faces += [[0, i + 1, i], [count, count + i, count + i + 1]]
+    mesh = trimesh.Trimesh(vertices, np.array(faces), process=True)
+    mesh.fix_normals()
+    return mesh
+
+
+def mesh_bytes(mesh: trimesh.Trimesh) -> bytes:
+    buffer = io.BytesIO()
+    mesh.export(buffer, file_type="stl")
+    return buffer.getvalue()
+
+
+def _f(value: float) -> str:
+    return f"{value:.10g}"
+
+
+@dataclass(frozen=True)
+class WheelSpec:
+    """One wheel of a generated model: its name prefix and x offset from the body origin."""
+
+    prefix: str
+    x_m: float
+    corner: VehicleCorner
+
+
+def _wheel_xml(wheel: WheelSpec, native_solref: str, indent: str) -> str:
+    corner, p = wheel.corner, wheel.prefix
+    spring_ref = -corner.sprung_mass_kg * STANDARD_GRAVITY_MPS2 / corner.spring_stiffness_n_per_m
+    carrier_kg = CARRIER_MASS_FRACTION * corner.unsprung_mass_kg
+    wheel_kg = corner.unsprung_mass_kg - carrier_kg
+    r, half_width = corner.tire_radius_m, corner.tire_width_m / 2
+    spin_inertia = wheel_kg * r**2 / 2
+    side_inertia = wheel_kg * (3 * r**2 + corner.tire_width_m**2) / 12
+    lines = [
+        f'<body name="{p}carrier" pos="{_f(wheel.x_m)} 0 {_f(-corner.ride_height_m)}">',
+        f'  <joint name="{p}suspension" type="slide" axis="0 0 1" stiffness="{_f(corner.spring_stiffness_n_per_m)}"'
+        f' springref="{_f(spring_ref)}" damping="{_f(corner.damping_n_s_per_m)}"/>',
+        f'  <inertial pos="0 0 0" mass="{_f(carrier_kg)}" diaginertia="1 1 1"/>',
+        f'  <geom name="{p}strut" class="visual" type="capsule" fromto="0 0 0 0 0 {_f(corner.ride_height_m * 0.8)}"'
+        ' size="0.04" rgba="0.5 0.5 0.5 1"/>',
+        f'  <body name="{p}wheel">',
+        f'    <joint name="{p}spin" type="hinge" axis="0 1 0"/>',
+        f'    <inertial pos="0 0 0" mass="{_f(wheel_kg)}"'
+        f' diaginertia="{_f(side_inertia)} {_f(spin_inertia)} {_f(side_inertia)}"/>',
+        f'    <geom name="{p}tire" class="visual" type="cylinder" size="{_f(r)} {_f(half_width)}"'
+        ' quat="0.7071067811865476 0.7071067811865476 0 0" rgba="0.1 0.1 0.1 1"/>',
+        f'    <geom name="{p}hub" class="visual" type="box" size="{_f(r * 0.7)} {_f(half_width * 1.05)} 0.05"'
+        ' rgba="0.8 0.7 0.2 1"/>',
+        f'    <geom name="{p}tire_collider" class="tire" type="sphere" size="{_f(r)}" solref="{native_solref}"/>',
+        "  </body>",
+        "</body>",
+    ]
+    return "\n".join(indent + line for line in lines)
+
+
+def vehicle_xml(
+    name: str,
+    wheels: list[WheelSpec],
+    sprung_mass_kg: float,
+    pitch_inertia_kg_m2: float | None,
+    native_solref: str,
+    seat_x_m: float | None = None,
+) -> str:
+    """The vehicle MJCF: carriage on a forward slide, body heave (and pitch), wheels.
+
+    Body origin at its centre of gravity, at the static height over flat bare ground
+    so that qpos0 is the rest pose. The suspension springref preloads each spring
+    with its corner's sprung weight.
+    """
+    corner = wheels[0].corner
+    body_z = corner.tire_radius_m - corner.static_tire_deflection_m + corner.ride_height_m
+    half_size = CHASSIS_HALF_SIZE_M["half" if pitch_inertia_kg_m2 else "quarter"]
+    pitch = '        <joint name="pitch" type="hinge" axis="0 1 0"/>\n' if pitch_inertia_kg_m2 is not None else ""
+    # Roll and yaw take the pitch value: they do not move, it only keeps the inertia valid.
+    inertia = " ".join([_f(pitch_inertia_kg_m2 if pitch_inertia_kg_m2 is not None else 100.0)] * 3)
+    seat = (
+        f'        <site name="seat" pos="{_f(seat_x_m)} 0 0" size="0.05" rgba="1 0 0 1"/>\n'
+        if seat_x_m is not None
+        else ""
+    )
+    wheel_xml = "\n".join(_wheel_xml(w, native_solref, "        ") for w in wheels)
+    return f"""<!-- Generated by `python -m snowcontact.mjcf` from snowcontact.params: do not edit. -->
+<mujoco model="{name}">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{_f(DEFAULT_DT_S)}" integrator="RK4" gravity="0 0 {_f(-STANDARD_GRAVITY_MPS2)}"/>
+  <default>
+    <default class="visual">
+      <geom contype="0" conaffinity="0" group="1"/>
+    </default>
+    <default class="tire">
+      <geom contype="1" conaffinity="0" condim="1" group="3" solimp="{NATIVE_TIRE_SOLIMP}" rgba="0 0 0 0"/>
+    </default>
+  </default>
+  <worldbody>
+    <body name="carriage">
+      <joint name="travel" type="slide" axis="1 0 0" armature="{_f(TRAVEL_ARMATURE_KG)}"/>
+      <inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
+      <body name="chassis" pos="0 0 {_f(body_z)}">
+        <joint name="heave" type="slide" axis="0 0 1"/>
+{pitch}        <inertial pos="0 0 0" mass="{_f(sprung_mass_kg)}" diaginertia="{inertia}"/>
+        <geom name="chassis_box" class="visual" type="box" size="{" ".join(_f(s) for s in half_size)}"
+          pos="0 0 0.1" rgba="0.45 0.5 0.35 1"/>
+{seat}{wheel_xml}
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def quarter_car_xml(corner: VehicleCorner, native_solref: str) -> str:
+    return vehicle_xml("hmmwv_quarter", [WheelSpec("", 0.0, corner)], corner.sprung_mass_kg, None, native_solref)
+
+
+def half_car_xml(half: HalfCar, native_solref: str) -> str:
+    front_x = half.cg_behind_front_axle_m
+    rear_x = front_x - half.wheelbase_m
+    wheels = [WheelSpec("front_", front_x, half.front), WheelSpec("rear_", rear_x, half.rear)]
+    seat_x = front_x - half.seat_behind_front_axle_m
+    return vehicle_xml("hmmwv_half", wheels, half.sprung_mass_kg, half.pitch_inertia_kg_m2, native_solref, seat_x)
+
+
+def scene_xml(
+    vehicle_file: str,
+    bump: CircularBump | None = None,
+    bump_mesh_file: str | None = None,
+    snow_depth_m: float = 0.0,
+    track_length_m: float = 40.0,
+) -> str:
+    """A scene: ground plane, optional bump mesh and snow slab, the included vehicle."""
+    assets, geoms = [], []
+    if bump is not None:
+        assets.append(f'    <mesh name="bump" file="{bump_mesh_file}"/>')
+        geoms.append(
+            f'    <geom name="bump" type="mesh" mesh="bump" pos="{_f(bump.centre_m)} 0 0" rgba="0.9 0.8 0.1 1"/>'
+        )
+    if snow_depth_m > 0:
+        geoms.append(
+            f'    <geom name="snow" type="box" size="{_f(track_length_m / 2)} 2 {_f(snow_depth_m / 2)}"'
+            f' pos="{_f(track_length_m / 2 - 5)} 0 {_f(snow_depth_m / 2)}" contype="0" conaffinity="0"'
+            ' rgba="0.95 0.97 1 0.35"/>'
+        )
+    asset_block = "\n".join(assets)
+    return f"""<!-- Generated by `python -m snowcontact.mjcf`: do not edit. -->
+<mujoco model="{Path(vehicle_file).stem} scene">
+  <include file="{vehicle_file}"/>
+  <compiler meshdir="assets"/>
+  <visual>
+    <global azimuth="90" elevation="-15"/>
+  </visual>
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.35 0.35 0.38" rgb2="0.3 0.3 0.33" width="300"
+      height="300"/>
+    <material name="grid" texture="grid" texrepeat="1 1" texuniform="true"/>
+{asset_block}
+  </asset>
+  <worldbody>
+    <light name="sun" pos="0 0 10" dir="0 0 -1" directional="true"/>
+    <geom name="ground" type="plane" size="0 0 0.05" material="grid" conaffinity="1"/>
+{chr(10).join(geoms)}
+  </worldbody>
+</mujoco>
+"""
+
+
+def compile_scene(vehicle: str, scene: str, meshes: dict[str, bytes] | None = None):
+    """Compile a scene XML that includes ``vehicle`` from strings, in memory."""
+    import mujoco
+
+    assets = {"vehicle.xml": vehicle.encode()}
+    assets.update({f"assets/{name}": data for name, data in (meshes or {}).items()})
+    return mujoco.MjModel.from_xml_string(scene, assets)
+
+
+def static_deflections_m(vehicle: str) -> list[float]:
+    """Static tyre penetration of each wheel on flat ground under native contact, m."""
+    import mujoco
+
+    model = compile_scene(vehicle, scene_xml("vehicle.xml"))
+    data = mujoco.MjData(model)
+    wheels = wheel_prefixes(model)
+    for _ in range(int(3.0 / model.opt.timestep)):
+        mujoco.mj_step(model, data)
+    radius = model.geom(f"{wheels[0]}tire_collider").size[0]
+    return [radius - data.body(f"{p}wheel").xpos[2] for p in wheels]
+
+
+def wheel_prefixes(model) -> list[str]:
+    """Name prefixes of a model's wheels (bodies named ``<prefix>wheel``), in body order."""
+    names = [model.body(i).name for i in range(model.nbody)]
+    return [name.removesuffix("wheel") for name in names if name.endswith("wheel")]
+
+
+def native_solref(make_xml, corner: VehicleCorner, iterations: int = 4) -> str:
+    """Solref (-stiffness, -damping) giving the front tyre the report's static deflection.
+
+    MuJoCo scales a negative solref by the body's inverse weight and impedance
+    (model-notes section 10), so the stiffness is found by measuring the static
+    penetration and rescaling; it converges in a few passes because the
+    relation is linear under a constant impedance.
+    """
+    target_m = corner.static_tire_deflection_m
+    stiffness = corner.tire_stiffness_n_per_m / corner.unsprung_mass_kg
+    for _ in range(iterations):
+        damping = 2 * NATIVE_TIRE_DAMPING_RATIO * math.sqrt(stiffness)
+        solref = f"{-stiffness:.6g} {-damping:.6g}"
+        deflection = static_deflections_m(make_xml(solref))[0]
+        stiffness *= deflection / target_m
+    damping = 2 * NATIVE_TIRE_DAMPING_RATIO * math.sqrt(stiffness)
+    return f"{-stiffness:.4g} {-damping + 0.0:.4g}"  # + 0.0 writes 0, not -0
+
+
+MODEL_README_HEADER = {
+    "hmmwv_quarter": "HMMWV quarter-car: the report's left-front corner",
+    "hmmwv_half": "HMMWV half-car: pitch-plane model, front and rear corners on one track",
+}
+
+
+def _parameter_rows(name: str, corner: VehicleCorner, half: HalfCar | None) -> list[tuple[str, str, str]]:
+    rows = [
+        ("sprung mass (front corner)", f"{corner.sprung_mass_kg:.1f} kg", "k_s / (2 pi 1.74 Hz)^2, report s. 4"),
+        ("unsprung mass", f"{corner.unsprung_mass_kg:g} kg", "report s. 4 (estimate)"),
+        ("suspension spring k_s", f"{corner.spring_stiffness_n_per_m:g} N/m", "report s. 4 (vehicle scales)"),
+        ("suspension damper c_s", f"{corner.damping_n_s_per_m:g} N s/m", "report s. 4 (selected)"),
+        ("tyre stiffness k_u", f"{corner.tire_stiffness_n_per_m:g} N/m", "report s. 4 (vehicle scales)"),
+        ("tyre radius", f"{corner.tire_radius_m:g} m", "37x12.5R16.5, public HMMWV models (assumption)"),
+        ("tyre width", f"{corner.tire_width_m:g} m", "report s. 4"),
+        ("ride height, wheel centre to body", f"{corner.ride_height_m:g} m", "assumption (offsets only)"),
+        ("carrier share of unsprung mass", f"{CARRIER_MASS_FRACTION:g}", "assumption (no effect on heave)"),
+        ("native tyre solimp", NATIVE_TIRE_SOLIMP, "constant impedance: linear spring"),
+        ("native tyre damping ratio", f"{NATIVE_TIRE_DAMPING_RATIO:g}", "assumption"),
+        ("forward slide armature", f"{TRAVEL_ARMATURE_KG:g} kg", "constant speed, model-notes s. 10"),
+        ("gravity", f"{STANDARD_GRAVITY_MPS2} m/s^2", "standard gravity"),
+    ]
+    if half is not None:
+        rows += [
+            ("body mass (one side)", f"{half.sprung_mass_kg:.1f} kg", "front carries the report's corner, notes s. 8"),
+            ("wheelbase", f"{half.wheelbase_m:g} m", "public HMMWV data (Aardema, TACOM TR 13337)"),
+            ("CG behind front axle", f"{half.cg_behind_front_axle_m:g} m", "same source"),
+            ("pitch inertia", f"{half.pitch_inertia_kg_m2:.0f} kg m^2", "radius of gyration 1.19 m, same source"),
+            ("rear sprung mass", f"{half.rear.sprung_mass_kg:.1f} kg", "statics"),
+            ("rear spring", f"{half.rear.spring_stiffness_n_per_m:.0f} N/m", "same 1.74 Hz corner frequency"),
+            ("driver seat behind front axle", f"{half.seat_behind_front_axle_m:g} m", "assumption"),
+        ]
+    return rows
+
+
+def _model_readme(name: str, corner: VehicleCorner, half: HalfCar | None, solref: str, scenes: list[str]) -> str:
+    table = "\n".join(f"| {a} | {b} | {c} |" for a, b, c in _parameter_rows(name, corner, half))
+    scene_list = "\n".join(f"- `{s}`" for s in scenes)
+    return f"""<!-- Generated by `python -m snowcontact.mjcf`: do not edit. -->
+# {MODEL_README_HEADER[name]}
+
+Generated from `snowcontact/params.py` (one source of truth with the analytic
+model); `tests/test_models.py` fails when this folder differs from a fresh
+generation. Source: Bodie et al., *Snow-Covered Obstacles' Effect on Vehicle
+Mobility*, ERDC 2020, and `model-notes.md` for the numbers the report leaves open.
+
+The body rides on a forward slide (`travel`, huge armature: constant speed), heaves
+(`heave`{", and pitches about its CG (`pitch`)" if half else ""}); each unsprung
+mass moves on a suspension slide whose spring is preloaded by `springref` so that
+qpos0 is the rest pose on flat bare ground; each wheel spins on a hinge.
+
+Ground contact: the `tire_collider` sphere (radius = tyre radius) collides with
+the ground and bump meshes for `native` contact, with solref `{solref}`
+calibrated so the static tyre deflection equals (m_s + m_u) g / k_u. In `wong`
+mode snowcontact disables MuJoCo contact and sets each wheel's normal force from
+the snow law in a passive callback.
+
+Scenes (open with `python -m mujoco.viewer --mjcf=models/{name}/<scene>`):
+
+{scene_list}
+
+Bumps: circular-chord prisms of report table 1, 365.8 cm long, built with trimesh
+(`assets/bump*.stl`).
+
+| parameter | value | source |
+|---|---|---|
+{table}
+"""
+
+
+def generated_files() -> dict[str, bytes]:
+    """Every generated file under ``models/``, by path relative to it."""
+    corner = VEHICLES["hmmwv"]
+    half = HalfCar.from_front_corner(corner)
+    files: dict[str, bytes] = {}
+    meshes = {f"{n}.stl": mesh_bytes(bump_mesh(p.placed(0.0))) for n, p in OBSTACLES.items()}
+    builders = {
+        "hmmwv_quarter": (lambda solref: quarter_car_xml(corner, solref), None),
+        "hmmwv_half": (lambda solref: half_car_xml(half, solref), half),
+    }
+    for name, (make_xml, half_car) in builders.items():
+        solref = native_solref(make_xml, corner)
+        files[f"{name}/{name}.xml"] = make_xml(solref).encode()
+        scenes = []
+        for bump_name, preset in OBSTACLES.items():
+            scene = f"scene_{bump_name}.xml"
+            files[f"{name}/{scene}"] = scene_xml(f"{name}.xml", preset.placed(2.0), f"{bump_name}.stl").encode()
+            files[f"{name}/assets/{bump_name}.stl"] = meshes[f"{bump_name}.stl"]
+            scenes.append(scene)
+        files[f"{name}/scene_snow.xml"] = scene_xml(f"{name}.xml", snow_depth_m=SNOW_VISUAL_DEPTH_M).encode()
+        scenes.append("scene_snow.xml")
+        files[f"{name}/README.md"] = _model_readme(name, corner, half_car, solref, scenes).encode()
+    return files
+
+
+def write_models(root: Path = MODELS_DIR) -> list[Path]:
+    written = []
+    for relative, content in generated_files().items():
+        path = root / relative
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(content)
+        written.append(path)
+    return written
+
+
+if __name__ == "__main__":
+    for path in write_models():
+        print(path)

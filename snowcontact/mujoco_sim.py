@@ -1,0 +1,348 @@
+"""MuJoCo glue: run a scenario on the generated quarter-car or half-car model.
+
+The only module that talks to MuJoCo at run time. Ground contact is either
+``wong`` (MuJoCo contact disabled; a passive callback sets each wheel's vertical
+force from ``snow.tire_contact``) or ``native`` (MuJoCo's own contact of the
+round tyre collider on the ground and bump meshes, bare ground only).
+
+The callback is a method of a per-simulation ``WongContact`` that reads, but
+never writes, its rut memory: MuJoCo calls it inside every ``mj_forward`` and at
+each RK4 stage. The run loop commits the rut once per step. ``passive_callback``
+installs it and always removes it, also when an exception flies. A compiled
+contact can replace ``WongContact`` as long as it offers ``callback``,
+``evaluate`` and ``commit``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from snowcontact import mjcf
+from snowcontact.errors import ParameterError, SimulationDiverged, check_choice
+from snowcontact.params import HalfCar, VehicleCorner
+from snowcontact.quarter_car import QuarterCarResult, static_overlap_m
+from snowcontact.scenario import Scenario
+from snowcontact.snow import RutMemory, tire_contact
+from snowcontact.terrain import CircularBump
+
+MUJOCO_MODELS: tuple[str, ...] = ("quarter-mujoco", "half-mujoco")
+GROUND_CONTACTS: tuple[str, ...] = ("wong", "native")
+SURFACE_SPACING_M = 5e-4
+"""Grid of the wheel-following surface the callback interpolates (well below any feature)."""
+
+HALF_CAR_COLUMNS: tuple[str, ...] = (
+    "time_s",
+    "x_m",
+    *(
+        f"{w}_{c}"
+        for w in ("front", "rear")
+        for c in ("ground_m", "surface_m", "normal_force_n", "sinkage_m", "wheel_z_m")
+    ),
+    "body_z_m",
+    "pitch_rad",
+    "body_accel_cg_mps2",
+    "body_accel_seat_mps2",
+)
+
+
+@contextlib.contextmanager
+def passive_callback(callback) -> Iterator[None]:
+    """Install a process-global ``mjcb_passive`` for the block; always restore the previous one."""
+    previous = mujoco.get_mjcb_passive()
+    mujoco.set_mjcb_passive(callback)
+    try:
+        yield
+    finally:
+        mujoco.set_mjcb_passive(previous)
+
+
+class WongContact:
+    """Snow contact of one simulation's wheels: sampled surface, law and rut.
+
+    Args:
+        scenario: gives the snow law, wheel-following profile and contact side.
+        wheel_body_ids: MuJoCo body id of each wheel, shape (n,).
+        tire_radius_m: unloaded tyre radius, m.
+        rut: plastic rut memory shared by the wheels, or None (elastic snow).
+        start_m, end_m: track extent the wheels cover, m.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        wheel_body_ids: np.ndarray,
+        tire_radius_m: float,
+        rut: RutMemory | None,
+        start_m: float,
+        end_m: float,
+    ) -> None:
+        self.law = scenario.snow_law
+        self.unilateral = scenario.unilateral
+        self.wheel_body_ids = np.asarray(wheel_body_ids, dtype=int)
+        self.tire_radius_m = tire_radius_m
+        self.rut = rut
+        self.surface_x_m = np.arange(start_m, end_m + SURFACE_SPACING_M, SURFACE_SPACING_M)
+        virgin = scenario.wheel_profile.elevation_m(self.surface_x_m) + scenario.snow.depth_m
+        self.virgin_surface_m = virgin
+
+    def surface_m(self, x_m: np.ndarray) -> np.ndarray:
+        """Virgin snow surface on the wheel-following profile, m."""
+        return np.interp(x_m, self.surface_x_m, self.virgin_surface_m)
+
+    def rut_m(self, x_m: np.ndarray) -> np.ndarray:
+        if self.rut is None:
+            return np.zeros_like(x_m)
+        return np.array([self.rut.sinkage_m(x) for x in x_m])
+
+    def evaluate(self, wheel_x_m: np.ndarray, wheel_z_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(normal force N, sinkage m) per wheel for wheel centres at (x, z): pure."""
+        overlap = self.surface_m(wheel_x_m) - (wheel_z_m - self.tire_radius_m)
+        return tire_contact(self.law, overlap, self.rut_m(wheel_x_m), self.unilateral)
+
+    def wheel_positions(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        centres = data.xpos[self.wheel_body_ids]
+        return centres[:, 0].copy(), centres[:, 2].copy()
+
+    def callback(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """mjcb_passive: add each wheel's vertical tyre force to qfrc_passive."""
+        x_m, z_m = self.wheel_positions(data)
+        force_n, _ = self.evaluate(x_m, z_m)
+        for body_id, force in zip(self.wheel_body_ids, force_n, strict=True):
+            mujoco.mj_applyFT(
+                model, data, np.array([0.0, 0.0, force]), np.zeros(3), data.xpos[body_id], body_id, data.qfrc_passive
+            )
+
+    def commit(self, x0_m, x1_m, sinkage0_m, sinkage1_m) -> None:
+        """Press the rut under each wheel over one completed step."""
+        if self.rut is None:
+            return
+        for values in zip(x0_m, x1_m, sinkage0_m, sinkage1_m, strict=True):
+            self.rut.commit(*values)
+
+
+@functools.lru_cache(maxsize=8)
+def _native_solref(kind: str, corner: VehicleCorner) -> str:
+    if kind == "quarter-mujoco":
+        return mjcf.native_solref(lambda solref: mjcf.quarter_car_xml(corner, solref), corner)
+    half = HalfCar.from_front_corner(corner)
+    return mjcf.native_solref(lambda solref: mjcf.half_car_xml(half, solref), corner)
+
+
+def build_model(scenario: Scenario, kind: str, ground_contact: str) -> mujoco.MjModel:
+    """Compile the vehicle of ``kind`` for this scenario's corner, on its ground."""
+    check_choice("model", kind, MUJOCO_MODELS)
+    check_choice("ground_contact", ground_contact, GROUND_CONTACTS)
+    corner = scenario.corner
+    solref = _native_solref(kind, corner)
+    if kind == "quarter-mujoco":
+        vehicle = mjcf.quarter_car_xml(corner, solref)
+    else:
+        vehicle = mjcf.half_car_xml(HalfCar.from_front_corner(corner), solref)
+    bump = scenario.ground if isinstance(scenario.ground, CircularBump) else None
+    meshes = {"bump.stl": mjcf.mesh_bytes(mjcf.bump_mesh(bump))} if bump is not None else {}
+    scene = mjcf.scene_xml("vehicle.xml", bump, "bump.stl" if bump else None, scenario.snow.depth_m)
+    model = mjcf.compile_scene(vehicle, scene, meshes)
+    model.opt.timestep = scenario.dt_s
+    if ground_contact == "wong":
+        model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    return model
+
+
+@dataclass(frozen=True)
+class HalfCarResult:
+    """Time series of a half-car run, one sample per step, each shape (n,).
+
+    ``wheels[name]`` holds ``ground_m``, ``surface_m``, ``normal_force_n``,
+    ``sinkage_m`` and ``wheel_z_m`` for ``front`` and ``rear``; ``x_m`` is the
+    front wheel's distance along the track.
+    """
+
+    time_s: np.ndarray
+    x_m: np.ndarray
+    wheels: dict[str, dict[str, np.ndarray]]
+    body_z_m: np.ndarray
+    pitch_rad: np.ndarray
+    body_accel_cg_mps2: np.ndarray
+    body_accel_seat_mps2: np.ndarray
+    scenario: Scenario = field(repr=False)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        columns = {"time_s": self.time_s, "x_m": self.x_m}
+        for wheel in ("front", "rear"):
+            for name, values in self.wheels[wheel].items():
+                columns[f"{wheel}_{name}"] = values
+        columns.update(
+            body_z_m=self.body_z_m,
+            pitch_rad=self.pitch_rad,
+            body_accel_cg_mps2=self.body_accel_cg_mps2,
+            body_accel_seat_mps2=self.body_accel_seat_mps2,
+        )
+        return columns
+
+
+def _check_warnings(data: mujoco.MjData, step: int) -> None:
+    for index, warning in enumerate(data.warning):
+        if warning.number:
+            name = mujoco.mjtWarning(index).name
+            raise SimulationDiverged(data.time, step, f"MuJoCo warning {name}", warning.lastinfo)
+
+
+def simulate_mujoco(
+    scenario: Scenario,
+    model: str = "quarter-mujoco",
+    ground_contact: str = "wong",
+    rut: RutMemory | None = None,
+) -> QuarterCarResult | HalfCarResult:
+    """Run a scenario on the MuJoCo quarter-car or half-car.
+
+    The half-car's front wheel starts at x = 0 and runs ``wheelbase`` further than
+    ``scenario.distance_m`` so that the rear wheel covers the whole scenario too;
+    the rear wheel follows on the same track and, with plastic snow, in the
+    front wheel's rut. Pass ``rut`` to run again over old ruts (multi-pass).
+
+    Raises:
+        ParameterError: native contact asked for on snow.
+        SimulationDiverged: a non-finite state or a MuJoCo warning.
+    """
+    check_choice("ground_contact", ground_contact, GROUND_CONTACTS)
+    if ground_contact == "native" and not scenario.snow.is_bare:
+        raise ParameterError("ground_contact", ground_contact, "wong when snow_depth_m > 0 (native is bare ground)")
+    mj_model = build_model(scenario, model, ground_contact)
+    data = mujoco.MjData(mj_model)
+    half = model == "half-mujoco"
+    corner = scenario.corner
+    prefixes = mjcf.wheel_prefixes(mj_model)
+    wheel_ids = np.array([mj_model.body(f"{p}wheel").id for p in prefixes])
+    front_x0 = mj_model.body(f"{prefixes[0]}carrier").pos[0]
+    wheel_offsets = np.array([mj_model.body(f"{p}carrier").pos[0] for p in prefixes]) - front_x0
+    wheelbase = -wheel_offsets[-1] if half else 0.0
+    distance_m = scenario.distance_m + wheelbase
+    if scenario.snow.memory == "plastic" and rut is None:
+        rut = RutMemory(-wheelbase - 1.0, distance_m + 1.0)
+    elif scenario.snow.memory == "elastic":
+        rut = None
+    contact = WongContact(scenario, wheel_ids, corner.tire_radius_m, rut, -wheelbase - 1.0, distance_m + 1.0)
+
+    if half:
+        half_car = HalfCar.from_front_corner(corner)
+        corners = [half_car.front, half_car.rear]
+    else:
+        corners = [corner]
+    _set_initial_state(mj_model, data, scenario, contact, corners, wheel_offsets, front_x0, ground_contact)
+
+    steps = round(distance_m / scenario.speed_mps / scenario.dt_s)
+    n_wheels = len(prefixes)
+    force = np.empty((steps + 1, n_wheels))
+    sinkage = np.empty((steps + 1, n_wheels))
+    wheel_x = np.empty((steps + 1, n_wheels))
+    wheel_z = np.empty((steps + 1, n_wheels))
+    qpos = np.empty((steps + 1, mj_model.nq))
+    qacc = np.empty((steps + 1, mj_model.nv))
+    qvel = np.empty((steps + 1, mj_model.nv))
+    time_s = np.empty(steps + 1)
+    callback = contact.callback if ground_contact == "wong" else None
+    with passive_callback(callback):
+        for step in range(steps + 1):
+            mujoco.mj_forward(mj_model, data)
+            x, z = contact.wheel_positions(data)
+            if ground_contact == "wong":
+                f, d = contact.evaluate(x, z)
+            else:
+                f, d = _native_normal_forces(mj_model, data, wheel_ids), np.zeros(n_wheels)
+            if step > 0:
+                contact.commit(wheel_x[step - 1], x, sinkage[step - 1], d)
+            force[step], sinkage[step], wheel_x[step], wheel_z[step] = f, d, x, z
+            qpos[step], qvel[step], qacc[step], time_s[step] = data.qpos, data.qvel, data.qacc, data.time
+            if not (np.all(np.isfinite(data.qacc)) and np.all(np.isfinite(f))):
+                raise SimulationDiverged(data.time, step, "MuJoCo state", float(np.max(np.abs(data.qacc))))
+            _check_warnings(data, step)
+            if step < steps:
+                mujoco.mj_step(mj_model, data)
+
+    heave = mj_model.joint("heave")
+    body_z = qpos[:, heave.qposadr[0]] + mj_model.body("chassis").pos[2]
+    accel_cg = qacc[:, heave.dofadr[0]]
+    ground = scenario.ground.elevation_m(wheel_x)
+    surface = contact.surface_m(wheel_x) - sinkage
+    if not half:
+        return QuarterCarResult(
+            time_s=time_s,
+            x_m=wheel_x[:, 0],
+            ground_m=ground[:, 0],
+            surface_m=surface[:, 0],
+            normal_force_n=force[:, 0],
+            sinkage_m=sinkage[:, 0],
+            body_z_m=body_z,
+            wheel_z_m=wheel_z[:, 0],
+            body_accel_mps2=accel_cg,
+            scenario=scenario,
+        )
+    pitch = mj_model.joint("pitch")
+    theta = qpos[:, pitch.qposadr[0]]
+    theta_rate, theta_accel = qvel[:, pitch.dofadr[0]], qacc[:, pitch.dofadr[0]]
+    seat_x = mj_model.site("seat").pos[0]
+    # Seat height z_cg - x_seat sin(theta) for pitch about +y, differentiated twice.
+    accel_seat = accel_cg - seat_x * (theta_accel * np.cos(theta) - theta_rate**2 * np.sin(theta))
+    wheels = {
+        name: {
+            "ground_m": ground[:, i],
+            "surface_m": surface[:, i],
+            "normal_force_n": force[:, i],
+            "sinkage_m": sinkage[:, i],
+            "wheel_z_m": wheel_z[:, i],
+        }
+        for i, name in enumerate(("front", "rear"))
+    }
+    return HalfCarResult(time_s, wheel_x[:, 0], wheels, body_z, theta, accel_cg, accel_seat, scenario)
+
+
+def _native_normal_forces(model: mujoco.MjModel, data: mujoco.MjData, wheel_ids: np.ndarray) -> np.ndarray:
+    """Each wheel's contact force along the contact normals, N (native contact)."""
+    forces = np.zeros(len(wheel_ids))
+    wrench = np.zeros(6)
+    for index in range(data.ncon):
+        geoms = data.contact[index].geom
+        bodies = (model.geom_bodyid[geoms[0]], model.geom_bodyid[geoms[1]])
+        for wheel, wheel_id in enumerate(wheel_ids):
+            if wheel_id in bodies:
+                mujoco.mj_contactForce(model, data, index, wrench)
+                forces[wheel] += wrench[0]
+    return forces
+
+
+def _set_initial_state(model, data, scenario, contact, corners, wheel_offsets, front_x0, ground_contact) -> None:
+    """Static equilibrium at the start (report eq. 3), rolling at the scenario speed."""
+    speed = scenario.speed_mps
+    data.qpos[model.joint("travel").qposadr[0]] = -front_x0
+    data.qvel[model.joint("travel").dofadr[0]] = speed
+    for prefix, corner in zip(mjcf.wheel_prefixes(model), corners, strict=True):
+        spin = model.joint(f"{prefix}spin").dofadr[0]
+        data.qvel[spin] = speed / (corner.tire_radius_m - corner.static_tire_deflection_m)
+    if ground_contact == "native":
+        return
+    law = scenario.snow_law
+    centre_z = []
+    for offset, corner in zip(wheel_offsets, corners, strict=True):
+        x = np.array([offset])
+        overlap = static_overlap_m(law, corner, float(contact.rut_m(x)[0]))
+        centre_z.append(float(contact.surface_m(x)[0]) + corner.tire_radius_m - overlap)
+    ride_height = corners[0].ride_height_m
+    body_z0 = model.body("chassis").pos[2]
+    if len(corners) == 1:
+        data.qpos[model.joint("heave").qposadr[0]] = centre_z[0] + ride_height - body_z0
+        return
+    # Both suspensions at their static length: heave and pitch from the two wheel heights.
+    front_x = model.body(f"{mjcf.wheel_prefixes(model)[0]}carrier").pos[0]
+    wheelbase = -wheel_offsets[-1]
+    sin_pitch = (centre_z[1] - centre_z[0]) / wheelbase
+    pitch = math.asin(sin_pitch)
+    cg_z = centre_z[0] + front_x * sin_pitch + ride_height * math.cos(pitch)
+    data.qpos[model.joint("heave").qposadr[0]] = cg_z - body_z0
+    data.qpos[model.joint("pitch").qposadr[0]] = pitch

@@ -1,0 +1,112 @@
+"""MuJoCo quarter-car and half-car against the analytic model and physical limits."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from snowcontact import RutMemory, SnowCover, obstacle_scenario, simulate_quarter_car, vehicle
+from snowcontact.mujoco_sim import passive_callback, simulate_mujoco
+from snowcontact.params import HalfCar
+
+HMMWV = vehicle("hmmwv")
+SNOW = SnowCover(0.145, 0.25)
+
+
+def nrmse(value, reference):
+    return float(np.sqrt(np.mean((value - reference) ** 2)) / np.ptp(reference))
+
+
+@pytest.mark.parametrize("snow", [SnowCover(), SNOW], ids=["bare", "snow"])
+@pytest.mark.parametrize("obstacle", ["bump1", "bump2", "bump3"])
+def test_quarter_mujoco_wong_matches_the_analytic_quarter_car(obstacle, snow):
+    scenario = obstacle_scenario(HMMWV, obstacle, snow=snow, run_up_m=1.0, run_out_m=2.0)
+    analytic = simulate_quarter_car(scenario)
+    multibody = simulate_mujoco(scenario, "quarter-mujoco", "wong")
+    np.testing.assert_allclose(multibody.time_s, analytic.time_s, atol=1e-9)
+    assert nrmse(multibody.normal_force_n, analytic.normal_force_n) <= 0.01
+    assert nrmse(multibody.body_accel_mps2, analytic.body_accel_mps2) <= 0.01
+
+
+def test_quarter_mujoco_report_and_envelope_profiles_match_too():
+    for profile in ("report", "envelope"):
+        scenario = obstacle_scenario(HMMWV, "bump1", snow=SNOW, profile=profile, run_up_m=1.0, run_out_m=2.0)
+        multibody = simulate_mujoco(scenario, "quarter-mujoco")
+        assert nrmse(multibody.normal_force_n, simulate_quarter_car(scenario).normal_force_n) <= 0.01
+
+
+def test_native_contact_on_bump1_gives_the_envelope_peak_within_5_percent():
+    scenario = obstacle_scenario(HMMWV, "bump1", profile="envelope", run_up_m=1.0, run_out_m=2.0)
+    native = simulate_mujoco(scenario, "quarter-mujoco", "native")
+    analytic = simulate_quarter_car(scenario)
+    assert native.normal_force_n.max() == pytest.approx(analytic.normal_force_n.max(), rel=0.05)
+    point = simulate_quarter_car(obstacle_scenario(HMMWV, "bump1", run_up_m=1.0, run_out_m=2.0))
+    # The round wheel is far from the point follower: native contact widens the bump by itself.
+    assert abs(native.normal_force_n.max() - analytic.normal_force_n.max()) < abs(
+        native.normal_force_n.max() - point.normal_force_n.max()
+    )
+
+
+def test_half_car_static_loads_follow_the_weight_distribution():
+    half = HalfCar.from_front_corner(HMMWV)
+    scenario = obstacle_scenario(HMMWV, "flat", run_up_m=1.0, run_out_m=1.0)
+    result = simulate_mujoco(scenario, "half-mujoco")
+    g = 9.80665
+    for wheel, corner in (("front", half.front), ("rear", half.rear)):
+        expected = (corner.sprung_mass_kg + corner.unsprung_mass_kg) * g
+        np.testing.assert_allclose(result.wheels[wheel]["normal_force_n"], expected, rtol=0.005)
+    # 51.8 % of the body on the front axle (model-notes section 8).
+    assert half.front.sprung_mass_kg / half.sprung_mass_kg == pytest.approx(0.518, abs=0.001)
+
+
+def test_rear_wheel_lighter_than_front_adds_no_sinkage_to_the_front_rut():
+    snow = SnowCover(0.145, 0.25, memory="plastic")
+    scenario = obstacle_scenario(HMMWV, "flat", snow=snow, run_up_m=1.0, run_out_m=1.0)
+    half = HalfCar.from_front_corner(HMMWV)
+    assert half.rear.static_ground_pressure_pa < half.front.static_ground_pressure_pa
+    rut = RutMemory(-5.0, 8.0, spacing_m=0.002)
+    result = simulate_mujoco(scenario, "half-mujoco", rut=rut)
+    front, rear = result.wheels["front"], result.wheels["rear"]
+    rear_x = result.x_m - half.wheelbase_m
+    in_rut = (rear_x > 0.2) & (rear_x < 1.8)
+    front_rut_at_rear = np.interp(rear_x[in_rut], result.x_m, front["sinkage_m"])
+    np.testing.assert_allclose(rear["sinkage_m"][in_rut], front_rut_at_rear, rtol=1e-6)
+    np.testing.assert_allclose(np.interp(rear_x[in_rut], rut.x_m, rut.sinkage_nodes_m), front_rut_at_rear, rtol=1e-6)
+    # The lighter rear wheel rides the rut rigidly: it carries its weight on it.
+    assert rear["normal_force_n"][in_rut].mean() == pytest.approx(
+        (half.rear.sprung_mass_kg + half.rear.unsprung_mass_kg) * 9.80665, rel=0.005
+    )
+
+
+def test_second_pass_in_old_ruts_sinks_no_deeper():
+    snow = SnowCover(0.305, 0.25, memory="plastic")
+    scenario = obstacle_scenario(HMMWV, "bump3", snow=snow, run_up_m=1.0, run_out_m=1.0)
+    rut = RutMemory(-5.0, 10.0)
+    first = simulate_mujoco(scenario, "half-mujoco", rut=rut)
+    depth_after_first = rut.sinkage_nodes_m.copy()
+    second = simulate_mujoco(scenario, "half-mujoco", rut=rut)
+    assert second.wheels["front"]["sinkage_m"].max() <= first.wheels["front"]["sinkage_m"].max() * 1.001
+    assert np.all(rut.sinkage_nodes_m >= depth_after_first)
+    assert np.ptp(second.wheels["front"]["normal_force_n"]) != np.ptp(first.wheels["front"]["normal_force_n"])
+
+
+def test_same_run_twice_is_bit_identical():
+    scenario = obstacle_scenario(HMMWV, "bump2", snow=SnowCover(0.145, 0.25, memory="plastic"), run_out_m=1.0)
+    first = simulate_mujoco(scenario, "half-mujoco").columns()
+    second = simulate_mujoco(scenario, "half-mujoco").columns()
+    for name in first:
+        np.testing.assert_array_equal(first[name], second[name], err_msg=name)
+
+
+def test_callback_is_removed_when_an_exception_flies():
+    def callback(model, data):
+        pass
+
+    with pytest.raises(RuntimeError), passive_callback(callback):
+        assert mujoco.get_mjcb_passive() is callback
+        raise RuntimeError("boom")
+    assert mujoco.get_mjcb_passive() is None
+
+
+def test_native_contact_refuses_snow():
+    with pytest.raises(ValueError, match="ground_contact"):
+        simulate_mujoco(obstacle_scenario(HMMWV, "bump1", snow=SNOW), "quarter-mujoco", "native")
