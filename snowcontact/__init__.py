@@ -1,12 +1,14 @@
 """snowcontact: vehicles riding over obstacles hidden under snow.
 
 Reproduces and extends the ERDC report "Snow-Covered Obstacles' Effect on
-Vehicle Mobility" (2020): rigid and deformable-snow quarter-car models.
+Vehicle Mobility" (2020): rigid and deformable-snow quarter-car models, and MuJoCo quarter- and half-cars whose
+ground contact is the report's snow law.
 """
 
 from snowcontact.errors import ParameterError, SimulationDiverged
+from snowcontact.mujoco_sim import HalfCarResult, simulate_mujoco
 from snowcontact.output import RunMetrics
-from snowcontact.params import VEHICLES, SnowCover, VehicleCorner, vehicle
+from snowcontact.params import VEHICLES, HalfCar, SnowCover, VehicleCorner, vehicle
 from snowcontact.quarter_car import QuarterCarResult, simulate_quarter_car, state_space
 from snowcontact.scenario import Scenario, chirp_scenario, obstacle_scenario
 from snowcontact.snow import RutMemory, WongSnowLaw, tire_contact
@@ -25,6 +27,8 @@ __all__ = [
     "ChirpGround",
     "CircularBump",
     "FlatGround",
+    "HalfCar",
+    "HalfCarResult",
     "ParameterError",
     "QuarterCarResult",
     "RunMetrics",
@@ -37,6 +41,7 @@ __all__ = [
     "chirp_scenario",
     "iso_8608_road",
     "obstacle_scenario",
+    "simulate_mujoco",
     "simulate_quarter_car",
     "state_space",
     "tire_contact",
