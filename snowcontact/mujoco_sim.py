@@ -30,7 +30,7 @@ from snowcontact.params import HalfCar, VehicleCorner
 from snowcontact.quarter_car import QuarterCarResult, static_overlap_m
 from snowcontact.scenario import Scenario
 from snowcontact.snow import RutMemory, tire_contact
-from snowcontact.terrain import CircularBump
+from snowcontact.terrain import CircularBump, FlatGround
 
 MUJOCO_MODELS: tuple[str, ...] = ("quarter-mujoco", "half-mujoco")
 GROUND_CONTACTS: tuple[str, ...] = ("wong", "native")
@@ -214,6 +214,8 @@ def simulate_mujoco(
     check_choice("ground_contact", ground_contact, GROUND_CONTACTS)
     if ground_contact == "native" and not scenario.snow.is_bare:
         raise ParameterError("ground_contact", ground_contact, "wong when snow_depth_m > 0 (native is bare ground)")
+    if ground_contact == "native" and not isinstance(scenario.ground, CircularBump | FlatGround):
+        raise ParameterError("ground_contact", ground_contact, "wong for grounds other than flat or a bump")
     mj_model = build_model(scenario, model, ground_contact)
     data = mujoco.MjData(mj_model)
     half = model == "half-mujoco"
@@ -235,7 +237,7 @@ def simulate_mujoco(
         corners = [half_car.front, half_car.rear]
     else:
         corners = [corner]
-    _set_initial_state(mj_model, data, scenario, contact, corners, wheel_offsets, front_x0, ground_contact)
+    _set_initial_state(mj_model, data, scenario, contact, corners, wheel_offsets, front_x0)
 
     steps = round(distance_m / scenario.speed_mps / scenario.dt_s)
     n_wheels = len(prefixes)
@@ -317,7 +319,7 @@ def _native_normal_forces(model: mujoco.MjModel, data: mujoco.MjData, wheel_ids:
     return forces
 
 
-def _set_initial_state(model, data, scenario, contact, corners, wheel_offsets, front_x0, ground_contact) -> None:
+def _set_initial_state(model, data, scenario, contact, corners, wheel_offsets, front_x0) -> None:
     """Static equilibrium at the start (report eq. 3), rolling at the scenario speed."""
     speed = scenario.speed_mps
     data.qpos[model.joint("travel").qposadr[0]] = -front_x0
@@ -325,8 +327,6 @@ def _set_initial_state(model, data, scenario, contact, corners, wheel_offsets, f
     for prefix, corner in zip(mjcf.wheel_prefixes(model), corners, strict=True):
         spin = model.joint(f"{prefix}spin").dofadr[0]
         data.qvel[spin] = speed / (corner.tire_radius_m - corner.static_tire_deflection_m)
-    if ground_contact == "native":
-        return
     law = scenario.snow_law
     centre_z = []
     for offset, corner in zip(wheel_offsets, corners, strict=True):
@@ -339,7 +339,7 @@ def _set_initial_state(model, data, scenario, contact, corners, wheel_offsets, f
         data.qpos[model.joint("heave").qposadr[0]] = centre_z[0] + ride_height - body_z0
         return
     # Both suspensions at their static length: heave and pitch from the two wheel heights.
-    front_x = model.body(f"{mjcf.wheel_prefixes(model)[0]}carrier").pos[0]
+    front_x = front_x0
     wheelbase = -wheel_offsets[-1]
     sin_pitch = (centre_z[1] - centre_z[0]) / wheelbase
     pitch = math.asin(sin_pitch)

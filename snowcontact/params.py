@@ -28,6 +28,9 @@ FINAL_DENSITY_GCC = 0.416604
 FINAL_DENSITY_WIDTH_M = 0.614817
 """b_s: final-density width constant, m [R]."""
 
+MAX_SNOW_DEPTH_M = 2.0
+"""Deepest snow accepted (assumption: beyond it the body ploughs the snow, which no model here has)."""
+
 FinalDensityReading = Literal["literal", "alternative"]
 FINAL_DENSITY_READINGS: tuple[str, ...] = ("literal", "alternative")
 SnowMemory = Literal["elastic", "plastic"]
@@ -182,6 +185,8 @@ class SnowCover:
 
     def __post_init__(self) -> None:
         check_non_negative("snow_depth_m", self.depth_m)
+        if self.depth_m > MAX_SNOW_DEPTH_M:
+            raise ParameterError("snow_depth_m", self.depth_m, f"[0, {MAX_SNOW_DEPTH_M:g}] m")
         check_positive("snow_density_gcc", self.density_gcc)
         check_choice("final_density", self.final_density, FINAL_DENSITY_READINGS)
         check_choice("snow_memory", self.memory, SNOW_MEMORIES)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -21,6 +23,10 @@ TIRE_CONTACTS: tuple[str, ...] = ("unilateral", "bilateral")
 DEFAULT_DT_S = 5e-4
 STEPS_PER_WHEEL_HOP_PERIOD = 20
 """Fewest explicit steps per period of the stiffest mode accepted (accuracy bound)."""
+MAX_TRAVEL_PER_STEP_M = 0.02
+"""Longest ground travel per step accepted: the ground is sampled at the step stages."""
+MAX_STEPS = 50_000_000
+"""Most steps a run may take (memory: the outputs hold every step)."""
 DEFAULT_SPEED_KMH = 8.0
 """Speed of flat and chirp runs when none is given (the bump 1-2 test speed)."""
 
@@ -73,6 +79,17 @@ class Scenario:
                 self.dt_s,
                 f"(0, {limit_s:.4g}] s ({STEPS_PER_WHEEL_HOP_PERIOD} steps per wheel-hop period)",
             )
+        if self.speed_mps * self.dt_s > MAX_TRAVEL_PER_STEP_M:
+            raise ParameterError(
+                "speed_kmh",
+                self.speed_kmh,
+                f"(0, {MAX_TRAVEL_PER_STEP_M / self.dt_s * 3.6:.4g}] km/h at dt_s = {self.dt_s:g} "
+                f"(at most {MAX_TRAVEL_PER_STEP_M} m of travel per step)",
+            )
+        if self.duration_s / self.dt_s > MAX_STEPS:
+            raise ParameterError(
+                "dt_s", self.dt_s, f"at least duration / {MAX_STEPS:.0e} = {self.duration_s / MAX_STEPS:.3g} s"
+            )
         self.snow_law  # noqa: B018 - validates the density against this tyre
         self.wheel_profile  # noqa: B018 - validates the profile mode for this ground
 
@@ -88,11 +105,11 @@ class Scenario:
     def step_count(self) -> int:
         return round(self.duration_s / self.dt_s)
 
-    @property
+    @functools.cached_property
     def snow_law(self) -> WongSnowLaw:
         return WongSnowLaw.for_corner(self.snow, self.corner)
 
-    @property
+    @functools.cached_property
     def wheel_profile(self) -> Ground:
         """The ground as this scenario's tyre follows it."""
         return wheel_following(
@@ -122,10 +139,13 @@ def obstacle_scenario(
     ``speed_kmh`` defaults to the report's test speed of the bump (8 km/h for flat).
     Other keyword options go to ``Scenario``.
     """
-    check_non_negative("run_up_m", run_up_m)
-    check_non_negative("run_out_m", run_out_m)
+    # The run must start and end on flat ground for every wheel-following profile,
+    # which widens a bump by less than a tyre radius on each side.
+    for name, length in (("run_up_m", run_up_m), ("run_out_m", run_out_m)):
+        if check_non_negative(name, length) < corner.tire_radius_m:
+            raise ParameterError(name, length, f">= the tyre radius {corner.tire_radius_m:g} m")
     if isinstance(obstacle, CircularBump):
-        ground, chord_m = obstacle, obstacle.chord_m
+        ground, chord_m = dataclasses.replace(obstacle, leading_edge_m=run_up_m), obstacle.chord_m
         default_speed = DEFAULT_SPEED_KMH
     elif obstacle == "flat":
         ground, chord_m, default_speed = FlatGround(), 0.0, DEFAULT_SPEED_KMH

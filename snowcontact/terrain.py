@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal, Protocol
+from typing import Protocol
 
 import numpy as np
 from scipy.signal import chirp
@@ -22,7 +22,6 @@ from snowcontact.errors import (
     check_positive,
 )
 
-ProfileMode = Literal["point", "report", "envelope"]
 PROFILE_MODES: tuple[str, ...] = ("point", "report", "envelope")
 
 BUMP_LENGTH_M = 3.658
@@ -135,7 +134,7 @@ class ChirpGround:
         check_non_negative("chirp_f0_hz", self.f0_hz)
         check_positive("chirp_f1_hz", self.f1_hz)
         check_positive("chirp_duration_s", self.duration_s)
-        check_positive("speed_kmh", self.speed_mps)
+        check_positive("speed_mps", self.speed_mps)
 
     def elevation_m(self, x_m):
         time_s = np.asarray(x_m, dtype=float) / self.speed_mps
@@ -269,7 +268,9 @@ def report_modified_bump(bump: CircularBump, tire_radius_m: float, deflection_m:
     reach = tire_radius_m + bump.radius_m
     vertical = reach - deflection_m - bump.height_m
     half_chord = math.sqrt(reach**2 - vertical**2)
-    height = bump.radius_m * (1.0 - vertical / reach)
+    # On a wide, low bump the tangent point of eq. 14 falls below the ground (the
+    # tyre first meets the edge): h_m would exceed h, so keep the bump's own height.
+    height = min(bump.radius_m * (1.0 - vertical / reach), bump.height_m)
     return CircularBump(height, 2 * half_chord, bump.centre_m - half_chord, bump.length_m)
 
 

@@ -83,3 +83,11 @@ def test_iso_8608_road_variance_is_the_psd_integral(road_class):
     np.testing.assert_array_equal(road.heights_m, again.heights_m)
     assert not np.array_equal(road.heights_m, iso_8608_road(road_class, 2000.0, 4, 0.05).heights_m)
     assert math.isclose(iso_8608_reference_psd_m3("H"), 262144e-6)
+
+
+@pytest.mark.parametrize("name", list(OBSTACLES))
+def test_report_profile_never_raises_a_bump(name):
+    bump = OBSTACLES[name].placed(1.0)
+    modified = report_modified_bump(bump, 0.4699, 0.021)
+    assert modified.height_m <= bump.height_m
+    assert modified.chord_m > bump.chord_m
