@@ -154,6 +154,8 @@ def build_parser() -> argparse.ArgumentParser:
     describe = commands.add_parser("describe", help="print a vehicle's derived quantities")
     _add_vehicle_options(describe)
     _add_snow_options(describe, depth_default=0.145)
+
+    commands.add_parser("generate-models", help="regenerate models/ (MJCF, meshes, READMEs) from the presets")
     return parser
 
 
@@ -263,6 +265,13 @@ def _describe(args: argparse.Namespace) -> None:
         print(f"  {name:<{width}}  {value}")
 
 
+def _generate_models(args: argparse.Namespace) -> None:
+    from snowcontact.mjcf import write_models
+
+    for path in write_models():
+        print(path)
+
+
 def _option_name(parser: argparse.ArgumentParser, name: str) -> str:
     option = "--" + name.replace("_", "-")
     subparsers = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
@@ -274,7 +283,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        {"run": _run, "describe": _describe}[args.command](args)
+        {"run": _run, "describe": _describe, "generate-models": _generate_models}[args.command](args)
     except ParameterError as error:
         print(f"snowcontact: error: {error.message(_option_name(parser, error.name))}", file=sys.stderr)
         return 2

@@ -22,7 +22,7 @@ def test_committed_models_equal_a_fresh_generation():
     }
     assert sorted(committed) == sorted(fresh)
     stale = [name for name in fresh if fresh[name] != committed[name]]
-    assert not stale, f"run `python -m snowcontact.mjcf`: stale {stale}"
+    assert not stale, f"run `snowcontact generate-models`: stale {stale}"
 
 
 def test_every_model_folder_has_readme_and_changelog():
