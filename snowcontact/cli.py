@@ -150,6 +150,12 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"integration step, s (default {DEFAULT_DT_S})",
     )
     run.add_argument("--out", metavar="FILE.csv", help="write the time series to this CSV file")
+    run.add_argument("--rrd", metavar="FILE.rrd", help="write a rerun recording (open it with `rerun FILE.rrd`)")
+    run.add_argument(
+        "--compare-analytic",
+        action="store_true",
+        help="MuJoCo models: also run the analytic quarter-car and log it beside (with --rrd)",
+    )
 
     describe = commands.add_parser("describe", help="print a vehicle's derived quantities")
     _add_vehicle_options(describe)
@@ -206,8 +212,11 @@ def _summary(args: argparse.Namespace, scenario: Scenario, metrics: dict[str, Ru
 
 
 def _run(args: argparse.Namespace) -> None:
-    if args.out is not None:
-        check_writable("out", args.out)
+    for name in ("out", "rrd"):
+        if getattr(args, name) is not None:
+            check_writable(name, getattr(args, name))
+    if args.compare_analytic and args.model == "quarter":
+        raise ParameterError("compare_analytic", True, "only with --model quarter-mujoco or half-mujoco")
     scenario = _scenario(args)
     if args.model == "quarter":
         if args.ground_contact != "wong":
@@ -224,9 +233,29 @@ def _run(args: argparse.Namespace) -> None:
         metrics = {"": RunMetrics.of(result.normal_force_n, result.body_accel_mps2, result.sinkage_m)}
     if args.out is not None:
         write_csv(args.out, result.columns())
+    runs = {"mujoco" if args.model in MUJOCO_MODELS else "analytic": result}
+    if args.compare_analytic:
+        runs["analytic"] = simulate_quarter_car(scenario)
+    if args.rrd is not None:
+        from snowcontact.recording import save_recording
+
+        save_recording(args.rrd, runs)
     print(_summary(args, scenario, metrics))
+    if args.compare_analytic:
+        analytic = runs["analytic"]
+        front = result.wheels["front"]["normal_force_n"] if isinstance(result, HalfCarResult) else result.normal_force_n
+        count = min(front.size, analytic.normal_force_n.size)
+        difference = front[:count] - analytic.normal_force_n[:count]
+        nrmse = np.sqrt(np.mean(difference**2)) / np.ptp(analytic.normal_force_n)
+        print(
+            f"analytic quarter-car: normal force variation {np.ptp(analytic.normal_force_n):.1f} N, "
+            f"peak body acceleration {np.max(np.abs(analytic.body_accel_mps2)):.3f} m/s^2; "
+            f"front normal force NRMSE against it {nrmse * 100:.2f} % of its range"
+        )
     if args.out is not None:
         print(f"wrote {len(result.time_s)} rows to {args.out}")
+    if args.rrd is not None:
+        print(f"wrote recording {args.rrd} (open with: rerun {args.rrd})")
 
 
 def _describe(args: argparse.Namespace) -> None:

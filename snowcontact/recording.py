@@ -1,0 +1,254 @@
+"""Rerun recordings of runs: the only module of snowcontact that imports rerun.
+
+A recording holds, on two timelines (``time``: simulation time; ``distance_mm``:
+position of the front wheel along the track, whole millimetres):
+
+- ``wheels/<wheel>/<quantity>/<run>``: normal force, sinkage, surface and ground
+  height of each wheel (``front``; ``rear`` for the half-car), one series per run
+  (``mujoco``, ``analytic``, ...) so compared runs share a plot;
+- ``body/<quantity>/<run>``: body acceleration (CG and seat for the half-car), pitch;
+- ``profile/<line>``: ground, virgin snow surface and each wheel's compacted rut
+  along x, logged against ``distance_mm`` so they grow as the wheels pass;
+- ``world/...``: a 3D scene with the ground, bump and snow meshes, the final rut
+  as a mesh, and the moving body and wheels.
+
+Whole arrays go in with ``send_columns``; a default blueprint lays them out.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from snowcontact.mjcf import bump_mesh
+from snowcontact.mujoco_sim import HalfCarResult
+from snowcontact.output import atomic_path
+from snowcontact.params import HalfCar
+from snowcontact.quarter_car import QuarterCarResult
+from snowcontact.terrain import CircularBump
+
+Result = QuarterCarResult | HalfCarResult
+APPLICATION_ID = "snowcontact"
+FRAMES_PER_SECOND_3D = 100
+"""Rate of the 3D vehicle pose (every step would only bloat the file)."""
+LANE_HALF_WIDTH_M = 1.8
+
+
+def wheel_series(result: Result) -> dict[str, dict[str, np.ndarray]]:
+    """Per wheel (``front``, ``rear``): x, ground, surface, normal force, sinkage, wheel z."""
+    if isinstance(result, QuarterCarResult):
+        return {
+            "front": {
+                "x_m": result.x_m,
+                "ground_m": result.ground_m,
+                "surface_m": result.surface_m,
+                "normal_force_n": result.normal_force_n,
+                "sinkage_m": result.sinkage_m,
+                "wheel_z_m": result.wheel_z_m,
+            }
+        }
+    wheelbase = HalfCar.from_front_corner(result.scenario.corner).wheelbase_m
+    offsets = {"front": 0.0, "rear": wheelbase}
+    return {name: {"x_m": result.x_m - offsets[name], **values} for name, values in result.wheels.items()}
+
+
+def body_series(result: Result) -> dict[str, np.ndarray]:
+    if isinstance(result, QuarterCarResult):
+        return {"accel_mps2": result.body_accel_mps2, "z_m": result.body_z_m}
+    return {
+        "accel_cg_mps2": result.body_accel_cg_mps2,
+        "accel_seat_mps2": result.body_accel_seat_mps2,
+        "pitch_rad": result.pitch_rad,
+        "z_m": result.body_z_m,
+    }
+
+
+def _time_index(result: Result, rows: slice | np.ndarray = slice(None)) -> list[rr.TimeColumn]:
+    # timedelta64 keeps whole nanoseconds exactly (float seconds would be truncated).
+    nanoseconds = np.round(result.time_s[rows] * 1e9).astype("timedelta64[ns]")
+    distance_mm = np.round(result.x_m[rows] * 1e3).astype(np.int64)
+    return [rr.TimeColumn("time", duration=nanoseconds), rr.TimeColumn("distance_mm", sequence=distance_mm)]
+
+
+def log_time_series(recording: rr.RecordingStream, label: str, result: Result) -> None:
+    """Wheel and body quantities of one run, as ``.../<label>`` series."""
+    index = _time_index(result)
+    for wheel, series in wheel_series(result).items():
+        for name in ("normal_force_n", "sinkage_m", "surface_m", "ground_m"):
+            columns = rr.Scalars.columns(scalars=series[name])
+            rr.send_columns(f"wheels/{wheel}/{name}/{label}", indexes=index, columns=columns, recording=recording)
+    for name, values in body_series(result).items():
+        columns = rr.Scalars.columns(scalars=values)
+        rr.send_columns(f"body/{name}/{label}", indexes=index, columns=columns, recording=recording)
+
+
+def log_profiles(recording: rr.RecordingStream, result: Result) -> None:
+    """Ground, virgin snow and each wheel's rut along x, indexed by position."""
+    depth = result.scenario.snow.depth_m
+    for wheel, series in wheel_series(result).items():
+        ahead = series["x_m"] >= 0.0
+        position_mm = np.round(series["x_m"][ahead] * 1e3).astype(np.int64)
+        nanoseconds = np.round(result.time_s[ahead] * 1e9).astype("timedelta64[ns]")
+        index = [rr.TimeColumn("time", duration=nanoseconds), rr.TimeColumn("distance_mm", sequence=position_mm)]
+        lines = {f"{wheel}_rut_m": series["surface_m"][ahead]}
+        if wheel == "front":
+            lines["ground_m"] = series["ground_m"][ahead]
+            lines["virgin_snow_m"] = series["ground_m"][ahead] + depth
+        for name, values in lines.items():
+            rr.send_columns(
+                f"profile/{name}", indexes=index, columns=rr.Scalars.columns(scalars=values), recording=recording
+            )
+
+
+def _strip_mesh(x_m: np.ndarray, z_m: np.ndarray, half_width_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """A strip of quads along x at heights z, across y: (vertices, triangles)."""
+    count = x_m.size
+    vertices = np.concatenate(
+        [
+            np.column_stack([x_m, np.full(count, -half_width_m), z_m]),
+            np.column_stack([x_m, np.full(count, half_width_m), z_m]),
+        ]
+    )
+    i = np.arange(count - 1)
+    triangles = np.concatenate(
+        [np.column_stack([i, i + 1, count + i]), np.column_stack([i + 1, count + i + 1, count + i])]
+    )
+    return vertices, triangles
+
+
+def log_scene_3d(recording: rr.RecordingStream, result: Result) -> None:
+    """Static ground, bump and snow meshes; the final rut; the moving vehicle."""
+    scenario = result.scenario
+    series = wheel_series(result)
+    start = min(s["x_m"][0] for s in series.values()) - 1.0
+    end = float(result.x_m[-1]) + 1.0
+    vertices, triangles = _strip_mesh(np.array([start, end]), np.zeros(2), LANE_HALF_WIDTH_M + 1.0)
+    rr.log(
+        "world/ground",
+        rr.Mesh3D(vertex_positions=vertices, triangle_indices=triangles, albedo_factor=[90, 90, 95]),
+        static=True,
+        recording=recording,
+    )
+    if isinstance(scenario.ground, CircularBump):
+        mesh = bump_mesh(scenario.ground)
+        rr.log(
+            "world/bump",
+            rr.Mesh3D(
+                vertex_positions=mesh.vertices + np.array([scenario.ground.centre_m, 0.0, 0.0]),
+                triangle_indices=mesh.faces,
+                albedo_factor=[230, 200, 30],
+            ),
+            static=True,
+            recording=recording,
+        )
+    if not scenario.snow.is_bare:
+        x = np.linspace(start, end, max(int((end - start) / 0.02), 2))
+        snow_z = scenario.ground.elevation_m(x) + scenario.snow.depth_m
+        vertices, triangles = _strip_mesh(x, snow_z, LANE_HALF_WIDTH_M)
+        rr.log(
+            "world/snow",
+            rr.Mesh3D(vertex_positions=vertices, triangle_indices=triangles, albedo_factor=[240, 245, 255, 120]),
+            static=True,
+            recording=recording,
+        )
+        for wheel, values in series.items():
+            vertices, triangles = _strip_mesh(
+                values["x_m"], values["surface_m"] + 1e-3, scenario.corner.tire_width_m / 2
+            )
+            rr.log(
+                f"world/rut/{wheel}",
+                rr.Mesh3D(vertex_positions=vertices, triangle_indices=triangles, albedo_factor=[150, 170, 200]),
+                static=True,
+                recording=recording,
+            )
+
+    stride = max(1, round(1.0 / (FRAMES_PER_SECOND_3D * scenario.dt_s)))
+    rows = np.arange(0, result.time_s.size, stride)
+    index = _time_index(result, rows)
+    corner = scenario.corner
+    body = body_series(result)
+    pitch = body.get("pitch_rad", np.zeros_like(result.time_s))[rows]
+    if isinstance(result, HalfCarResult):
+        cg_behind = HalfCar.from_front_corner(corner).cg_behind_front_axle_m
+        body_size = [4.7, 0.6, 0.4]
+    else:
+        cg_behind, body_size = 0.0, [1.0, 0.6, 0.3]
+    rr.log(
+        "world/body",
+        rr.Boxes3D(half_sizes=[[s / 2 for s in body_size]], colors=[[115, 128, 90]]),
+        static=True,
+        recording=recording,
+    )
+    rr.send_columns(
+        "world/body",
+        indexes=index,
+        columns=rr.Transform3D.columns(
+            translation=np.column_stack([result.x_m[rows] - cg_behind, np.zeros(rows.size), body["z_m"][rows]]),
+            rotation_axis_angle=[rr.RotationAxisAngle(axis=[0, 1, 0], radians=float(p)) for p in pitch],
+        ),
+        recording=recording,
+    )
+    rolling_radius = corner.tire_radius_m - corner.static_tire_deflection_m
+    for wheel, values in series.items():
+        path = f"world/{wheel}_wheel"
+        rr.log(
+            path,
+            rr.Cylinders3D(
+                lengths=[corner.tire_width_m],
+                radii=[corner.tire_radius_m],
+                rotation_axis_angles=[rr.RotationAxisAngle(axis=[1, 0, 0], degrees=90)],
+                colors=[[25, 25, 25]],
+            ),
+            static=True,
+            recording=recording,
+        )
+        spin = values["x_m"][rows] / rolling_radius
+        rr.send_columns(
+            path,
+            indexes=index,
+            columns=rr.Transform3D.columns(
+                translation=np.column_stack([values["x_m"][rows], np.zeros(rows.size), values["wheel_z_m"][rows]]),
+                rotation_axis_angle=[
+                    rr.RotationAxisAngle(axis=[0, 1, 0], radians=float(a % (2 * math.pi))) for a in spin
+                ],
+            ),
+            recording=recording,
+        )
+
+
+def blueprint(half_car: bool) -> rrb.Blueprint:
+    """Force and acceleration time series, rut profiles, and the 3D view."""
+    accel = ["body/accel_seat_mps2/**", "body/accel_cg_mps2/**"] if half_car else ["body/accel_mps2/**"]
+    series = rrb.Vertical(
+        rrb.TimeSeriesView(name="Normal force (N)", origin="wheels", contents="wheels/*/normal_force_n/**"),
+        rrb.TimeSeriesView(name="Body acceleration (m/s^2)", origin="body", contents=accel),
+        rrb.TimeSeriesView(name="Sinkage (m)", origin="wheels", contents="wheels/*/sinkage_m/**"),
+        *([rrb.TimeSeriesView(name="Pitch (rad)", origin="body/pitch_rad")] if half_car else []),
+    )
+    right = rrb.Vertical(
+        rrb.TimeSeriesView(name="Rut profile along x (m): switch the timeline to distance_mm", origin="profile"),
+        rrb.Spatial3DView(name="3D", origin="world"),
+    )
+    return rrb.Blueprint(rrb.Horizontal(series, right), rrb.TimePanel(timeline="time"), collapse_panels=False)
+
+
+def save_recording(path: str | os.PathLike, runs: Mapping[str, Result], scene_run: str | None = None) -> None:
+    """Write runs (``label -> result``) to an .rrd file, whole or not at all.
+
+    The 3D scene and rut profiles come from ``scene_run`` (default: the first run).
+    """
+    labels = list(runs)
+    main = runs[scene_run or labels[0]]
+    recording = rr.RecordingStream(APPLICATION_ID, recording_id="snowcontact-run")
+    with atomic_path(path) as temporary:
+        recording.save(temporary, default_blueprint=blueprint(isinstance(main, HalfCarResult)))
+        for label, result in runs.items():
+            log_time_series(recording, label, result)
+        log_profiles(recording, main)
+        log_scene_3d(recording, main)
+        recording.disconnect()

@@ -1,0 +1,78 @@
+"""Recordings read back hold exactly what was simulated."""
+
+import numpy as np
+import pytest
+import rerun.chunk as rc
+
+from snowcontact import SnowCover, obstacle_scenario, simulate_mujoco, simulate_quarter_car, vehicle
+from snowcontact.cli import main
+from snowcontact.recording import save_recording
+
+
+def _read_series(path) -> dict[str, dict[str, np.ndarray]]:
+    """entity path -> {scalars, time_ns, distance_mm} from a recording, concatenated over chunks."""
+    found: dict[str, dict[str, list]] = {}
+    for chunk in rc.RrdReader(path).store().stream():
+        table = chunk.to_record_batch().to_pydict()
+        if "Scalars:scalars" not in table:
+            continue
+        entry = found.setdefault(chunk.entity_path, {"scalars": [], "time_ns": [], "distance_mm": []})
+        entry["scalars"] += [v[0] for v in table["Scalars:scalars"]]
+        entry["time_ns"] += [t // np.timedelta64(1, "ns") if hasattr(t, "dtype") else t for t in table["time"]]
+        entry["distance_mm"] += table["distance_mm"]
+    return {path: {k: np.array(v) for k, v in entry.items()} for path, entry in found.items()}
+
+
+@pytest.fixture(scope="module")
+def half_car_recording(tmp_path_factory):
+    scenario = obstacle_scenario(
+        vehicle("hmmwv"), "bump1", snow=SnowCover(0.145, 0.25, memory="plastic"), run_up_m=1.0, run_out_m=1.0
+    )
+    runs = {"mujoco": simulate_mujoco(scenario, "half-mujoco"), "analytic": simulate_quarter_car(scenario)}
+    path = tmp_path_factory.mktemp("rrd") / "half.rrd"
+    save_recording(path, runs)
+    return path, runs
+
+
+def test_recording_holds_the_simulated_arrays_on_both_timelines(half_car_recording):
+    path, runs = half_car_recording
+    series = _read_series(path)
+    half, analytic = runs["mujoco"], runs["analytic"]
+    checks = {
+        "/wheels/front/normal_force_n/mujoco": (half.wheels["front"]["normal_force_n"], half),
+        "/wheels/rear/normal_force_n/mujoco": (half.wheels["rear"]["normal_force_n"], half),
+        "/body/accel_seat_mps2/mujoco": (half.body_accel_seat_mps2, half),
+        "/body/accel_cg_mps2/mujoco": (half.body_accel_cg_mps2, half),
+        "/wheels/front/normal_force_n/analytic": (analytic.normal_force_n, analytic),
+        "/body/accel_mps2/analytic": (analytic.body_accel_mps2, analytic),
+    }
+    for entity, (expected, result) in checks.items():
+        logged = series[entity]
+        order = np.argsort(logged["time_ns"], kind="stable")
+        np.testing.assert_array_equal(logged["scalars"][order], expected, err_msg=entity)
+        time_ns = np.array([int(t.total_seconds() * 1e6) * 1000 for t in logged["time_ns"][order]])
+        np.testing.assert_allclose(time_ns, result.time_s * 1e9, atol=1e3)
+        np.testing.assert_array_equal(logged["distance_mm"][order], np.round(result.x_m * 1e3).astype(int))
+    assert {"/profile/ground_m", "/profile/virgin_snow_m", "/profile/front_rut_m", "/profile/rear_rut_m"} <= set(series)
+
+
+def test_recording_carries_a_blueprint_and_3d_scene(half_car_recording):
+    path, _ = half_car_recording
+    reader = rc.RrdReader(path)
+    assert len(reader.blueprints()) == 1
+    blueprint_entities = {chunk.entity_path for chunk in reader.store(store=reader.blueprints()[0]).stream()}
+    views = [e for e in blueprint_entities if e.startswith("/view/") and e.count("/") == 2]
+    assert len(views) == 6  # force, acceleration, sinkage, pitch, rut profile, 3D
+    assert "/viewport" in blueprint_entities
+    entities = {chunk.entity_path for chunk in reader.store().stream()}
+    assert {"/world/ground", "/world/bump", "/world/snow", "/world/body", "/world/front_wheel"} <= entities
+
+
+def test_cli_writes_a_recording_with_the_analytic_beside(tmp_path, capsys):
+    path = tmp_path / "run.rrd"
+    argv = ["run", "--model", "quarter-mujoco", "--obstacle", "bump2", "--run-up-m", "0.5", "--run-out-m", "0.5"]
+    assert main([*argv, "--compare-analytic", "--rrd", str(path)]) == 0
+    assert "NRMSE" in capsys.readouterr().out
+    series = _read_series(path)
+    assert "/wheels/front/normal_force_n/mujoco" in series and "/wheels/front/normal_force_n/analytic" in series
+    assert [p.name for p in tmp_path.iterdir()] == ["run.rrd"]
