@@ -161,6 +161,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_vehicle_options(describe)
     _add_snow_options(describe, depth_default=0.145)
 
+    reproduce = commands.add_parser("reproduce", help="run every study of experiments/ and write a summary")
+    reproduce.add_argument("--out", default="out", metavar="DIR", help="output folder (default out/)")
+    reproduce.add_argument("--quick", action="store_true", help="shorter runs and fewer cases (under a minute)")
+
     commands.add_parser("generate-models", help="regenerate models/ (MJCF, meshes, READMEs) from the presets")
     return parser
 
@@ -294,6 +298,21 @@ def _describe(args: argparse.Namespace) -> None:
         print(f"  {name:<{width}}  {value}")
 
 
+def _reproduce(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from snowcontact import studies
+
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ParameterError("out", args.out, "a directory (existing or new)")
+    check_writable("out", out / "summary.csv") if out.is_dir() else check_writable("out", out)
+    rows = studies.reproduce(out, args.quick, progress=lambda items: tqdm(items, desc="studies", unit="study"))
+    print(f"{len(rows)} results from {len({r.measure.study for r in rows})} studies: {out / 'summary.md'}")
+
+
 def _generate_models(args: argparse.Namespace) -> None:
     from snowcontact.mjcf import write_models
 
@@ -312,7 +331,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        {"run": _run, "describe": _describe, "generate-models": _generate_models}[args.command](args)
+        commands = {"run": _run, "describe": _describe, "reproduce": _reproduce, "generate-models": _generate_models}
+        commands[args.command](args)
     except ParameterError as error:
         print(f"snowcontact: error: {error.message(_option_name(parser, error.name))}", file=sys.stderr)
         return 2

@@ -237,6 +237,11 @@ def simulate_mujoco(
         corners = [half_car.front, half_car.rear]
     else:
         corners = [corner]
+    if rut is not None:
+        # The vehicle arrived rolling in its own front track: the run-in behind x = 0 holds the front
+        # wheel's static rut, so the rear wheel starts in it instead of dropping into it at x = 0.
+        static_sinkage = float(scenario.snow_law.sinkage_at_pressure_m(corners[0].static_ground_pressure_pa))
+        rut.commit(rut.start_m, 0.0, static_sinkage, static_sinkage)
     _set_initial_state(mj_model, data, scenario, contact, corners, wheel_offsets, front_x0)
 
     steps = round(distance_m / scenario.speed_mps / scenario.dt_s)

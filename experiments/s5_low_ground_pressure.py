@@ -1,0 +1,97 @@
+"""S5: does snow cover help a low-ground-pressure vehicle over a bump?
+
+Report section 5, figs 19-20: a 13.8 kPa vehicle with the HMMWV's vibration
+properties over bump 3 under 30.5 cm of 0.25 g/cm^3 snow, against bare ground.
+The speed is not stated: 16 km/h (the bump 3 test speed). The report's
+reduction is withheld: it is a held-out check, not an input.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+from snowcontact import SnowCover, obstacle_scenario, simulate_quarter_car, vehicle
+from snowcontact.recording import save_recording
+from snowcontact.studies import Measure, experiment_main, save_figure, save_run
+
+STUDY = "S5"
+STUDY_DIR = "s5_low_ground_pressure"
+SNOW = SnowCover(0.305, 0.25)
+SPEED_KMH = 16.0
+ASSUMPTION = "lgp 13.8 kPa, bump 3, 16 km/h (speed not stated), point profile, literal final density"
+
+
+def simulate(quick: bool) -> dict:
+    run_out = 2.0 if quick else 5.0
+    return {
+        cover: simulate_quarter_car(
+            obstacle_scenario(vehicle("lgp"), "bump3", SPEED_KMH, run_up_m=1.0, run_out_m=run_out, snow=snow)
+        )
+        for cover, snow in (("bare", SnowCover()), ("snow", SNOW))
+    }
+
+
+def plot(folder: Path, runs: dict) -> None:
+    figure, axis = plt.subplots(figsize=(8, 4))
+    for cover, result in runs.items():
+        axis.plot(result.x_m, result.normal_force_n, label=cover)
+    axis.set(
+        xlabel="Distance (m)",
+        ylabel="Normal force (N)",
+        title="Low-ground-pressure vehicle (13.8 kPa): bump 3: snow depth 30.5 cm",
+    )
+    axis.legend()
+    save_figure(figure, folder / "normal_force.png")
+    snow = runs["snow"]
+    figure, axis = plt.subplots(figsize=(8, 4))
+    axis.plot(snow.x_m, snow.ground_m * 100, "k", label="ground")
+    axis.plot(snow.x_m, (snow.ground_m + SNOW.depth_m) * 100, ":", label="virgin snow")
+    axis.plot(snow.x_m, snow.surface_m * 100, label="rut (compacted snow)")
+    axis.set(xlabel="Distance (m)", ylabel="Height (cm)", title="Predicted rut profile: 13.8 kPa, 30.5 cm of snow")
+    axis.legend()
+    save_figure(figure, folder / "rut_profile.png")
+
+
+def run(folder: Path, quick: bool = False) -> list[Measure]:
+    runs = simulate(quick)
+    files = {cover: save_run(folder, cover, result) for cover, result in runs.items()}
+    plot(folder, runs)
+    save_recording(folder / "s5_low_ground_pressure.rrd", runs, scene_run="snow")
+    return [
+        Measure(
+            STUDY,
+            "normal force variation reduction by snow",
+            "%",
+            "reduction_percent",
+            ((files["bare"], "normal_force_n"), (files["snow"], "normal_force_n")),
+            assumptions=ASSUMPTION,
+        ),
+        Measure(
+            STUDY,
+            "body acceleration variation reduction by snow",
+            "%",
+            "reduction_percent",
+            ((files["bare"], "body_accel_mps2"), (files["snow"], "body_accel_mps2")),
+            assumptions=ASSUMPTION,
+        ),
+        Measure(
+            STUDY,
+            "rut profile variation (compacted surface, peak to peak)",
+            "m",
+            "ptp",
+            ((files["snow"], "surface_m"),),
+            assumptions=ASSUMPTION,
+        ),
+        Measure(STUDY, "ground profile variation", "m", "ptp", ((files["snow"], "ground_m"),), assumptions=ASSUMPTION),
+        Measure(STUDY, "max rut depth", "m", "max", ((files["snow"], "sinkage_m"),), assumptions=ASSUMPTION),
+    ]
+
+
+if __name__ == "__main__":
+    experiment_main(sys.modules[__name__], __doc__)

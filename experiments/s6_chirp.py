@@ -1,0 +1,138 @@
+"""S6: how does snow cover change the HMMWV's frequency response?
+
+Report section 5, figs 21-23: a chirp ground input z = A sin(2 pi (f0 t +
+(f1 - f0) t^2 / (2 T))) from 0 to 15 Hz over 60 s, A = 2.54 cm, bare against
+30.5 cm of 0.25 g/cm^3 snow. Body-acceleration PSD by Welch's method (50 %
+overlap, 1.25-14 Hz, 0.05 Hz resolution); attenuation in dB below 8 Hz and at
+14 Hz; shift of the unsprung resonance. The report's numbers are withheld
+(held-out checks).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from snowcontact import SnowCover, chirp_scenario, simulate_quarter_car, vehicle
+from snowcontact.recording import save_recording
+from snowcontact.studies import PSD_BAND_HZ, Measure, experiment_main, save_figure, save_run, welch_psd
+
+STUDY = "S6"
+STUDY_DIR = "s6_chirp"
+SNOW = SnowCover(0.305, 0.25)
+FULL = {"duration_s": 60.0, "resolution_hz": 0.05}
+QUICK = {"duration_s": 20.0, "resolution_hz": 0.25}
+ASSUMPTION = "HMMWV 55 kPa, chirp 0-15 Hz, 2.54 cm, point profile, elastic snow, Hann windows"
+
+
+def simulate(quick: bool) -> dict:
+    duration = (QUICK if quick else FULL)["duration_s"]
+    return {
+        cover: simulate_quarter_car(chirp_scenario(vehicle("hmmwv"), duration_s=duration, snow=snow))
+        for cover, snow in (("bare", SnowCover()), ("snow", SNOW))
+    }
+
+
+def plot(folder: Path, runs: dict, resolution_hz: float) -> None:
+    figure, axis = plt.subplots(figsize=(9, 4))
+    for cover, result in runs.items():
+        axis.plot(result.time_s, result.body_accel_mps2, label=cover, linewidth=0.5)
+    axis.set(
+        xlabel="Time (s)",
+        ylabel="Body acceleration (m/s$^2$)",
+        title="Chirp profile (2.54 cm): predicted HMMWV body acceleration, snow (30.5 cm) / no snow",
+    )
+    axis.legend()
+    save_figure(figure, folder / "body_accel_time.png")
+
+    figure, axis = plt.subplots(figsize=(9, 4))
+    for cover, result in runs.items():
+        frequency, psd = welch_psd(result.time_s, result.body_accel_mps2, resolution_hz)
+        band = (frequency >= PSD_BAND_HZ[0]) & (frequency <= PSD_BAND_HZ[1])
+        axis.plot(frequency[band], 10 * np.log10(psd[band]), label=cover)
+    axis.set(
+        xlabel="Frequency (Hz)",
+        ylabel="PSD (dB re 1 (m/s$^2$)$^2$/Hz)",
+        title="Body-acceleration power spectral density (Welch, 50 % overlap)",
+    )
+    axis.legend()
+    save_figure(figure, folder / "body_accel_psd.png")
+
+    snow = runs["snow"]
+    figure, axis = plt.subplots(figsize=(9, 4))
+    axis.plot(snow.time_s, snow.ground_m * 100, "k", linewidth=0.5, label="ground")
+    axis.plot(snow.time_s, (snow.surface_m - SNOW.depth_m) * 100, linewidth=0.5, label="rut - snow depth")
+    axis.set(xlabel="Time (s)", ylabel="Height (cm)", title="Chirp ground and rut profiles: snow (30.5 cm)")
+    axis.legend()
+    save_figure(figure, folder / "rut_profile.png")
+
+
+def run(folder: Path, quick: bool = False) -> list[Measure]:
+    resolution = (QUICK if quick else FULL)["resolution_hz"]
+    runs = simulate(quick)
+    files = {cover: save_run(folder, cover, result) for cover, result in runs.items()}
+    plot(folder, runs, resolution)
+    save_recording(folder / "s6_chirp.rrd", runs, scene_run="snow")
+    psd_inputs = (
+        (files["bare"], "time_s"),
+        (files["bare"], "body_accel_mps2"),
+        (files["snow"], "time_s"),
+        (files["snow"], "body_accel_mps2"),
+    )
+    assumption = f"{ASSUMPTION}, {resolution:g} Hz resolution"
+    return [
+        Measure(
+            STUDY,
+            "body-acceleration PSD attenuation below 8 Hz (mean)",
+            "dB",
+            "attenuation_low_db",
+            psd_inputs,
+            (resolution,),
+            assumptions=assumption,
+        ),
+        Measure(
+            STUDY,
+            "body-acceleration PSD attenuation at 14 Hz",
+            "dB",
+            "attenuation_14hz_db",
+            psd_inputs,
+            (resolution,),
+            assumptions=assumption,
+        ),
+        Measure(
+            STUDY,
+            "unsprung resonance shift (snow - bare)",
+            "Hz",
+            "resonance_shift_hz",
+            tuple((files[cover], c) for cover in ("bare", "snow") for c in ("time_s", "ground_m", "wheel_z_m")),
+            (resolution,),
+            assumptions=assumption + "; peak of the ground-to-wheel transfer function",
+        ),
+        Measure(
+            STUDY,
+            "unsprung resonance, bare",
+            "Hz",
+            "wheel_hop_frequency_hz",
+            tuple((files["bare"], c) for c in ("time_s", "ground_m", "wheel_z_m")),
+            (resolution,),
+            assumptions=assumption + "; peak of the ground-to-wheel transfer function",
+        ),
+        Measure(
+            STUDY,
+            "rut profile variation (compacted surface)",
+            "m",
+            "ptp",
+            ((files["snow"], "surface_m"),),
+            assumptions=assumption,
+        ),
+    ]
+
+
+if __name__ == "__main__":
+    experiment_main(sys.modules[__name__], __doc__)
