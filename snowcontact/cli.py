@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 
 import numpy as np
@@ -64,6 +65,43 @@ def _add_vehicle_options(parser: argparse.ArgumentParser) -> None:
         metavar="P",
         help="static ground pressure, kPa (default: the preset's, 55 or 13.8)",
     )
+
+
+def _add_grid_options(parser: argparse.ArgumentParser, with_speed: bool = True) -> None:
+    parser.add_argument(
+        "--obstacle", default="bump1", help="list of obstacles: flat, bump1-3 or height_m:chord_m (default bump1)"
+    )
+    if with_speed:
+        parser.add_argument("--speed-kmh", default="8", help="speeds, km/h: a,b,c or start:stop:step (default 8)")
+    parser.add_argument("--snow-depth-m", default="0", help="snow depths, m (default 0)")
+    parser.add_argument("--snow-density-gcc", default="0.25", help="snow densities, g/cm^3 (default 0.25)")
+    parser.add_argument("--vehicle", default="hmmwv", help="vehicles: hmmwv, lgp (default hmmwv)")
+    parser.add_argument("--model", default="quarter", help="models: quarter, quarter-mujoco, half-mujoco")
+    parser.add_argument("--profile", choices=PROFILE_MODES, default="point", help="wheel-following profile")
+    parser.add_argument("--snow-memory", choices=SNOW_MEMORIES, default="elastic", help="elastic or plastic snow")
+    parser.add_argument("--final-density", choices=FINAL_DENSITY_READINGS, default="literal")
+    parser.add_argument("--run-up-m", type=float, default=2.0, metavar="L", help="run-up to the bump, m (default 2)")
+    parser.add_argument("--run-out-m", type=float, default=3.0, metavar="L", help="run-out after it, m (default 3)")
+    parser.add_argument("--dt-s", type=float, default=DEFAULT_DT_S, metavar="DT", help="integration step, s")
+
+
+def _grid(args: argparse.Namespace, speeds: list[float]):
+    from snowcontact.sweep import SweepOptions, build_grid, parse_names, parse_numbers
+
+    options = SweepOptions(args.profile, args.snow_memory, args.final_density, args.run_up_m, args.run_out_m, args.dt_s)
+    for name in parse_names("vehicle", args.vehicle):
+        if name not in VEHICLES:
+            raise ParameterError("vehicle", name, "one of " + ", ".join(VEHICLES))
+    cases = build_grid(
+        parse_names("obstacle", args.obstacle),
+        speeds,
+        parse_numbers("snow_depth_m", args.snow_depth_m),
+        parse_numbers("snow_density_gcc", args.snow_density_gcc),
+        parse_names("vehicle", args.vehicle),
+        parse_names("model", args.model),
+        options,
+    )
+    return cases, options
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -164,6 +202,36 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce = commands.add_parser("reproduce", help="run every study of experiments/ and write a summary")
     reproduce.add_argument("--out", default="out", metavar="DIR", help="output folder (default out/)")
     reproduce.add_argument("--quick", action="store_true", help="shorter runs and fewer cases (under a minute)")
+
+    sweep = commands.add_parser("sweep", help="run a grid of scenarios in parallel (resumable)")
+    _add_grid_options(sweep)
+    sweep.add_argument("--out", required=True, metavar="FILE", help="output table: .csv or .parquet")
+    sweep.add_argument(
+        "--workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        metavar="N",
+        help="local worker processes (default: one per core)",
+    )
+    sweep.add_argument("--scheduler", metavar="ADDRESS", help="send the sweep to a Dask distributed scheduler instead")
+
+    limit = commands.add_parser("speed-limit", help="highest speed keeping the seat shock under a limit")
+    _add_grid_options(limit, with_speed=False)
+    limit.add_argument(
+        "--accel-limit-g",
+        type=float,
+        default=2.5,
+        metavar="G",
+        help="seat shock limit after the 30 Hz low-pass, g (default 2.5, NRMM)",
+    )
+    limit.add_argument("--require-contact", action="store_true", help="also require that the wheels keep contact")
+    limit.add_argument(
+        "--min-speed-kmh", type=float, default=1.0, metavar="V", help="lowest speed searched (default 1)"
+    )
+    limit.add_argument(
+        "--max-speed-kmh", type=float, default=60.0, metavar="V", help="highest speed searched (default 60)"
+    )
+    limit.add_argument("--out", metavar="FILE.csv", help="write the table to this CSV file")
 
     commands.add_parser("generate-models", help="regenerate models/ (MJCF, meshes, READMEs) from the presets")
     return parser
@@ -298,6 +366,67 @@ def _describe(args: argparse.Namespace) -> None:
         print(f"  {name:<{width}}  {value}")
 
 
+def _sweep(args: argparse.Namespace) -> None:
+    from tqdm import tqdm
+
+    from snowcontact.sweep import parse_numbers, run_sweep
+
+    out = check_writable("out", args.out)
+    if out.suffix not in (".csv", ".parquet"):
+        raise ParameterError("out", args.out, "a .csv or .parquet file")
+    if args.workers < 1:
+        raise ParameterError("workers", args.workers, ">= 1")
+    cases, options = _grid(args, parse_numbers("speed_kmh", args.speed_kmh))
+
+    def progress(total: int, done: int):
+        return tqdm(total=total, initial=done, desc="scenarios", unit="scenario", smoothing=0.1)
+
+    rows = run_sweep(cases, options, out, workers=args.workers, scheduler=args.scheduler, progress=progress)
+    print(f"wrote {len(rows)} scenarios to {out}")
+
+
+def _speed_limit(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from snowcontact.planner import speed_limit
+    from snowcontact.sweep import write_rows
+
+    if args.out is not None:
+        check_writable("out", args.out)
+    cases, options = _grid(args, [args.min_speed_kmh])
+    rows = []
+    for case in tqdm(cases, desc="cases", unit="case"):
+        result = speed_limit(
+            case, options, args.accel_limit_g, args.require_contact, args.min_speed_kmh, args.max_speed_kmh
+        )
+        rows.append(
+            {
+                "obstacle": case.obstacle,
+                "vehicle": case.vehicle,
+                "model": case.model,
+                "snow_depth_m": case.snow_depth_m,
+                "snow_density_gcc": case.snow_density_gcc,
+                "speed_limit_kmh": result.speed_limit_kmh,
+                "limited_by": result.limited_by,
+                "peak_seat_accel_g": result.metrics.peak_body_accel_g,
+                "min_normal_force_n": result.metrics.min_normal_force_n,
+            }
+        )
+    contact = " with the wheels on the ground" if args.require_contact else ""
+    print(f"speed limits for a seat shock under {args.accel_limit_g:g} g{contact}:")
+    for row in rows:
+        print(
+            f"  {row['obstacle']:>10} {row['vehicle']:>6} {row['model']:>14} snow {row['snow_depth_m']:.3f} m "
+            f"{row['snow_density_gcc']:.3f} g/cm^3: {row['speed_limit_kmh']:6.2f} km/h "
+            f"({row['limited_by']}; peak seat {row['peak_seat_accel_g']:.2f} g)"
+        )
+    if args.out is not None:
+        write_rows(Path(args.out), rows)
+        print(f"wrote {args.out}")
+
+
 def _reproduce(args: argparse.Namespace) -> None:
     from pathlib import Path
 
@@ -331,7 +460,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        commands = {"run": _run, "describe": _describe, "reproduce": _reproduce, "generate-models": _generate_models}
+        commands = {
+            "run": _run,
+            "describe": _describe,
+            "sweep": _sweep,
+            "speed-limit": _speed_limit,
+            "reproduce": _reproduce,
+            "generate-models": _generate_models,
+        }
         commands[args.command](args)
     except ParameterError as error:
         print(f"snowcontact: error: {error.message(_option_name(parser, error.name))}", file=sys.stderr)

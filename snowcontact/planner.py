@@ -1,0 +1,102 @@
+"""Speed limits for path planners: how fast may a vehicle cross an obstacle?
+
+For one obstacle and snow cover, the speed limit is the highest speed below
+which every speed keeps the NRMM seat shock (peak seat acceleration after the
+30 Hz low-pass) under the limit and, if asked, the wheel on the ground. It is
+found by a scan (the response is not monotone in speed: resonances) followed by
+bisection to the requested resolution. Defined by the first crossing, it never
+decreases when the acceleration limit is raised.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from snowcontact.errors import ParameterError, check_positive
+from snowcontact.ride import CrossingMetrics, crossing_metrics
+from snowcontact.sweep import SweepCase, SweepOptions, simulate_case
+
+SCAN_STEP_KMH = 2.0
+DEFAULT_MIN_SPEED_KMH = 1.0
+DEFAULT_MAX_SPEED_KMH = 60.0
+RESOLUTION_KMH = 0.1
+
+
+@dataclass(frozen=True)
+class SpeedLimit:
+    """The speed limit of one case.
+
+    Attributes:
+        speed_limit_kmh: highest acceptable speed found, km/h (``min_speed_kmh``
+            if even that fails, then ``acceptable`` is False).
+        limited_by: ``shock``, ``lift-off``, ``none`` (acceptable up to the
+            maximum speed searched) or ``unacceptable at the minimum speed``.
+        metrics: metrics of the run at the limit.
+    """
+
+    speed_limit_kmh: float
+    limited_by: str
+    acceptable: bool
+    metrics: CrossingMetrics
+
+
+def _failure(metrics: CrossingMetrics, accel_limit_g: float, require_contact: bool) -> str | None:
+    if metrics.peak_body_accel_g >= accel_limit_g:
+        return "shock"
+    if require_contact and metrics.min_normal_force_n <= 0.0:
+        return "lift-off"
+    return None
+
+
+def speed_limit(
+    case: SweepCase,
+    options: SweepOptions,
+    accel_limit_g: float = 2.5,
+    require_contact: bool = False,
+    min_speed_kmh: float = DEFAULT_MIN_SPEED_KMH,
+    max_speed_kmh: float = DEFAULT_MAX_SPEED_KMH,
+    resolution_kmh: float = RESOLUTION_KMH,
+) -> SpeedLimit:
+    """Highest speed (within ``resolution_kmh``) keeping the crossing acceptable."""
+    check_positive("accel_limit_g", accel_limit_g)
+    check_positive("min_speed_kmh", min_speed_kmh)
+    check_positive("resolution_kmh", resolution_kmh)
+    if max_speed_kmh <= min_speed_kmh:
+        raise ParameterError("max_speed_kmh", max_speed_kmh, f"> min_speed_kmh = {min_speed_kmh:g}")
+
+    cache: dict[float, CrossingMetrics] = {}
+
+    def evaluate(speed_kmh: float) -> tuple[str | None, CrossingMetrics]:
+        speed_kmh = round(speed_kmh, 6)
+        if speed_kmh not in cache:
+            cache[speed_kmh] = crossing_metrics(simulate_case(replace(case, speed_kmh=speed_kmh), options))
+        return _failure(cache[speed_kmh], accel_limit_g, require_contact), cache[speed_kmh]
+
+    failure, metrics = evaluate(min_speed_kmh)
+    if failure is not None:
+        return SpeedLimit(min_speed_kmh, f"{failure} at the minimum speed", False, metrics)
+    scan = np.arange(min_speed_kmh + SCAN_STEP_KMH, max_speed_kmh + 1e-9, SCAN_STEP_KMH).tolist()
+    if not scan or scan[-1] < max_speed_kmh:
+        scan.append(max_speed_kmh)
+    good = min_speed_kmh
+    for speed in scan:
+        failure, _ = evaluate(speed)
+        if failure is not None:
+            bad, reason = speed, failure
+            break
+        good = speed
+    else:
+        return SpeedLimit(max_speed_kmh, "none", True, evaluate(max_speed_kmh)[1])
+    steps = math.ceil(math.log2((bad - good) / resolution_kmh)) if bad - good > resolution_kmh else 0
+    for _ in range(steps):
+        middle = (good + bad) / 2
+        failure, _ = evaluate(middle)
+        if failure is None:
+            good = middle
+        else:
+            bad, reason = middle, failure
+    # Report on the resolution grid, rounding down so the reported speed itself was checked acceptable.
+    return SpeedLimit(good, reason, True, evaluate(good)[1])
