@@ -34,6 +34,7 @@ from snowcontact.terrain import CircularBump, FlatGround
 
 MUJOCO_MODELS: tuple[str, ...] = ("quarter-mujoco", "half-mujoco")
 GROUND_CONTACTS: tuple[str, ...] = ("wong", "native")
+BACKENDS: tuple[str, ...] = ("compiled", "python")
 SURFACE_SPACING_M = 5e-4
 """Grid of the wheel-following surface the callback interpolates (well below any feature)."""
 
@@ -199,6 +200,7 @@ def simulate_mujoco(
     model: str = "quarter-mujoco",
     ground_contact: str = "wong",
     rut: RutMemory | None = None,
+    backend: str = "compiled",
 ) -> QuarterCarResult | HalfCarResult:
     """Run a scenario on the MuJoCo quarter-car or half-car.
 
@@ -212,6 +214,7 @@ def simulate_mujoco(
         SimulationDiverged: a non-finite state or a MuJoCo warning.
     """
     check_choice("ground_contact", ground_contact, GROUND_CONTACTS)
+    check_choice("backend", backend, BACKENDS)
     if ground_contact == "native" and not scenario.snow.is_bare:
         raise ParameterError("ground_contact", ground_contact, "wong when snow_depth_m > 0 (native is bare ground)")
     if ground_contact == "native" and not isinstance(scenario.ground, CircularBump | FlatGround):
@@ -254,8 +257,16 @@ def simulate_mujoco(
     qacc = np.empty((steps + 1, mj_model.nv))
     qvel = np.empty((steps + 1, mj_model.nv))
     time_s = np.empty(steps + 1)
-    callback = contact.callback if ground_contact == "wong" else None
-    with passive_callback(callback):
+    with contextlib.ExitStack() as stack:
+        if ground_contact == "native":
+            callback = None
+        elif backend == "compiled":
+            from snowcontact.compiled import compiled_callback
+
+            callback = stack.enter_context(compiled_callback(contact, mj_model))
+        else:
+            callback = contact.callback
+        stack.enter_context(passive_callback(callback))
         for step in range(steps + 1):
             mujoco.mj_forward(mj_model, data)
             x, z = contact.wheel_positions(data)

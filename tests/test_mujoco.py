@@ -110,3 +110,17 @@ def test_callback_is_removed_when_an_exception_flies():
 def test_native_contact_refuses_snow():
     with pytest.raises(ValueError, match="ground_contact"):
         simulate_mujoco(obstacle_scenario(HMMWV, "bump1", snow=SNOW), "quarter-mujoco", "native")
+
+
+@pytest.mark.parametrize("model", ["quarter-mujoco", "half-mujoco"])
+def test_compiled_callback_gives_the_python_trajectories_and_rut(model):
+    snow = SnowCover(0.145, 0.25, memory="plastic")
+    scenario = obstacle_scenario(HMMWV, "bump1", snow=snow, profile="envelope", run_up_m=1.0, run_out_m=1.0)
+    ruts = {backend: RutMemory(-5.0, 10.0) for backend in ("python", "compiled")}
+    runs = {backend: simulate_mujoco(scenario, model, rut=ruts[backend], backend=backend) for backend in ruts}
+    python, compiled = runs["python"].columns(), runs["compiled"].columns()
+    for name in python:
+        scale = max(np.max(np.abs(python[name])), 1e-9)
+        assert np.max(np.abs(python[name] - compiled[name])) <= 1e-12 * scale, name
+    np.testing.assert_allclose(ruts["compiled"].sinkage_nodes_m, ruts["python"].sinkage_nodes_m, rtol=0, atol=1e-15)
+    assert mujoco.get_mjcb_passive() is None

@@ -1,0 +1,229 @@
+"""The snow-contact callback compiled to native code (numba cfunc).
+
+The same contact law as ``WongContact.callback`` (mujoco_sim), installed through
+its ctypes pointer so MuJoCo calls it without the GIL: it runs at native speed
+and threads (``mujoco.rollout``) do not serialise on it. It reads everything it
+needs from a per-process context block that ``CompiledWongContact`` fills when
+installed, and from the ``mjData`` it is called with, through the byte offsets
+of the ``xpos``, ``xaxis``, ``xanchor`` and ``qfrc_passive`` pointers, which
+differ between MuJoCo versions and are found at run time. It writes only
+``qfrc_passive``: no side effects beyond MuJoCo's own buffer.
+
+The generalised force of a vertical tyre force F at the wheel centre p is
+J^T F over the wheel's joint chain: F a_z for a slide joint of world axis a,
+F (a x (p - anchor))_z for a hinge; this is what ``mj_applyFT`` computes.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import functools
+import math
+from collections.abc import Iterator
+
+import mujoco
+import numpy as np
+
+MAX_WHEELS = 4
+MAX_CHAIN = 8
+MAX_STRUCT_WORDS = 60_000
+"""How far into mjData the pointer fields are searched for (8-byte words)."""
+
+# Context layout: integers and floats, one block per process.
+I_WHEELS, I_XPOS, I_XAXIS, I_XANCHOR, I_QFRC, I_SURFACE_X, I_SURFACE_Z, I_SURFACE_N = range(8)
+I_RUT, I_RUT_N, I_UNILATERAL, I_MAX_OFFSET, I_WHEEL0 = 8, 9, 10, 11, 12
+WHEEL_STRIDE = 2 + 3 * MAX_CHAIN  # body id, chain length, (dof, joint, type) per chain entry
+F_RUT_START, F_RUT_SPACING, F_MAX_SINKAGE, F_KAPPA, F_LOG_KAPPA_ZW, F_TIRE_K, F_RADIUS = range(7)
+
+_CONTEXT_INT = np.zeros(I_WHEEL0 + MAX_WHEELS * WHEEL_STRIDE, dtype=np.int64)
+_CONTEXT_FLOAT = np.zeros(8)
+_installed: list[object] = []
+
+
+def _mjdata_pointer_offsets() -> dict[str, int]:
+    """Word offsets of pointer fields in mjData, found by matching buffer addresses.
+
+    Zero-sized arrays share the address of the next array, so two probe models
+    are intersected and the last of equal candidates is the field itself (a
+    zero-sized array allocated before it takes its address).
+    """
+    probe = """<mujoco><size nuserdata="3"/><worldbody>
+      <body name="m" mocap="true"><geom size="0.1" contype="0" conaffinity="0"/></body>
+      <body name="a"><joint name="j" type="hinge"/><geom size="0.1" mass="1"/>
+        <body name="b" pos="0 0 1"><joint name="k" type="slide"/><geom size="0.1" mass="1"/></body></body>
+      </worldbody><actuator><motor joint="j"/></actuator><sensor><jointpos joint="j"/></sensor></mujoco>"""
+    second = "<mujoco><worldbody><body><freejoint/><geom size='0.1'/></body></worldbody></mujoco>"
+    names = ("xpos", "xaxis", "xanchor", "qfrc_passive")
+    found: dict[str, set[int]] = {}
+    for xml in (probe, second):
+        model = mujoco.MjModel.from_xml_string(xml)
+        data = mujoco.MjData(model)
+        words = np.ctypeslib.as_array((ctypes.c_uint64 * MAX_STRUCT_WORDS).from_address(data._address))
+        for name in names:
+            hits = set(np.nonzero(words == getattr(data, name).ctypes.data)[0].tolist())
+            found[name] = found.get(name, hits) & hits
+    if not all(found.values()):
+        raise RuntimeError(f"cannot locate mjData fields in this MuJoCo {mujoco.__version__}: {found}")
+    return {name: max(hits) for name, hits in found.items()}
+
+
+@functools.lru_cache(maxsize=1)
+def passive_cfunc():
+    """Compile the callback once per process (numba; about a second)."""
+    from numba import carray, cfunc, types
+    from numba.extending import get_cython_function_address, intrinsic
+
+    wright_address = get_cython_function_address("scipy.special.cython_special", "__pyx_fuse_1wrightomega")
+    wright_omega = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_double, ctypes.c_int)(wright_address)
+    int_address, float_address = _CONTEXT_INT.ctypes.data, _CONTEXT_FLOAT.ctypes.data
+    int_count, float_count = _CONTEXT_INT.size, _CONTEXT_FLOAT.size
+
+    @intrinsic
+    def float_pointer(typingctx, address):
+        def codegen(context, builder, signature, args):
+            return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.float64)))
+
+        return types.CPointer(types.float64)(types.int64), codegen
+
+    @intrinsic
+    def int_pointer(typingctx, address):
+        def codegen(context, builder, signature, args):
+            return builder.inttoptr(args[0], context.get_value_type(types.CPointer(types.int64)))
+
+        return types.CPointer(types.int64)(types.int64), codegen
+
+    @intrinsic
+    def address_of(typingctx, pointer):
+        def codegen(context, builder, signature, args):
+            return builder.ptrtoint(args[0], context.get_value_type(types.int64))
+
+        return types.int64(types.voidptr), codegen
+
+    @cfunc(types.void(types.voidptr, types.voidptr), nopython=True)
+    def passive(model, data):
+        ci = carray(int_pointer(int_address), int_count)
+        cf = carray(float_pointer(float_address), float_count)
+        words = carray(int_pointer(address_of(data)), ci[I_MAX_OFFSET] + 1)
+        xpos = float_pointer(words[ci[I_XPOS]])
+        xaxis = float_pointer(words[ci[I_XAXIS]])
+        xanchor = float_pointer(words[ci[I_XANCHOR]])
+        qfrc = float_pointer(words[ci[I_QFRC]])
+        surface_n = ci[I_SURFACE_N]
+        surface_x = carray(float_pointer(ci[I_SURFACE_X]), surface_n)
+        surface_z = carray(float_pointer(ci[I_SURFACE_Z]), surface_n)
+        rut_n = ci[I_RUT_N]
+        max_sinkage = cf[F_MAX_SINKAGE]
+        for wheel in range(ci[I_WHEELS]):
+            base = I_WHEEL0 + wheel * WHEEL_STRIDE
+            body = ci[base]
+            x, y, z = xpos[3 * body], xpos[3 * body + 1], xpos[3 * body + 2]
+            # np.interp on the sampled surface: same bracket, same formula.
+            j = math.floor((x - surface_x[0]) / (surface_x[1] - surface_x[0]))
+            j = min(max(j, 0), surface_n - 2)
+            while j > 0 and x < surface_x[j]:
+                j -= 1
+            while j < surface_n - 2 and x >= surface_x[j + 1]:
+                j += 1
+            if x <= surface_x[0]:
+                surface = surface_z[0]
+            elif x >= surface_x[surface_n - 1]:
+                surface = surface_z[surface_n - 1]
+            else:
+                slope = (surface_z[j + 1] - surface_z[j]) / (surface_x[j + 1] - surface_x[j])
+                surface = slope * (x - surface_x[j]) + surface_z[j]
+                if surface != surface:  # numpy's fallback for a non-finite slope
+                    surface = surface_z[j]
+            overlap = surface - (z - cf[F_RADIUS])
+            rut = 0.0
+            if rut_n > 0:
+                nodes = carray(float_pointer(ci[I_RUT]), rut_n)
+                position = (x - cf[F_RUT_START]) / cf[F_RUT_SPACING]
+                index = math.floor(position)
+                if 0 <= index < rut_n - 1:
+                    fraction = position - index
+                    rut = (1.0 - fraction) * nodes[index] + fraction * nodes[index + 1]
+            sinkage = 0.0
+            if max_sinkage != 0.0:
+                depth = max_sinkage
+                if overlap > 0.0:
+                    omega = wright_omega(cf[F_KAPPA] * (max_sinkage - overlap) + cf[F_LOG_KAPPA_ZW], 0)
+                    depth = min(omega / cf[F_KAPPA], max_sinkage)
+                sinkage = max_sinkage - depth
+            sinkage = max(sinkage, rut)
+            compression = overlap - sinkage
+            if ci[I_UNILATERAL] != 0:
+                compression = max(compression, 0.0)
+            force = cf[F_TIRE_K] * compression
+            for k in range(ci[base + 1]):
+                dof, joint, kind = ci[base + 2 + 3 * k], ci[base + 3 + 3 * k], ci[base + 4 + 3 * k]
+                ax, ay, az = xaxis[3 * joint], xaxis[3 * joint + 1], xaxis[3 * joint + 2]
+                if kind == 2:  # slide
+                    qfrc[dof] += force * az
+                else:  # hinge: (a x (p - anchor))_z
+                    rx = x - xanchor[3 * joint]
+                    ry = y - xanchor[3 * joint + 1]
+                    qfrc[dof] += force * (ax * ry - ay * rx)
+
+    return passive
+
+
+def _wheel_chain(model: mujoco.MjModel, body_id: int) -> list[tuple[int, int, int]]:
+    """(dof, joint, type) of every slide or hinge joint from the world to this body."""
+    chain = []
+    while body_id > 0:
+        start, count = model.body_jntadr[body_id], model.body_jntnum[body_id]
+        for joint in range(start, start + count):
+            kind = int(model.jnt_type[joint])
+            if kind not in (int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE)):
+                raise ValueError(f"compiled contact supports slide and hinge joints only, not joint {joint}")
+            chain.append((int(model.jnt_dofadr[joint]), joint, kind))
+        body_id = model.body_parentid[body_id]
+    if len(chain) > MAX_CHAIN:
+        raise ValueError(f"wheel chain of {len(chain)} joints exceeds {MAX_CHAIN}")
+    return chain[::-1]
+
+
+@contextlib.contextmanager
+def compiled_callback(contact, model: mujoco.MjModel) -> Iterator[object]:
+    """Fill this process's context from a ``WongContact`` and yield the native callback.
+
+    One compiled contact may be installed at a time per process.
+    """
+    if _installed:
+        raise RuntimeError("a compiled snow contact is already installed in this process")
+    if len(contact.wheel_body_ids) > MAX_WHEELS:
+        raise ValueError(f"at most {MAX_WHEELS} wheels")
+    offsets = _mjdata_pointer_offsets()
+    law = contact.law
+    ci, cf = _CONTEXT_INT, _CONTEXT_FLOAT
+    ci[:] = 0
+    cf[:] = 0.0
+    ci[I_WHEELS] = len(contact.wheel_body_ids)
+    ci[I_XPOS], ci[I_XAXIS] = offsets["xpos"], offsets["xaxis"]
+    ci[I_XANCHOR], ci[I_QFRC] = offsets["xanchor"], offsets["qfrc_passive"]
+    ci[I_MAX_OFFSET] = max(offsets.values())
+    ci[I_SURFACE_X], ci[I_SURFACE_Z] = contact.surface_x_m.ctypes.data, contact.virgin_surface_m.ctypes.data
+    ci[I_SURFACE_N] = contact.surface_x_m.size
+    if contact.rut is not None:
+        ci[I_RUT], ci[I_RUT_N] = contact.rut.sinkage_nodes_m.ctypes.data, contact.rut.sinkage_nodes_m.size
+        cf[F_RUT_START], cf[F_RUT_SPACING] = contact.rut.start_m, contact.rut.spacing_m
+    ci[I_UNILATERAL] = int(contact.unilateral)
+    cf[F_MAX_SINKAGE] = law.max_sinkage_m
+    if law.max_sinkage_m > 0.0:
+        cf[F_KAPPA] = law.kappa_per_m
+        cf[F_LOG_KAPPA_ZW] = math.log(law.kappa_per_m * law.max_sinkage_m)
+    cf[F_TIRE_K], cf[F_RADIUS] = law.tire_stiffness_n_per_m, contact.tire_radius_m
+    for wheel, body_id in enumerate(contact.wheel_body_ids):
+        base = I_WHEEL0 + wheel * WHEEL_STRIDE
+        chain = _wheel_chain(model, int(body_id))
+        ci[base], ci[base + 1] = body_id, len(chain)
+        for k, entry in enumerate(chain):
+            ci[base + 2 + 3 * k : base + 5 + 3 * k] = entry
+    function = passive_cfunc()
+    # Keep the arrays the block points to alive while installed.
+    _installed.append((contact.surface_x_m, contact.virgin_surface_m, contact.rut))
+    try:
+        yield function.ctypes
+    finally:
+        _installed.clear()
