@@ -248,45 +248,22 @@ def simulate_mujoco(
     _set_initial_state(mj_model, data, scenario, contact, corners, wheel_offsets, front_x0)
 
     steps = round(distance_m / scenario.speed_mps / scenario.dt_s)
+    if ground_contact == "wong" and backend == "compiled" and rut is None:
+        time_s, qpos, sensors = _rollout(mj_model, data, contact, steps)
+    else:
+        time_s, qpos, sensors = _step_loop(mj_model, data, contact, steps, ground_contact, backend)
+    _check_finite(time_s, sensors)
+    _check_warnings(data, steps)
+
+    wheel_x = np.column_stack([sensors[:, mj_model.sensor(f"{p}wheel_pos").adr[0]] for p in prefixes])
+    wheel_z = np.column_stack([sensors[:, mj_model.sensor(f"{p}wheel_pos").adr[0] + 2] for p in prefixes])
     n_wheels = len(prefixes)
-    force = np.empty((steps + 1, n_wheels))
-    sinkage = np.empty((steps + 1, n_wheels))
-    wheel_x = np.empty((steps + 1, n_wheels))
-    wheel_z = np.empty((steps + 1, n_wheels))
-    qpos = np.empty((steps + 1, mj_model.nq))
-    qacc = np.empty((steps + 1, mj_model.nv))
-    qvel = np.empty((steps + 1, mj_model.nv))
-    time_s = np.empty(steps + 1)
-    with contextlib.ExitStack() as stack:
-        if ground_contact == "native":
-            callback = None
-        elif backend == "compiled":
-            from snowcontact.compiled import compiled_callback
-
-            callback = stack.enter_context(compiled_callback(contact, mj_model))
-        else:
-            callback = contact.callback
-        stack.enter_context(passive_callback(callback))
-        for step in range(steps + 1):
-            mujoco.mj_forward(mj_model, data)
-            x, z = contact.wheel_positions(data)
-            if ground_contact == "wong":
-                f, d = contact.evaluate(x, z)
-            else:
-                f, d = _native_normal_forces(mj_model, data, wheel_ids), np.zeros(n_wheels)
-            if step > 0:
-                contact.commit(wheel_x[step - 1], x, sinkage[step - 1], d)
-            force[step], sinkage[step], wheel_x[step], wheel_z[step] = f, d, x, z
-            qpos[step], qvel[step], qacc[step], time_s[step] = data.qpos, data.qvel, data.qacc, data.time
-            if not (np.all(np.isfinite(data.qacc)) and np.all(np.isfinite(f))):
-                raise SimulationDiverged(data.time, step, "MuJoCo state", float(np.max(np.abs(data.qacc))))
-            _check_warnings(data, step)
-            if step < steps:
-                mujoco.mj_step(mj_model, data)
-
+    extra = sensors[:, mj_model.nsensordata :]
+    force, sinkage = extra[:, :n_wheels], extra[:, n_wheels:]
     heave = mj_model.joint("heave")
     body_z = qpos[:, heave.qposadr[0]] + mj_model.body("chassis").pos[2]
-    accel_cg = qacc[:, heave.dofadr[0]]
+    gravity = -mj_model.opt.gravity[2]
+    accel_cg = sensors[:, mj_model.sensor("chassis_acc").adr[0] + 2] - gravity
     ground = scenario.ground.elevation_m(wheel_x)
     surface = contact.surface_m(wheel_x) - sinkage
     if not half:
@@ -302,12 +279,8 @@ def simulate_mujoco(
             body_accel_mps2=accel_cg,
             scenario=scenario,
         )
-    pitch = mj_model.joint("pitch")
-    theta = qpos[:, pitch.qposadr[0]]
-    theta_rate, theta_accel = qvel[:, pitch.dofadr[0]], qacc[:, pitch.dofadr[0]]
-    seat_x = mj_model.site("seat").pos[0]
-    # Seat height z_cg - x_seat sin(theta) for pitch about +y, differentiated twice.
-    accel_seat = accel_cg - seat_x * (theta_accel * np.cos(theta) - theta_rate**2 * np.sin(theta))
+    theta = qpos[:, mj_model.joint("pitch").qposadr[0]]
+    accel_seat = sensors[:, mj_model.sensor("seat_acc").adr[0] + 2] - gravity
     wheels = {
         name: {
             "ground_m": ground[:, i],
@@ -319,6 +292,82 @@ def simulate_mujoco(
         for i, name in enumerate(("front", "rear"))
     }
     return HalfCarResult(time_s, wheel_x[:, 0], wheels, body_z, theta, accel_cg, accel_seat, scenario)
+
+
+def _step_loop(model, data, contact, steps, ground_contact, backend):
+    """Step by step, committing the rut after every step.
+
+    Returns (time, qpos, rows of sensor data followed by each wheel's normal force and sinkage).
+    """
+    wheel_ids = contact.wheel_body_ids
+    n_wheels, n_sensors = len(wheel_ids), model.nsensordata
+    time_s = np.empty(steps + 1)
+    qpos = np.empty((steps + 1, model.nq))
+    sensors = np.empty((steps + 1, n_sensors + 2 * n_wheels))
+    previous = None
+    with contextlib.ExitStack() as stack:
+        if ground_contact == "native":
+            callback = None
+        elif backend == "compiled":
+            from snowcontact.compiled import compiled_callback
+
+            callback = stack.enter_context(compiled_callback(contact, model))
+        else:
+            callback = contact.callback
+        stack.enter_context(passive_callback(callback))
+        for step in range(steps + 1):
+            mujoco.mj_forward(model, data)
+            if ground_contact == "native":
+                force, sinkage = _native_normal_forces(model, data, wheel_ids), np.zeros(n_wheels)
+            else:
+                x, z = contact.wheel_positions(data)
+                force, sinkage = contact.evaluate(x, z)
+                if previous is not None:
+                    contact.commit(previous[0], x, previous[1], sinkage)
+                previous = (x, sinkage)
+            time_s[step], qpos[step] = data.time, data.qpos
+            sensors[step, :n_sensors] = data.sensordata
+            sensors[step, n_sensors : n_sensors + n_wheels] = force
+            sensors[step, n_sensors + n_wheels :] = sinkage
+            if not np.all(np.isfinite(data.qacc)):
+                raise SimulationDiverged(data.time, step, "MuJoCo qacc", float(np.max(np.abs(data.qacc))))
+            _check_warnings(data, step)
+            if step < steps:
+                mujoco.mj_step(model, data)
+    return time_s, qpos, sensors
+
+
+def _rollout(model, data, contact, steps):
+    """All steps in one native mujoco.rollout with the compiled callback (elastic snow: nothing to commit).
+
+    Sensor values of a step are those of the state it starts from, so ``steps + 1``
+    steps give the outputs of states 0 ... steps.
+    """
+    from mujoco import rollout
+
+    from snowcontact.compiled import compiled_callback
+
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    initial = np.empty(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, initial, spec)
+    with compiled_callback(contact, model) as callback, passive_callback(callback):
+        states, sensors = rollout.rollout(model, data, initial[None], nstep=steps + 1)
+    trajectory = np.concatenate([initial[None], states[0, :steps]])
+    sensors = sensors[0]
+    positions = [
+        sensors[:, model.sensor(f"{p}wheel_pos").adr[0] + np.array([0, 2])] for p in mjcf.wheel_prefixes(model)
+    ]
+    wheel_x = np.column_stack([p[:, 0] for p in positions])
+    wheel_z = np.column_stack([p[:, 1] for p in positions])
+    force, sinkage = contact.evaluate(wheel_x, wheel_z)
+    return trajectory[:, 0], trajectory[:, 1 : 1 + model.nq], np.concatenate([sensors, force, sinkage], axis=1)
+
+
+def _check_finite(time_s: np.ndarray, sensors: np.ndarray) -> None:
+    bad = ~np.all(np.isfinite(sensors), axis=1)
+    if np.any(bad):
+        step = int(np.argmax(bad))
+        raise SimulationDiverged(float(time_s[step]), step, "MuJoCo sensor data", float("nan"))
 
 
 def _native_normal_forces(model: mujoco.MjModel, data: mujoco.MjData, wheel_ids: np.ndarray) -> np.ndarray:

@@ -48,4 +48,10 @@
       </body>
     </body>
   </worldbody>
+  <sensor>
+    <framepos name="front_wheel_pos" objtype="body" objname="front_wheel"/>
+    <framepos name="rear_wheel_pos" objtype="body" objname="rear_wheel"/>
+    <framelinacc name="chassis_acc" objtype="body" objname="chassis"/>
+    <framelinacc name="seat_acc" objtype="site" objname="seat"/>
+  </sensor>
 </mujoco>

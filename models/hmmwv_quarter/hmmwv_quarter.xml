@@ -34,4 +34,8 @@
       </body>
     </body>
   </worldbody>
+  <sensor>
+    <framepos name="wheel_pos" objtype="body" objname="wheel"/>
+    <framelinacc name="chassis_acc" objtype="body" objname="chassis"/>
+  </sensor>
 </mujoco>
