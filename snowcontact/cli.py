@@ -233,6 +233,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     limit.add_argument("--out", metavar="FILE.csv", help="write the table to this CSV file")
 
+    bench = commands.add_parser("bench", help="benchmarks: speed ratios measured side by side")
+    bench.add_argument("--quick", action="store_true", help="smaller sizes (about ten seconds)")
+    bench.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+
     commands.add_parser("generate-models", help="regenerate models/ (MJCF, meshes, READMEs) from the presets")
     return parser
 
@@ -442,6 +446,23 @@ def _reproduce(args: argparse.Namespace) -> None:
     print(f"{len(rows)} results from {len({r.measure.study for r in rows})} studies: {out / 'summary.md'}")
 
 
+def _bench(args: argparse.Namespace) -> None:
+    import json
+    from pathlib import Path
+
+    from snowcontact import studies
+    from snowcontact.output import atomic_path
+
+    if args.json is not None:
+        check_writable("json", args.json)
+    benchmarks = studies.load_experiment(studies.EXPERIMENTS_DIR / "benchmarks.py")
+    results = benchmarks.run_all(args.quick)
+    if args.json is not None:
+        with atomic_path(Path(args.json)) as temporary:
+            temporary.write_text(json.dumps(results, indent=2))
+        print(f"wrote {args.json}")
+
+
 def _generate_models(args: argparse.Namespace) -> None:
     from snowcontact.mjcf import write_models
 
@@ -466,6 +487,7 @@ def main(argv: list[str] | None = None) -> int:
             "sweep": _sweep,
             "speed-limit": _speed_limit,
             "reproduce": _reproduce,
+            "bench": _bench,
             "generate-models": _generate_models,
         }
         commands[args.command](args)

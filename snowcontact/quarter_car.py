@@ -13,8 +13,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.special import wrightomega
 
-from snowcontact.errors import SimulationDiverged
+from snowcontact.errors import ParameterError, SimulationDiverged
 from snowcontact.params import STANDARD_GRAVITY_MPS2, VehicleCorner
 from snowcontact.scenario import Scenario
 from snowcontact.snow import RutMemory, WongSnowLaw, tire_contact
@@ -192,3 +193,104 @@ def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None) -> Qu
 
 def _advance(state, rate, h):
     return tuple(s + h * r for s, r in zip(state, rate, strict=True))
+
+
+def simulate_quarter_car_batch(scenarios: list[Scenario]) -> list[QuarterCarResult]:
+    """Many elastic-snow scenarios at once: the same RK4 on arrays of shape (scenarios,).
+
+    Scenarios may differ in vehicle, ground, snow, speed and length but share
+    ``dt_s``; each result is cut to its own length and equals the one of
+    ``simulate_quarter_car`` to round-off.
+    """
+    if not scenarios:
+        return []
+    dt = scenarios[0].dt_s
+    for scenario in scenarios:
+        if scenario.dt_s != dt:
+            raise ParameterError("dt_s", scenario.dt_s, f"the batch's common dt_s = {dt}")
+        if scenario.snow.memory != "elastic":
+            raise ParameterError("snow_memory", scenario.snow.memory, "elastic in a batch (ruts need one run each)")
+    steps = np.array([s.step_count for s in scenarios])
+    total = int(steps.max())
+    time_s = dt * np.arange(total + 1)
+
+    def column(values):
+        return np.array(values, dtype=float)
+
+    corners = [s.corner for s in scenarios]
+    laws = [s.snow_law for s in scenarios]
+    k_s = column([c.spring_stiffness_n_per_m for c in corners])
+    c_s = column([c.damping_n_s_per_m for c in corners])
+    m_s = column([c.sprung_mass_kg for c in corners])
+    m_u = column([c.unsprung_mass_kg for c in corners])
+    radius = column([c.tire_radius_m for c in corners])
+    ride = column([c.ride_height_m for c in corners])
+    k_u = column([law.tire_stiffness_n_per_m for law in laws])
+    z_w = column([law.max_sinkage_m for law in laws])
+    snowy = z_w > 0.0
+    kappa = np.where(snowy, column([law.kappa_per_m for law in laws]), 1.0)
+    log_kappa_zw = np.where(snowy, np.log(kappa * np.where(snowy, z_w, 1.0)), 0.0)
+    unilateral = np.array([s.unilateral for s in scenarios])
+    gravity = STANDARD_GRAVITY_MPS2
+
+    # Ground at every step and half step; held at the last value past a scenario's end.
+    surface_at_step = np.empty((total + 1, len(scenarios)))
+    surface_at_half = np.empty((total, len(scenarios)))
+    for i, scenario in enumerate(scenarios):
+        t_step = np.minimum(time_s, steps[i] * dt)
+        t_half = np.minimum(time_s[:-1] + dt / 2, steps[i] * dt)
+        profile, depth = scenario.wheel_profile, scenario.snow.depth_m
+        surface_at_step[:, i] = profile.elevation_m(scenario.speed_mps * t_step) + depth
+        surface_at_half[:, i] = profile.elevation_m(scenario.speed_mps * t_half) + depth
+
+    def contact(overlap):
+        depth = np.real(wrightomega(kappa * (z_w - overlap) + log_kappa_zw)) / kappa
+        depth = np.where(overlap > 0.0, np.minimum(depth, z_w), z_w)
+        sinkage = np.where(snowy, z_w - depth, 0.0)
+        compression = overlap - sinkage
+        compression = np.where(unilateral, np.maximum(compression, 0.0), compression)
+        return k_u * compression, sinkage
+
+    def derivative(z_s, z_u, v_s, v_u, surface):
+        force, sinkage = contact(surface - (z_u - radius))
+        suspension = k_s * (z_u - z_s + ride) + m_s * gravity + c_s * (v_u - v_s)
+        return (v_s, v_u, suspension / m_s - gravity, (force - suspension) / m_u - gravity), force, sinkage
+
+    overlap0 = np.array([static_overlap_m(law, c) for law, c in zip(laws, corners, strict=True)])
+    z_u = surface_at_step[0] + radius - overlap0
+    state = (z_u + ride, z_u, np.zeros_like(z_u), np.zeros_like(z_u))
+    outputs = np.empty((total + 1, 5, len(scenarios)))
+    rate, force, sinkage = derivative(*state, surface_at_step[0])
+    h = dt / 2
+    for step in range(total):
+        outputs[step] = (force, sinkage, state[0], state[1], rate[2])
+        k1 = rate
+        k2, _, _ = derivative(*(s + h * r for s, r in zip(state, k1, strict=True)), surface_at_half[step])
+        k3, _, _ = derivative(*(s + h * r for s, r in zip(state, k2, strict=True)), surface_at_half[step])
+        k4, _, _ = derivative(*(s + dt * r for s, r in zip(state, k3, strict=True)), surface_at_step[step + 1])
+        state = tuple(s + dt / 6 * (a + 2 * b + 2 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True))
+        rate, force, sinkage = derivative(*state, surface_at_step[step + 1])
+        if not np.all(np.isfinite(force)):
+            bad = int(np.argmax(~np.isfinite(force)))
+            raise SimulationDiverged(time_s[step + 1], step + 1, f"batch scenario {bad} normal force", float("nan"))
+    outputs[total] = (force, sinkage, state[0], state[1], rate[2])
+
+    results = []
+    for i, scenario in enumerate(scenarios):
+        n = steps[i] + 1
+        x_m = scenario.speed_mps * time_s[:n]
+        results.append(
+            QuarterCarResult(
+                time_s=time_s[:n],
+                x_m=x_m,
+                ground_m=scenario.ground.elevation_m(x_m),
+                surface_m=surface_at_step[:n, i] - outputs[:n, 1, i],
+                normal_force_n=outputs[:n, 0, i],
+                sinkage_m=outputs[:n, 1, i],
+                body_z_m=outputs[:n, 2, i],
+                wheel_z_m=outputs[:n, 3, i],
+                body_accel_mps2=outputs[:n, 4, i],
+                scenario=scenario,
+            )
+        )
+    return results

@@ -1,0 +1,216 @@
+"""How fast is snowcontact where it counts, measured side by side with a baseline?
+
+Four benchmarks, each timing the fast route and its baseline in the same run
+(the machine is shared and noisy: compare ratios, not seconds):
+
+1. the exact sinkage solve against the report's table method (candidate
+   sinkages 0.25 mm apart, interpolated residual) on many states: speed ratio
+   and both methods' largest error;
+2. the half-car on plastic snow, MuJoCo steps per second with the compiled
+   snow callback against the same model with contact off and no callback
+   (target >= 0.7), and the Python callback for reference;
+3. the batched analytic quarter-car: scenario-steps per second against one
+   scenario at a time;
+4. a half-car sweep: scenarios per minute per core, and the speed-up from 1 to
+   2 worker processes (target: 10,000 scenarios in 5 minutes on 2 cores).
+
+Run: ``snowcontact bench [--quick] [--json FILE]`` or ``python experiments/benchmarks.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from scipy.optimize import brentq
+
+from snowcontact import RutMemory, SnowCover, obstacle_scenario, simulate_quarter_car, vehicle
+from snowcontact.compiled import compiled_callback
+from snowcontact.mujoco_sim import WongContact, _set_initial_state, build_model, passive_callback
+from snowcontact.params import HalfCar
+from snowcontact.quarter_car import simulate_quarter_car_batch
+from snowcontact.snow import WongSnowLaw
+from snowcontact.sweep import SweepOptions, build_grid, run_sweep
+
+TABLE_STEP_M = 0.25e-3
+"""The report's candidate-sinkage spacing (section 3)."""
+
+
+def _best_of(function, repeats: int) -> float:
+    """Shortest wall time of several calls, s (the least disturbed by other load)."""
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        function()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def report_table_sinkage(law: WongSnowLaw, overlap_m: np.ndarray, chunk: int = 20_000) -> np.ndarray:
+    """The report's method: eq. 9 residual on candidates 0.25 mm apart, zero crossing interpolated."""
+    # Candidates from 0 to z_w inclusive; at z_w the snow pressure is infinite, so a root in
+    # the last interval resolves to its lower end (the table cannot do better than its step).
+    candidates = np.append(np.arange(0.0, law.max_sinkage_m, TABLE_STEP_M), law.max_sinkage_m)
+    stiffness = law.tire_stiffness_n_per_m / law.contact_area_m2
+    with np.errstate(divide="ignore"):
+        snow = -law.strength_pa * np.log1p(-candidates / law.max_sinkage_m)
+    result = np.empty_like(overlap_m)
+    for start in range(0, overlap_m.size, chunk):
+        overlap = overlap_m[start : start + chunk, None]
+        residual = snow[None, :] - stiffness * (overlap - candidates[None, :])
+        above = np.argmax(residual >= 0.0, axis=1)
+        above = np.where(np.any(residual >= 0.0, axis=1), above, candidates.size - 1)
+        below = np.maximum(above - 1, 0)
+        rows = np.arange(overlap.shape[0])
+        r0, r1 = residual[rows, below], residual[rows, above]
+        with np.errstate(invalid="ignore"):
+            fraction = np.where(np.isfinite(r1) & (r1 != r0), -r0 / np.where(r1 != r0, r1 - r0, 1.0), 0.0)
+        result[start : start + chunk] = candidates[below] + fraction * (candidates[above] - candidates[below])
+    return result
+
+
+def bench_sinkage(states: int) -> dict:
+    law = WongSnowLaw.for_corner(SnowCover(0.145, 0.25), vehicle("hmmwv"))
+    rng = np.random.default_rng(0)
+    # Overlaps covering unloaded to three times the static load.
+    overlap = rng.uniform(0.0, 3.0 * float(law.overlap_at_pressure_m(55e3)), states)
+    exact_s = _best_of(lambda: law.sinkage_m(overlap), 3)
+    table_s = _best_of(lambda: report_table_sinkage(law, overlap), 1)
+    exact, table = law.sinkage_m(overlap), report_table_sinkage(law, overlap)
+    reference = []
+    for value in overlap[:200]:
+
+        def eq10(d, value=value):
+            return np.exp(-law.kappa_per_m * (value - d)) + d / law.max_sinkage_m - 1
+
+        reference.append(brentq(eq10, 0.0, min(value, law.max_sinkage_m), xtol=1e-16, rtol=1e-15) if value > 0 else 0.0)
+    reference = np.array(reference)
+    return {
+        "states": states,
+        "exact_s": exact_s,
+        "table_s": table_s,
+        "speed_ratio": table_s / exact_s,
+        "exact_max_error_m": float(np.max(np.abs(exact[:200] - reference))),
+        "table_max_error_m": float(np.max(np.abs(table - exact))),
+        "target_speed_ratio": 20.0,
+    }
+
+
+def _half_car_on_snow(steps: int):
+    scenario = obstacle_scenario(
+        vehicle("hmmwv"), "bump1", snow=SnowCover(0.145, 0.25, memory="plastic"), run_up_m=1.0, run_out_m=2.0
+    )
+    model = build_model(scenario, "half-mujoco", "wong")
+    data = mujoco.MjData(model)
+    half = HalfCar.from_front_corner(scenario.corner)
+    ids = np.array([model.body(f"{p}wheel").id for p in ("front_", "rear_")])
+    rut = RutMemory(-5.0, 20.0)
+    contact = WongContact(scenario, ids, scenario.corner.tire_radius_m, rut, -5.0, 20.0)
+    offsets = np.array([0.0, -half.wheelbase_m])
+    _set_initial_state(
+        model, data, scenario, contact, [half.front, half.rear], offsets, model.body("front_carrier").pos[0]
+    )
+    return model, data, contact
+
+
+def bench_callback(steps: int) -> dict:
+    model, data, contact = _half_car_on_snow(steps)
+    start_state = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    mujoco.mj_getState(model, data, start_state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+
+    def run():
+        mujoco.mj_setState(model, data, start_state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        for _ in range(steps):
+            mujoco.mj_step(model, data)
+
+    with compiled_callback(contact, model) as native, passive_callback(native):
+        compiled_s = _best_of(run, 5)
+    with passive_callback(contact.callback):
+        python_s = _best_of(run, 1)
+    off_s = _best_of(run, 5)  # contact is disabled in wong models; no callback now
+    return {
+        "steps": steps,
+        "steps_per_s_no_contact": steps / off_s,
+        "steps_per_s_compiled": steps / compiled_s,
+        "steps_per_s_python": steps / python_s,
+        "compiled_over_no_contact": off_s / compiled_s,
+        "python_over_no_contact": off_s / python_s,
+        "target_compiled_over_no_contact": 0.7,
+    }
+
+
+def bench_batch(scenarios: int) -> dict:
+    speeds = np.linspace(4.0, 20.0, scenarios)
+    batch = [
+        obstacle_scenario(vehicle("hmmwv"), "bump1", float(v), 1.0, 2.0, snow=SnowCover(0.145, 0.25)) for v in speeds
+    ]
+    step_count = sum(s.step_count for s in batch)
+    batch_s = _best_of(lambda: simulate_quarter_car_batch(batch), 1)
+    sample = batch[: max(2, scenarios // 20)]
+    single_s = _best_of(lambda: [simulate_quarter_car(s) for s in sample], 1)
+    single_rate = sum(s.step_count for s in sample) / single_s
+    return {
+        "scenarios": scenarios,
+        "batch_scenario_steps_per_s": step_count / batch_s,
+        "single_scenario_steps_per_s": single_rate,
+        "speed_ratio": step_count / batch_s / single_rate,
+    }
+
+
+def bench_sweep(scenarios: int) -> dict:
+    options = SweepOptions(run_up_m=1.0, run_out_m=2.0)
+    speeds = list(np.linspace(4.0, 24.0, max(scenarios // 4, 1)))
+    cases = build_grid(["bump1", "bump3"], speeds, [0.0, 0.145], [0.25], ["hmmwv"], ["half-mujoco"], options)
+    timings = {}
+    with tempfile.TemporaryDirectory() as folder:
+        for workers in (1, 2):
+            start = time.perf_counter()
+            run_sweep(cases, options, Path(folder) / f"w{workers}.csv", workers=workers)
+            timings[workers] = time.perf_counter() - start
+    per_minute_per_core = len(cases) / timings[1] * 60
+    return {
+        "scenarios": len(cases),
+        "seconds_1_worker": timings[1],
+        "seconds_2_workers": timings[2],
+        "scenarios_per_minute_per_core": per_minute_per_core,
+        "speedup_1_to_2_workers": timings[1] / timings[2],
+        "projected_minutes_for_10000_on_2_workers": 10_000 / (len(cases) / timings[2]) / 60,
+        "target_minutes_for_10000_on_2_cores": 5.0,
+    }
+
+
+BENCHMARKS = {
+    "sinkage_solve": (bench_sinkage, 100_000, 1_000_000),
+    "snow_callback": (bench_callback, 2_000, 20_000),
+    "batched_quarter_car": (bench_batch, 200, 1_000),
+    "half_car_sweep": (bench_sweep, 40, 200),
+}
+"""name: (function, quick size, full size)."""
+
+
+def run_all(quick: bool = False) -> dict:
+    results = {}
+    for name, (function, quick_size, full_size) in BENCHMARKS.items():
+        results[name] = function(quick_size if quick else full_size)
+        values = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in results[name].items())
+        print(f"{name}: {values}", flush=True)
+    return results
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="smaller sizes (about half a minute)")
+    parser.add_argument("--json", type=Path, help="also write the results to this JSON file")
+    args = parser.parse_args(argv)
+    results = run_all(args.quick)
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=2))
+
+
+if __name__ == "__main__":
+    main()
