@@ -67,6 +67,12 @@ def _add_vehicle_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_config_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--config", metavar="FILE.toml", help="read options from a TOML file (option = value); the command line wins"
+    )
+
+
 def _add_grid_options(parser: argparse.ArgumentParser, with_speed: bool = True) -> None:
     parser.add_argument(
         "--obstacle", default="bump1", help="list of obstacles: flat, bump1-3 or height_m:chord_m (default bump1)"
@@ -109,6 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     run = commands.add_parser("run", help="simulate one run and write a CSV")
+    _add_config_option(run)
     run.add_argument("--model", choices=MODELS, default="quarter", help="vehicle model (default quarter)")
     _add_vehicle_options(run)
     run.add_argument(
@@ -204,6 +211,7 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--quick", action="store_true", help="shorter runs and fewer cases (under a minute)")
 
     sweep = commands.add_parser("sweep", help="run a grid of scenarios in parallel (resumable)")
+    _add_config_option(sweep)
     _add_grid_options(sweep)
     sweep.add_argument("--out", required=True, metavar="FILE", help="output table: .csv or .parquet")
     sweep.add_argument(
@@ -216,6 +224,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="send the sweep to a Dask distributed scheduler instead")
 
     limit = commands.add_parser("speed-limit", help="highest speed keeping the seat shock under a limit")
+    _add_config_option(limit)
     _add_grid_options(limit, with_speed=False)
     limit.add_argument(
         "--accel-limit-g",
@@ -477,8 +486,57 @@ def _option_name(parser: argparse.ArgumentParser, name: str) -> str:
     return option if option in known else name
 
 
+CONFIG_COMMANDS = ("run", "sweep", "speed-limit")
+
+
+def expand_config(argv: list[str]) -> list[str]:
+    """Replace ``--config FILE.toml`` by the options it holds, placed before the command line's own.
+
+    The file holds ``option = value`` pairs named like the options (``speed_kmh = 8``
+    or ``"speed-kmh" = 8``); options given on the command line win. The options
+    then go through the same parsing and checks as typed ones.
+    """
+    import tomllib
+
+    if "--config" not in argv:
+        return argv
+    at = argv.index("--config")
+    if at + 1 >= len(argv):
+        raise ParameterError("config", None, "a TOML file path after --config")
+    path = argv[at + 1]
+    rest = argv[:at] + argv[at + 2 :]
+    command = next((i for i, token in enumerate(rest) if token in CONFIG_COMMANDS), None)
+    if command is None:
+        raise ParameterError("config", path, "--config with one of the commands " + ", ".join(CONFIG_COMMANDS))
+    try:
+        with open(path, "rb") as handle:
+            settings = tomllib.load(handle)
+    except (OSError, tomllib.TOMLDecodeError) as error:
+        raise ParameterError("config", path, f"a readable TOML file ({type(error).__name__})") from None
+    options = {a.dest: a for a in build_parser()._subparsers._group_actions[0].choices[rest[command]]._actions}
+    tokens = []
+    for key, value in settings.items():
+        dest = key.replace("-", "_")
+        if dest not in options or dest in ("help", "config"):
+            raise ParameterError("config", key, f"an option of `snowcontact {rest[command]}`")
+        flag = options[dest].option_strings[0]
+        if isinstance(value, bool):
+            tokens += [flag] if value else []
+        elif isinstance(value, list):
+            tokens += [flag, ",".join(str(v) for v in value)]
+        else:
+            tokens += [flag, str(value)]
+    return rest[: command + 1] + tokens + rest[command + 1 :]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        argv = expand_config(argv)
+    except ParameterError as error:
+        print(f"snowcontact: error: {error.message('--' + error.name)}", file=sys.stderr)
+        return 2
     args = parser.parse_args(argv)
     try:
         commands = {

@@ -76,3 +76,35 @@ class SimulationDiverged(RuntimeError):
         self.time_s = time_s
         self.step = step
         self.quantity = quantity
+
+
+SINKAGE_TOLERANCE_M = 1e-9
+"""Round-off allowed on the sinkage bounds [0, z_w]."""
+MAX_PLAUSIBLE_ACCEL_MPS2 = 1000 * 9.80665
+"""No vehicle body or wheel accelerates at 1000 g: beyond it the integration has gone unstable."""
+
+
+def check_physical(time_s, quantities: dict, max_sinkage_m: float, unilateral: bool) -> None:
+    """Stop a finished run that left the possible states; name the first bad time, step and quantity.
+
+    ``quantities`` maps names to arrays whose first axis is the step: any
+    non-finite value fails; names ending ``normal_force_n`` must be >= 0 for a
+    unilateral tyre; names ending ``sinkage_m`` must lie in [0, z_w]; names ending
+    ``accel_mps2`` must stay below ``MAX_PLAUSIBLE_ACCEL_MPS2`` in magnitude.
+    """
+    import numpy as np
+
+    for name, values in quantities.items():
+        values = np.asarray(values)
+        bad = ~np.isfinite(values)
+        if name.endswith("normal_force_n") and unilateral:
+            bad |= values < 0.0
+        if name.endswith("accel_mps2"):
+            bad |= np.abs(values) > MAX_PLAUSIBLE_ACCEL_MPS2
+        if name.endswith("sinkage_m"):
+            bad |= (values < -SINKAGE_TOLERANCE_M) | (values > max_sinkage_m + SINKAGE_TOLERANCE_M)
+        if np.any(bad):
+            flat = bad.reshape(bad.shape[0], -1).any(axis=1)
+            step = int(np.argmax(flat))
+            value = values.reshape(values.shape[0], -1)[step][bad.reshape(bad.shape[0], -1)[step]][0]
+            raise SimulationDiverged(float(time_s[step]), step, name, float(value))

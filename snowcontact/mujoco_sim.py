@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 
 from snowcontact import mjcf
-from snowcontact.errors import ParameterError, SimulationDiverged, check_choice
+from snowcontact.errors import ParameterError, SimulationDiverged, check_choice, check_physical
 from snowcontact.params import HalfCar, VehicleCorner
 from snowcontact.quarter_car import QuarterCarResult, static_overlap_m
 from snowcontact.scenario import Scenario
@@ -260,10 +260,16 @@ def simulate_mujoco(
     n_wheels = len(prefixes)
     extra = sensors[:, mj_model.nsensordata :]
     force, sinkage = extra[:, :n_wheels], extra[:, n_wheels:]
-    heave = mj_model.joint("heave")
-    body_z = qpos[:, heave.qposadr[0]] + mj_model.body("chassis").pos[2]
     gravity = -mj_model.opt.gravity[2]
     accel_cg = sensors[:, mj_model.sensor("chassis_acc").adr[0] + 2] - gravity
+    check_physical(
+        time_s,
+        {"normal_force_n": force, "sinkage_m": sinkage, "qpos": qpos, "body_accel_mps2": accel_cg},
+        scenario.snow_law.max_sinkage_m,
+        scenario.unilateral or ground_contact == "native",
+    )
+    heave = mj_model.joint("heave")
+    body_z = qpos[:, heave.qposadr[0]] + mj_model.body("chassis").pos[2]
     ground = scenario.ground.elevation_m(wheel_x)
     surface = contact.surface_m(wheel_x) - sinkage
     if not half:

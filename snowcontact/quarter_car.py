@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.special import wrightomega
 
-from snowcontact.errors import ParameterError, SimulationDiverged
+from snowcontact.errors import MAX_PLAUSIBLE_ACCEL_MPS2, ParameterError, SimulationDiverged, check_physical
 from snowcontact.params import STANDARD_GRAVITY_MPS2, VehicleCorner
 from snowcontact.scenario import Scenario
 from snowcontact.snow import RutMemory, WongSnowLaw, tire_contact
@@ -169,14 +169,20 @@ def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None) -> Qu
         k4, _, _ = dynamics.derivative(_advance(state, k3, dt), surface_at_step[step + 1], rut_end)
         state = tuple(s + dt / 6 * (a + 2 * b + 2 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True))
         new_rate, new_force, new_sinkage = dynamics.derivative(state, surface_at_step[step + 1], rut_end)
-        if not all(math.isfinite(v) for v in (*state, new_force)):
-            raise SimulationDiverged(t + dt, step + 1, "quarter-car state", state)
+        if not all(math.isfinite(v) for v in (*state, new_force)) or abs(new_rate[2]) > MAX_PLAUSIBLE_ACCEL_MPS2:
+            raise SimulationDiverged(t + dt, step + 1, "quarter-car state (z_s, z_u, v_s, v_u)", state)
         if rut is not None:
             rut.commit(speed * t, speed * (t + dt), sinkage, new_sinkage)
         rate, force, sinkage = new_rate, new_force, new_sinkage
     outputs[steps] = (force, sinkage, state[0], state[1], rate[2])
 
     x_m = speed * time_s
+    check_physical(
+        time_s,
+        {"normal_force_n": outputs[:, 0], "sinkage_m": outputs[:, 1], "body_accel_mps2": outputs[:, 4]},
+        law.max_sinkage_m,
+        scenario.unilateral,
+    )
     return QuarterCarResult(
         time_s=time_s,
         x_m=x_m,
@@ -278,6 +284,12 @@ def simulate_quarter_car_batch(scenarios: list[Scenario]) -> list[QuarterCarResu
     results = []
     for i, scenario in enumerate(scenarios):
         n = steps[i] + 1
+        check_physical(
+            time_s[:n],
+            {"normal_force_n": outputs[:n, 0, i], "sinkage_m": outputs[:n, 1, i], "body_accel_mps2": outputs[:n, 4, i]},
+            z_w[i],
+            bool(unilateral[i]),
+        )
         x_m = scenario.speed_mps * time_s[:n]
         results.append(
             QuarterCarResult(

@@ -68,14 +68,30 @@ BAD_INPUTS = [
     (["--chirp", "--chirp-f1-hz", "0"], "--chirp-f1-hz"),
     (["--chirp", "--chirp-f0-hz", "-1"], "--chirp-f0-hz"),
     (["--chirp", "--profile", "report"], "--profile"),
+    (["--ground-contact", "magnetic"], "--ground-contact"),
+    (["--model", "quarter-mujoco", "--ground-contact", "native", "--snow-depth-m", "0.1"], "--ground-contact"),
+    (["--compare-analytic"], "--compare-analytic"),
+    (["--rrd", "/nonexistent/folder/run.rrd"], "--rrd"),
+    (["--config", "/nonexistent/run.toml"], "--config"),
 ]
+NO_BAD_VALUE = {"-h", "--help", "--chirp", "--out"}  # flags, and --out, tested on its own below
+
+
+def test_the_bad_input_table_covers_every_option_of_run():
+    from snowcontact.cli import build_parser
+
+    run = build_parser()._subparsers._group_actions[0].choices["run"]
+    options = {option for action in run._actions for option in action.option_strings}
+    covered = {token for tokens, _ in BAD_INPUTS for token in tokens if token.startswith("--")}
+    assert options - NO_BAD_VALUE <= covered, sorted(options - NO_BAD_VALUE - covered)
 
 
 @pytest.mark.parametrize(("options", "option"), BAD_INPUTS)
 def test_bad_input_is_one_line_exit_2_and_no_output(tmp_path, capsys, options, option):
     out = tmp_path / "bad.csv"
+    recording = [] if "--rrd" in options else ["--rrd", str(tmp_path / "bad.rrd")]
     try:
-        status = main(["run", *options, "--out", str(out)])
+        status = main(["run", *options, "--out", str(out), *recording])
     except SystemExit as exit_:  # argparse's own errors (unknown choice, not a number)
         status = exit_.code
     assert status == 2
@@ -113,3 +129,57 @@ def test_mujoco_models_write_their_csv_columns(tmp_path, capsys):
     assert half.read_text().splitlines()[0].split(",") == list(HALF_CAR_COLUMNS)
     assert "seat acceleration" in capsys.readouterr().out
     assert main(["run", "--model", "quarter-mujoco", "--ground-contact", "native", "--snow-depth-m", "0.1"]) == 2
+
+
+def test_identical_runs_write_byte_identical_csv(tmp_path):
+    argv = [
+        "run",
+        "--model",
+        "half-mujoco",
+        "--obstacle",
+        "bump2",
+        "--snow-depth-m",
+        "0.145",
+        "--snow-memory",
+        "plastic",
+        "--run-up-m",
+        "0.5",
+        "--run-out-m",
+        "0.5",
+    ]
+    first, second = tmp_path / "a.csv", tmp_path / "b.csv"
+    assert main([*argv, "--out", str(first)]) == 0
+    assert main([*argv, "--out", str(second)]) == 0
+    assert first.read_bytes() == second.read_bytes()
+
+
+def test_config_file_sets_options_and_the_command_line_wins(tmp_path, capsys):
+    config = tmp_path / "run.toml"
+    config.write_text('obstacle = "bump3"\nspeed_kmh = 12\nsnow-depth-m = 0.145\n')
+    assert main(["run", "--config", str(config), "--speed-kmh", "10"]) == 0
+    summary = capsys.readouterr().out
+    assert "bump3 at 10 km/h on 0.145 m" in summary
+    config.write_text("speed_kmh = 0\n")
+    assert main(["run", "--config", str(config)]) == 2
+    config.write_text("warp_factor = 9\n")
+    assert main(["run", "--config", str(config)]) == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("snowcontact: error: --config = 'warp_factor'")
+
+
+def test_run_killed_at_a_random_moment_leaves_the_old_file_or_none(tmp_path):
+    import random
+    import signal
+    import time
+
+    out = tmp_path / "chirp.csv"
+    argv = [sys.executable, "-m", "snowcontact.cli", "run", "--chirp", "--chirp-duration-s", "30", "--out", str(out)]
+    rng = random.Random(7)
+    for attempt in range(3):
+        process = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(rng.uniform(0.5, 4.0))
+        process.send_signal(signal.SIGKILL)
+        process.wait()
+        if out.exists():  # it finished before the kill, or an earlier attempt did: must be whole
+            table = np.loadtxt(out, delimiter=",", skiprows=1)
+            assert table.shape == (60001, len(OUTPUT_COLUMNS)), attempt
+    assert not out.exists() or np.loadtxt(out, delimiter=",", skiprows=1).shape[0] == 60001
