@@ -244,6 +244,10 @@ def save_recording(path: str | os.PathLike, runs: Mapping[str, Result], scene_ru
     """
     labels = list(runs)
     main = runs[scene_run or labels[0]]
+    for label, result in runs.items():
+        for name, values in {**body_series(result), **wheel_series(result)["front"]}.items():
+            if not np.all(np.isfinite(values)):
+                raise ValueError(f"refusing to record non-finite {name} of run {label}")
     recording = rr.RecordingStream(APPLICATION_ID, recording_id="snowcontact-run")
     with atomic_path(path) as temporary:
         recording.save(temporary, default_blueprint=blueprint(isinstance(main, HalfCarResult)))

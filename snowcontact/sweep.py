@@ -27,7 +27,7 @@ from snowcontact.errors import ParameterError, check_positive
 from snowcontact.mujoco_sim import MUJOCO_MODELS, simulate_mujoco
 from snowcontact.output import atomic_path
 from snowcontact.params import SnowCover, vehicle
-from snowcontact.quarter_car import simulate_quarter_car
+from snowcontact.quarter_car import simulate_quarter_car, simulate_quarter_car_batch
 from snowcontact.ride import CrossingMetrics, crossing_metrics
 from snowcontact.scenario import DEFAULT_DT_S, Scenario, obstacle_scenario
 from snowcontact.terrain import OBSTACLES, CircularBump
@@ -35,6 +35,8 @@ from snowcontact.terrain import OBSTACLES, CircularBump
 SWEEP_MODELS: tuple[str, ...] = ("quarter", *MUJOCO_MODELS)
 METRIC_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(CrossingMetrics))
 MAX_RANGE_VALUES = 100_000
+CHUNK_SIZE = 8
+"""Scenarios per unit of work: small enough to lose little when killed, large enough to batch."""
 
 
 def parse_numbers(name: str, text: str) -> list[float]:
@@ -134,6 +136,21 @@ def run_case(case: SweepCase, options: SweepOptions) -> dict:
     return {**asdict(case), **metrics.as_dict()}
 
 
+def run_cases(cases: Sequence[SweepCase], options: SweepOptions) -> list[dict]:
+    """Rows of several scenarios: analytic quarter-cars on elastic snow go through one batch."""
+    batchable = options.snow_memory == "elastic"
+    quarter = [case for case in cases if case.model == "quarter" and batchable]
+    rows = {}
+    if quarter:
+        results = simulate_quarter_car_batch([scenario_of(case, options) for case in quarter])
+        for case, result in zip(quarter, results, strict=True):
+            rows[case.index] = {**asdict(case), **crossing_metrics(result).as_dict()}
+    for case in cases:
+        if case.index not in rows:
+            rows[case.index] = run_case(case, options)
+    return [rows[case.index] for case in cases]
+
+
 def build_grid(
     obstacles: Sequence[str],
     speeds_kmh: Sequence[float],
@@ -202,16 +219,19 @@ def run_sweep(
         if bar is not None:
             bar.update(1)
 
+    chunks = [todo[i : i + CHUNK_SIZE] for i in range(0, len(todo), CHUNK_SIZE)]
     if scheduler is not None:
-        _run_dask(todo, options, scheduler, finished)
-    elif workers > 1 and len(todo) > 1:
+        _run_dask(chunks, options, scheduler, finished)
+    elif workers > 1 and len(chunks) > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(run_case, case, options): case for case in todo}
+            futures = {pool.submit(run_cases, chunk, options): chunk for chunk in chunks}
             for future in as_completed(futures):
-                finished(futures[future], future.result())
+                for case, row in zip(futures[future], future.result(), strict=True):
+                    finished(case, row)
     else:
-        for case in todo:
-            finished(case, run_case(case, options))
+        for chunk in chunks:
+            for case, row in zip(chunk, run_cases(chunk, options), strict=True):
+                finished(case, row)
     if bar is not None and hasattr(bar, "close"):
         bar.close()
 
@@ -221,19 +241,23 @@ def run_sweep(
     return rows
 
 
-def _run_dask(cases: Sequence[SweepCase], options: SweepOptions, scheduler: str, finished) -> None:
+def _run_dask(chunks: Sequence[Sequence[SweepCase]], options: SweepOptions, scheduler: str, finished) -> None:
     from distributed import Client
     from distributed import as_completed as dask_completed
 
     with Client(scheduler) as client:
-        futures = client.map(run_case, cases, options=options, pure=False)
-        by_key = {future.key: case for future, case in zip(futures, cases, strict=True)}
+        futures = client.map(run_cases, chunks, options=options, pure=False)
+        by_key = {future.key: chunk for future, chunk in zip(futures, chunks, strict=True)}
         for future in dask_completed(futures):
-            finished(by_key[future.key], future.result())
+            for case, row in zip(by_key[future.key], future.result(), strict=True):
+                finished(case, row)
 
 
 def write_rows(path: Path, rows: Sequence[dict]) -> None:
-    """Write sweep rows as CSV, or as Parquet for a ``.parquet`` path, atomically."""
+    """Write sweep rows as CSV, or as Parquet for a ``.parquet`` path, atomically; never a NaN."""
+    for row in rows:
+        if not all(np.isfinite(v) for v in row.values() if isinstance(v, float)):
+            raise ValueError(f"refusing to write non-finite values in sweep row {row.get('index')}")
     if path.suffix == ".parquet":
         import pyarrow as pa
         import pyarrow.parquet as pq
