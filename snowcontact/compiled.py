@@ -41,6 +41,7 @@ _CONTEXT_FLOAT = np.zeros(8)
 _installed: list[object] = []
 
 
+@functools.lru_cache(maxsize=1)
 def _mjdata_pointer_offsets() -> dict[str, int]:
     """Word offsets of pointer fields in mjData, found by matching buffer addresses.
 

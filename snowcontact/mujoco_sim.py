@@ -136,6 +136,11 @@ def _native_solref(kind: str, corner: VehicleCorner) -> str:
     return mjcf.native_solref(lambda solref: mjcf.half_car_xml(half, solref), corner)
 
 
+@functools.lru_cache(maxsize=32)
+def _bump_stl(bump: CircularBump) -> bytes:
+    return mjcf.mesh_bytes(mjcf.bump_mesh(bump))
+
+
 def build_model(scenario: Scenario, kind: str, ground_contact: str) -> mujoco.MjModel:
     """Compile the vehicle of ``kind`` for this scenario's corner, on its ground."""
     check_choice("model", kind, MUJOCO_MODELS)
@@ -147,7 +152,7 @@ def build_model(scenario: Scenario, kind: str, ground_contact: str) -> mujoco.Mj
     else:
         vehicle = mjcf.half_car_xml(HalfCar.from_front_corner(corner), solref)
     bump = scenario.ground if isinstance(scenario.ground, CircularBump) else None
-    meshes = {"bump.stl": mjcf.mesh_bytes(mjcf.bump_mesh(bump))} if bump is not None else {}
+    meshes = {"bump.stl": _bump_stl(bump)} if bump is not None else {}
     scene = mjcf.scene_xml("vehicle.xml", bump, "bump.stl" if bump else None, scenario.snow.depth_m)
     model = mjcf.compile_scene(vehicle, scene, meshes)
     model.opt.timestep = scenario.dt_s
