@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, given, settings
 
 from snowcontact import studies
 from snowcontact.sweep import SweepOptions, build_grid, run_sweep
-from tests.test_properties import scenarios, test_analytic_runs_are_physical_or_refused
+from tests import test_properties as properties
 
 pytestmark = pytest.mark.slow
 
@@ -32,6 +32,6 @@ def test_half_car_sweep_is_identical_on_one_and_two_workers(tmp_path):
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(p=scenarios)
+@given(p=properties.scenarios)
 def test_many_analytic_runs_are_physical_or_refused(p):
-    test_analytic_runs_are_physical_or_refused.hypothesis.inner_test(p)
+    properties.test_analytic_runs_are_physical_or_refused.hypothesis.inner_test(p)
