@@ -128,7 +128,7 @@ def bench_callback(steps: int) -> dict:
         for _ in range(steps):
             mujoco.mj_step(model, data)
 
-    with compiled_callback(contact, model) as native, passive_callback(native):
+    with compiled_callback(contact, model, data):
         compiled_s = _best_of(run, 5)
     with passive_callback(contact.callback):
         python_s = _best_of(run, 1)

@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 
-from snowcontact.errors import ParameterError, SimulationDiverged
+from snowcontact.errors import ParameterError, SimulationDiverged, check_positive
 from snowcontact.mujoco_sim import GROUND_CONTACTS, MUJOCO_MODELS, HalfCarResult, simulate_mujoco
 from snowcontact.output import RunMetrics, check_writable, write_csv
 from snowcontact.params import FINAL_DENSITY_READINGS, SNOW_MEMORIES, VEHICLES, SnowCover, vehicle
@@ -121,8 +121,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--obstacle",
         choices=("flat", *OBSTACLES),
-        default="bump1",
-        help="ground obstacle, report table 1 (default bump1)",
+        help="ground obstacle, report table 1 (default bump1; not with --chirp)",
     )
     run.add_argument(
         "--speed-kmh",
@@ -302,6 +301,17 @@ def _run(args: argparse.Namespace) -> None:
             check_writable(name, getattr(args, name))
     if args.compare_analytic and args.model == "quarter":
         raise ParameterError("compare_analytic", True, "only with --model quarter-mujoco or half-mujoco")
+    if args.out is not None and args.rrd is not None and os.path.abspath(args.out) == os.path.abspath(args.rrd):
+        raise ParameterError("rrd", args.rrd, "a different file from --out")
+    if args.chirp and args.obstacle is not None:
+        raise ParameterError("obstacle", args.obstacle, "no obstacle with --chirp (the chirp is the ground input)")
+    if args.ground_contact == "native" and (args.profile != "point" or args.tire_contact != "unilateral"):
+        option = "profile" if args.profile != "point" else "tire_contact"
+        raise ParameterError(
+            option, getattr(args, option), "the default with --ground-contact native (the mesh shapes the contact)"
+        )
+    if args.obstacle is None:
+        args.obstacle = "bump1"
     scenario = _scenario(args)
     if args.model == "quarter":
         if args.ground_contact != "wong":
@@ -408,6 +418,11 @@ def _speed_limit(args: argparse.Namespace) -> None:
 
     if args.out is not None:
         check_writable("out", args.out)
+    check_positive("accel_limit_g", args.accel_limit_g)
+    check_positive("min_speed_kmh", args.min_speed_kmh)
+    check_positive("max_speed_kmh", args.max_speed_kmh)
+    if args.max_speed_kmh <= args.min_speed_kmh:
+        raise ParameterError("max_speed_kmh", args.max_speed_kmh, f"> --min-speed-kmh = {args.min_speed_kmh:g}")
     cases, options = _grid(args, [args.min_speed_kmh])
     rows = []
     for case in tqdm(cases, desc="cases", unit="case"):
@@ -421,7 +436,8 @@ def _speed_limit(args: argparse.Namespace) -> None:
                 "model": case.model,
                 "snow_depth_m": case.snow_depth_m,
                 "snow_density_gcc": case.snow_density_gcc,
-                "speed_limit_kmh": result.speed_limit_kmh,
+                "speed_limit_kmh": result.speed_limit_kmh if result.acceptable else 0.0,
+                "acceptable": result.acceptable,
                 "limited_by": result.limited_by,
                 "peak_seat_accel_g": result.metrics.peak_body_accel_g,
                 "min_normal_force_n": result.metrics.min_normal_force_n,
@@ -498,8 +514,11 @@ def expand_config(argv: list[str]) -> list[str]:
     """
     import tomllib
 
+    argv = [part for token in argv for part in (token.split("=", 1) if token.startswith("--config=") else [token])]
     if "--config" not in argv:
         return argv
+    if argv.count("--config") > 1:
+        raise ParameterError("config", argv.count("--config"), "one --config file")
     at = argv.index("--config")
     if at + 1 >= len(argv):
         raise ParameterError("config", None, "a TOML file path after --config")

@@ -3,8 +3,10 @@
 The same contact law as ``WongContact.callback`` (mujoco_sim), installed through
 its ctypes pointer so MuJoCo calls it without the GIL: it runs at native speed
 and threads (``mujoco.rollout``) do not serialise on it. It reads everything it
-needs from a per-process context block that ``CompiledWongContact`` fills when
-installed, and from the ``mjData`` it is called with, through the byte offsets
+needs from a slot of a per-process context table that ``compiled_callback`` fills
+for one ``mjData`` (so several simulations may run at once on different
+threads, each finding its own slot by its ``mjData`` address), and from the
+``mjData`` it is called with, through the byte offsets
 of the ``xpos``, ``xaxis``, ``xanchor`` and ``qfrc_passive`` pointers, which
 differ between MuJoCo versions and are found at run time. It writes only
 ``qfrc_passive``: no side effects beyond MuJoCo's own buffer.
@@ -20,6 +22,7 @@ import contextlib
 import ctypes
 import functools
 import math
+import threading
 from collections.abc import Iterator
 
 import mujoco
@@ -27,18 +30,24 @@ import numpy as np
 
 MAX_WHEELS = 4
 MAX_CHAIN = 8
+MAX_SLOTS = 64
+"""Simulations that may use the compiled contact at the same time in one process."""
 MAX_STRUCT_WORDS = 60_000
 """How far into mjData the pointer fields are searched for (8-byte words)."""
 
-# Context layout: integers and floats, one block per process.
-I_WHEELS, I_XPOS, I_XAXIS, I_XANCHOR, I_QFRC, I_SURFACE_X, I_SURFACE_Z, I_SURFACE_N = range(8)
-I_RUT, I_RUT_N, I_UNILATERAL, I_MAX_OFFSET, I_WHEEL0 = 8, 9, 10, 11, 12
+# Context layout of one slot: integers and floats. I_DATA holds the address of the slot's mjData (0: free).
+I_DATA, I_WHEELS, I_XPOS, I_XAXIS, I_XANCHOR, I_QFRC, I_SURFACE_X, I_SURFACE_Z, I_SURFACE_N = range(9)
+I_RUT, I_RUT_N, I_UNILATERAL, I_MAX_OFFSET, I_WHEEL0 = 9, 10, 11, 12, 13
 WHEEL_STRIDE = 2 + 3 * MAX_CHAIN  # body id, chain length, (dof, joint, type) per chain entry
 F_RUT_START, F_RUT_SPACING, F_MAX_SINKAGE, F_KAPPA, F_LOG_KAPPA_ZW, F_TIRE_K, F_RADIUS = range(7)
 
-_CONTEXT_INT = np.zeros(I_WHEEL0 + MAX_WHEELS * WHEEL_STRIDE, dtype=np.int64)
-_CONTEXT_FLOAT = np.zeros(8)
-_installed: list[object] = []
+SLOT_INTS = I_WHEEL0 + MAX_WHEELS * WHEEL_STRIDE
+SLOT_FLOATS = 8
+_CONTEXT_INT = np.zeros((MAX_SLOTS, SLOT_INTS), dtype=np.int64)
+_CONTEXT_FLOAT = np.zeros((MAX_SLOTS, SLOT_FLOATS))
+_lock = threading.Lock()
+_slots_in_use: dict[int, object] = {}
+"""slot -> the arrays its pointers refer to (kept alive while in use)."""
 
 
 @functools.lru_cache(maxsize=1)
@@ -78,7 +87,7 @@ def passive_cfunc():
     wright_address = get_cython_function_address("scipy.special.cython_special", "__pyx_fuse_1wrightomega")
     wright_omega = ctypes.CFUNCTYPE(ctypes.c_double, ctypes.c_double, ctypes.c_int)(wright_address)
     int_address, float_address = _CONTEXT_INT.ctypes.data, _CONTEXT_FLOAT.ctypes.data
-    int_count, float_count = _CONTEXT_INT.size, _CONTEXT_FLOAT.size
+    int_count, float_count = SLOT_INTS, SLOT_FLOATS
 
     @intrinsic
     def float_pointer(typingctx, address):
@@ -103,8 +112,17 @@ def passive_cfunc():
 
     @cfunc(types.void(types.voidptr, types.voidptr), nopython=True)
     def passive(model, data):
-        ci = carray(int_pointer(int_address), int_count)
-        cf = carray(float_pointer(float_address), float_count)
+        address = address_of(data)
+        table = carray(int_pointer(int_address), MAX_SLOTS * int_count)
+        slot = -1
+        for candidate in range(MAX_SLOTS):
+            if table[candidate * int_count + I_DATA] == address:
+                slot = candidate
+                break
+        if slot < 0:  # an mjData this contact was not installed for: no snow forces
+            return
+        ci = carray(int_pointer(int_address + 8 * int_count * slot), int_count)
+        cf = carray(float_pointer(float_address + 8 * float_count * slot), float_count)
         words = carray(int_pointer(address_of(data)), ci[I_MAX_OFFSET] + 1)
         xpos = float_pointer(words[ci[I_XPOS]])
         xaxis = float_pointer(words[ci[I_XAXIS]])
@@ -186,18 +204,42 @@ def _wheel_chain(model: mujoco.MjModel, body_id: int) -> list[tuple[int, int, in
 
 
 @contextlib.contextmanager
-def compiled_callback(contact, model: mujoco.MjModel) -> Iterator[object]:
-    """Fill this process's context from a ``WongContact`` and yield the native callback.
+def compiled_callback(contact, model: mujoco.MjModel, data: mujoco.MjData) -> Iterator[None]:
+    """Give ``data`` a context slot filled from a ``WongContact`` and make sure the callback is installed.
 
-    One compiled contact may be installed at a time per process.
+    Several simulations (threads) may hold slots at once; the process-wide
+    ``mjcb_passive`` is installed with the first and removed with the last,
+    also when an exception flies.
     """
-    if _installed:
-        raise RuntimeError("a compiled snow contact is already installed in this process")
     if len(contact.wheel_body_ids) > MAX_WHEELS:
         raise ValueError(f"at most {MAX_WHEELS} wheels")
     offsets = _mjdata_pointer_offsets()
+    function = passive_cfunc()
+    with _lock:
+        free = [slot for slot in range(MAX_SLOTS) if slot not in _slots_in_use]
+        if not free:
+            raise RuntimeError(f"more than {MAX_SLOTS} simultaneous compiled snow contacts")
+        if not _slots_in_use and mujoco.get_mjcb_passive() is not None:
+            raise RuntimeError("another mjcb_passive callback is installed; remove it first")
+        slot = free[0]
+        _slots_in_use[slot] = (contact.surface_x_m, contact.virgin_surface_m, contact.rut)
+        _fill_slot(slot, contact, model, offsets)
+        _CONTEXT_INT[slot, I_DATA] = data._address  # last: the slot is live from here
+        if len(_slots_in_use) == 1:
+            mujoco.set_mjcb_passive(function.ctypes)
+    try:
+        yield
+    finally:
+        with _lock:
+            _CONTEXT_INT[slot, I_DATA] = 0
+            del _slots_in_use[slot]
+            if not _slots_in_use:
+                mujoco.set_mjcb_passive(None)
+
+
+def _fill_slot(slot: int, contact, model: mujoco.MjModel, offsets: dict[str, int]) -> None:
     law = contact.law
-    ci, cf = _CONTEXT_INT, _CONTEXT_FLOAT
+    ci, cf = _CONTEXT_INT[slot], _CONTEXT_FLOAT[slot]
     ci[:] = 0
     cf[:] = 0.0
     ci[I_WHEELS] = len(contact.wheel_body_ids)
@@ -221,10 +263,3 @@ def compiled_callback(contact, model: mujoco.MjModel) -> Iterator[object]:
         ci[base], ci[base + 1] = body_id, len(chain)
         for k, entry in enumerate(chain):
             ci[base + 2 + 3 * k : base + 5 + 3 * k] = entry
-    function = passive_cfunc()
-    # Keep the arrays the block points to alive while installed.
-    _installed.append((contact.surface_x_m, contact.virgin_surface_m, contact.rut))
-    try:
-        yield function.ctypes
-    finally:
-        _installed.clear()

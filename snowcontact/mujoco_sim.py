@@ -10,7 +10,7 @@ never writes, its rut memory: MuJoCo calls it inside every ``mj_forward`` and at
 each RK4 stage. The run loop commits the rut once per step. ``passive_callback``
 installs it and always removes it, also when an exception flies. A compiled
 contact can replace ``WongContact`` as long as it offers ``callback``,
-``evaluate`` and ``commit``.
+``evaluate`` and ``commit``; ``snowcontact.compiled`` is that replacement.
 """
 
 from __future__ import annotations
@@ -55,8 +55,14 @@ HALF_CAR_COLUMNS: tuple[str, ...] = (
 
 @contextlib.contextmanager
 def passive_callback(callback) -> Iterator[None]:
-    """Install a process-global ``mjcb_passive`` for the block; always restore the previous one."""
+    """Install a Python ``mjcb_passive`` for the block and always remove it.
+
+    The callback is process-wide: refuse to replace another one (a Python
+    callback serves one simulation at a time; concurrent runs use the compiled one).
+    """
     previous = mujoco.get_mjcb_passive()
+    if previous is not None:
+        raise RuntimeError("an mjcb_passive callback is already installed: run concurrent simulations compiled")
     mujoco.set_mjcb_passive(callback)
     try:
         yield
@@ -222,6 +228,8 @@ def simulate_mujoco(
     check_choice("backend", backend, BACKENDS)
     if ground_contact == "native" and not scenario.snow.is_bare:
         raise ParameterError("ground_contact", ground_contact, "wong when snow_depth_m > 0 (native is bare ground)")
+    if ground_contact == "native" and not scenario.unilateral:
+        raise ParameterError("tire_contact", scenario.tire_contact, "unilateral with native contact")
     if ground_contact == "native" and not isinstance(scenario.ground, CircularBump | FlatGround):
         raise ParameterError("ground_contact", ground_contact, "wong for grounds other than flat or a bump")
     mj_model = build_model(scenario, model, ground_contact)
@@ -317,15 +325,12 @@ def _step_loop(model, data, contact, steps, ground_contact, backend):
     sensors = np.empty((steps + 1, n_sensors + 2 * n_wheels))
     previous = None
     with contextlib.ExitStack() as stack:
-        if ground_contact == "native":
-            callback = None
-        elif backend == "compiled":
+        if ground_contact == "wong" and backend == "compiled":
             from snowcontact.compiled import compiled_callback
 
-            callback = stack.enter_context(compiled_callback(contact, model))
-        else:
-            callback = contact.callback
-        stack.enter_context(passive_callback(callback))
+            stack.enter_context(compiled_callback(contact, model, data))
+        elif ground_contact == "wong":
+            stack.enter_context(passive_callback(contact.callback))
         for step in range(steps + 1):
             mujoco.mj_forward(model, data)
             if ground_contact == "native":
@@ -361,7 +366,7 @@ def _rollout(model, data, contact, steps):
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     initial = np.empty(mujoco.mj_stateSize(model, spec))
     mujoco.mj_getState(model, data, initial, spec)
-    with compiled_callback(contact, model) as callback, passive_callback(callback):
+    with compiled_callback(contact, model, data):
         states, sensors = rollout.rollout(model, data, initial[None], nstep=steps + 1)
     trajectory = np.concatenate([initial[None], states[0, :steps]])
     sensors = sensors[0]

@@ -113,6 +113,9 @@ class VehicleCorner:
     def with_ground_pressure(self, static_ground_pressure_kpa: float) -> VehicleCorner:
         """The same corner with the contact area that gives this static ground pressure."""
         pressure_kpa = check_positive("ground_pressure_kpa", static_ground_pressure_kpa)
+        low, high = GROUND_PRESSURE_RANGE_KPA
+        if not low <= pressure_kpa <= high:
+            raise ParameterError("ground_pressure_kpa", pressure_kpa, f"[{low:g}, {high:g}] kPa")
         return dataclasses.replace(self, contact_area_m2=self.static_load_n / (pressure_kpa * 1e3))
 
 
@@ -128,6 +131,9 @@ HMMWV_SPRUNG_FREQUENCY_HZ = 1.74
 """[R]: m_s is not given; it follows from this frequency [N] section 2."""
 HMMWV_GROUND_PRESSURE_KPA = 55.0
 """Assumption [N] section 7: not in [R], consistent with its chirp results."""
+GROUND_PRESSURE_RANGE_KPA = (1.0, 1000.0)
+"""Plausible static ground pressures of wheeled and tracked vehicles (assumption); outside it the
+contact area is absurd (0.01 kPa would be 700 m^2 under one HMMWV wheel)."""
 LGP_GROUND_PRESSURE_KPA = 13.8
 """[R] section 5: low-ground-pressure vehicle, HMMWV vibration properties."""
 

@@ -63,6 +63,7 @@ def speed_limit(
     """Highest speed (within ``resolution_kmh``) keeping the crossing acceptable."""
     check_positive("accel_limit_g", accel_limit_g)
     check_positive("min_speed_kmh", min_speed_kmh)
+    check_positive("max_speed_kmh", max_speed_kmh)
     check_positive("resolution_kmh", resolution_kmh)
     if max_speed_kmh <= min_speed_kmh:
         raise ParameterError("max_speed_kmh", max_speed_kmh, f"> min_speed_kmh = {min_speed_kmh:g}")

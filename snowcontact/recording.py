@@ -223,7 +223,8 @@ def log_scene_3d(recording: rr.RecordingStream, result: Result) -> None:
 
 def blueprint(half_car: bool) -> rrb.Blueprint:
     """Force and acceleration time series, rut profiles, and the 3D view."""
-    accel = ["body/accel_seat_mps2/**", "body/accel_cg_mps2/**"] if half_car else ["body/accel_mps2/**"]
+    # The analytic quarter-car logs body/accel_mps2 beside a half-car's seat and CG.
+    accel = ["body/accel_seat_mps2/**", "body/accel_cg_mps2/**", "body/accel_mps2/**"]
     series = rrb.Vertical(
         rrb.TimeSeriesView(name="Normal force (N)", origin="wheels", contents="wheels/*/normal_force_n/**"),
         rrb.TimeSeriesView(name="Body acceleration (m/s^2)", origin="body", contents=accel),

@@ -174,6 +174,14 @@ def chirp_scenario(
     """The report's chirp study (section 5): a ground input in time over ``duration_s``."""
     speed_kmh = DEFAULT_SPEED_KMH if speed_kmh is None else check_positive("speed_kmh", speed_kmh)
     ground = ChirpGround(amplitude_m, f0_hz, f1_hz, duration_s, speed_kmh / 3.6)
+    dt_s = options.get("dt_s", DEFAULT_DT_S)
+    highest_hz = 1.0 / (STEPS_PER_WHEEL_HOP_PERIOD * dt_s)
+    if max(f0_hz, f1_hz) > highest_hz:
+        raise ParameterError(
+            "chirp_f1_hz",
+            f1_hz,
+            f"[0, {highest_hz:g}] Hz at dt_s = {dt_s:g} ({STEPS_PER_WHEEL_HOP_PERIOD} steps per period)",
+        )
     return Scenario(
         corner=corner,
         ground=ground,

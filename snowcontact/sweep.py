@@ -48,6 +48,8 @@ def parse_numbers(name: str, text: str) -> list[float]:
             numbers = [float(p) for p in parts]
         except ValueError:
             raise ParameterError(name, text, "numbers: a,b,c or start:stop:step") from None
+        if not all(np.isfinite(numbers)):
+            raise ParameterError(name, text, "finite numbers: a,b,c or start:stop:step")
         if len(numbers) == 1:
             values.append(numbers[0])
         elif len(numbers) == 3:
@@ -62,7 +64,10 @@ def parse_numbers(name: str, text: str) -> list[float]:
 
 
 def parse_names(name: str, text: str) -> list[str]:
-    return [item.strip() for item in str(text).split(",") if item.strip()]
+    names = [item.strip() for item in str(text).split(",") if item.strip()]
+    if not names:
+        raise ParameterError(name, text, "a comma-separated list of at least one name")
+    return names
 
 
 def obstacle_from_name(name: str) -> CircularBump | str:
@@ -209,6 +214,7 @@ def run_sweep(
             (a tqdm bar, for example), or None.
     """
     out_path = Path(out_path)
+    client = _dask_client(scheduler) if scheduler is not None else None
     journal = _journal_dir(out_path)
     journal.mkdir(parents=True, exist_ok=True)
     todo = [case for case in cases if not _part_path(journal, case, options).exists()]
@@ -220,8 +226,9 @@ def run_sweep(
             bar.update(1)
 
     chunks = [todo[i : i + CHUNK_SIZE] for i in range(0, len(todo), CHUNK_SIZE)]
-    if scheduler is not None:
-        _run_dask(chunks, options, scheduler, finished)
+    if client is not None:
+        with client:
+            _run_dask(chunks, options, client, finished)
     elif workers > 1 and len(chunks) > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             futures = {pool.submit(run_cases, chunk, options): chunk for chunk in chunks}
@@ -241,16 +248,29 @@ def run_sweep(
     return rows
 
 
-def _run_dask(chunks: Sequence[Sequence[SweepCase]], options: SweepOptions, scheduler: str, finished) -> None:
+DASK_CONNECT_TIMEOUT_S = 5
+
+
+def _dask_client(scheduler: str):
+    """Connect before any work, so an unreachable scheduler is a one-line error."""
     from distributed import Client
+
+    try:
+        return Client(scheduler, timeout=DASK_CONNECT_TIMEOUT_S)
+    except (OSError, TimeoutError, ValueError) as error:
+        raise ParameterError(
+            "scheduler", scheduler, f"a reachable Dask scheduler address, e.g. tcp://host:8786 ({type(error).__name__})"
+        ) from None
+
+
+def _run_dask(chunks: Sequence[Sequence[SweepCase]], options: SweepOptions, client, finished) -> None:
     from distributed import as_completed as dask_completed
 
-    with Client(scheduler) as client:
-        futures = client.map(run_cases, chunks, options=options, pure=False)
-        by_key = {future.key: chunk for future, chunk in zip(futures, chunks, strict=True)}
-        for future in dask_completed(futures):
-            for case, row in zip(by_key[future.key], future.result(), strict=True):
-                finished(case, row)
+    futures = client.map(run_cases, chunks, options=options, pure=False)
+    by_key = {future.key: chunk for future, chunk in zip(futures, chunks, strict=True)}
+    for future in dask_completed(futures):
+        for case, row in zip(by_key[future.key], future.result(), strict=True):
+            finished(case, row)
 
 
 def write_rows(path: Path, rows: Sequence[dict]) -> None:

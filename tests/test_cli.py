@@ -73,6 +73,11 @@ BAD_INPUTS = [
     (["--compare-analytic"], "--compare-analytic"),
     (["--rrd", "/nonexistent/folder/run.rrd"], "--rrd"),
     (["--config", "/nonexistent/run.toml"], "--config"),
+    (["--chirp", "--obstacle", "bump2"], "--obstacle"),
+    (["--chirp", "--chirp-f1-hz", "1000"], "--chirp-f1-hz"),
+    (["--model", "quarter-mujoco", "--ground-contact", "native", "--profile", "report"], "--profile"),
+    (["--model", "quarter-mujoco", "--ground-contact", "native", "--tire-contact", "bilateral"], "--tire-contact"),
+    (["--ground-pressure-kpa", "0.01"], "--ground-pressure-kpa"),
 ]
 NO_BAD_VALUE = {"-h", "--help", "--chirp", "--out"}  # flags, and --out, tested on its own below
 
@@ -183,3 +188,33 @@ def test_run_killed_at_a_random_moment_leaves_the_old_file_or_none(tmp_path):
             table = np.loadtxt(out, delimiter=",", skiprows=1)
             assert table.shape == (60001, len(OUTPUT_COLUMNS)), attempt
     assert not out.exists() or np.loadtxt(out, delimiter=",", skiprows=1).shape[0] == 60001
+
+
+def test_out_and_rrd_must_differ(tmp_path, capsys):
+    path = str(tmp_path / "same")
+    assert main(["run", "--model", "quarter-mujoco", "--out", path, "--rrd", path]) == 2
+    assert "--rrd" in capsys.readouterr().err and not (tmp_path / "same").exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "option"),
+    [
+        (["sweep", "--obstacle", ",", "--out", "OUT.csv"], "--obstacle"),
+        (["sweep", "--vehicle", "", "--out", "OUT.csv"], "--vehicle"),
+        (["sweep", "--speed-kmh", "4:8:inf", "--out", "OUT.csv"], "--speed-kmh"),
+        (["sweep", "--model", "full-car", "--out", "OUT.csv"], "--model"),
+        (["sweep", "--out", "OUT.txt"], "--out"),
+        (["sweep", "--workers", "0", "--out", "OUT.csv"], "--workers"),
+        (["sweep", "--scheduler", "tcp://127.0.0.1:9", "--out", "OUT.csv"], "--scheduler"),
+        (["speed-limit", "--max-speed-kmh", "nan"], "--max-speed-kmh"),
+        (["speed-limit", "--min-speed-kmh", "0"], "--min-speed-kmh"),
+        (["speed-limit", "--accel-limit-g", "-1"], "--accel-limit-g"),
+        (["run", "--config=/nonexistent.toml"], "--config"),
+    ],
+)
+def test_sweep_and_speed_limit_bad_input(tmp_path, capsys, argv, option):
+    argv = [token.replace("OUT", str(tmp_path / "out")) for token in argv]
+    assert main(argv) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and option in lines[0], lines
+    assert list(tmp_path.iterdir()) == []

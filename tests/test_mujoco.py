@@ -124,3 +124,21 @@ def test_compiled_callback_gives_the_python_trajectories_and_rut(model):
         assert np.max(np.abs(python[name] - compiled[name])) <= 1e-12 * scale, name
     np.testing.assert_allclose(ruts["compiled"].sinkage_nodes_m, ruts["python"].sinkage_nodes_m, rtol=0, atol=1e-15)
     assert mujoco.get_mjcb_passive() is None
+
+
+def test_compiled_runs_on_concurrent_threads_match_serial_runs():
+    from concurrent.futures import ThreadPoolExecutor
+
+    scenarios = [
+        obstacle_scenario(HMMWV, bump, snow=SnowCover(depth, 0.25, memory=memory), run_up_m=0.5, run_out_m=1.0)
+        for bump in ("bump1", "bump3")
+        for depth in (0.0, 0.145)
+        for memory in ("elastic", "plastic")
+    ]
+    serial = [simulate_mujoco(s, "half-mujoco").columns() for s in scenarios]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        threaded = list(pool.map(lambda s: simulate_mujoco(s, "half-mujoco").columns(), scenarios))
+    for one, other in zip(serial, threaded, strict=True):
+        for name in one:
+            np.testing.assert_array_equal(one[name], other[name], err_msg=name)
+    assert mujoco.get_mjcb_passive() is None
