@@ -7,9 +7,9 @@ ground contact is the report's snow law.
 
 from snowcontact.errors import ParameterError, SimulationDiverged
 from snowcontact.mujoco_sim import HalfCarResult, simulate_mujoco
-from snowcontact.output import RunMetrics
 from snowcontact.params import VEHICLES, HalfCar, SnowCover, VehicleCorner, vehicle
 from snowcontact.quarter_car import QuarterCarResult, simulate_quarter_car, state_space
+from snowcontact.ride import CrossingMetrics, crossing_metrics
 from snowcontact.scenario import Scenario, chirp_scenario, obstacle_scenario
 from snowcontact.snow import RutMemory, WongSnowLaw, tire_contact
 from snowcontact.terrain import (
@@ -26,12 +26,12 @@ __all__ = [
     "VEHICLES",
     "ChirpGround",
     "CircularBump",
+    "CrossingMetrics",
     "FlatGround",
     "HalfCar",
     "HalfCarResult",
     "ParameterError",
     "QuarterCarResult",
-    "RunMetrics",
     "RutMemory",
     "Scenario",
     "SimulationDiverged",
@@ -39,6 +39,7 @@ __all__ = [
     "VehicleCorner",
     "WongSnowLaw",
     "chirp_scenario",
+    "crossing_metrics",
     "iso_8608_road",
     "obstacle_scenario",
     "simulate_mujoco",

@@ -15,9 +15,10 @@ import numpy as np
 
 from snowcontact.errors import ParameterError, SimulationDiverged, check_positive
 from snowcontact.mujoco_sim import GROUND_CONTACTS, MUJOCO_MODELS, HalfCarResult, simulate_mujoco
-from snowcontact.output import RunMetrics, check_writable, write_csv
+from snowcontact.output import check_writable, write_csv
 from snowcontact.params import FINAL_DENSITY_READINGS, SNOW_MEMORIES, VEHICLES, SnowCover, vehicle
 from snowcontact.quarter_car import simulate_quarter_car, state_space
+from snowcontact.ride import crossing_metrics
 from snowcontact.scenario import DEFAULT_DT_S, TIRE_CONTACTS, Scenario, chirp_scenario, obstacle_scenario
 from snowcontact.snow import WongSnowLaw
 from snowcontact.terrain import OBSTACLES, PROFILE_MODES
@@ -266,7 +267,7 @@ def _scenario(args: argparse.Namespace) -> Scenario:
     return obstacle_scenario(corner, args.obstacle, args.speed_kmh, args.run_up_m, args.run_out_m, **options)
 
 
-def _summary(args: argparse.Namespace, scenario: Scenario, metrics: dict[str, RunMetrics]) -> str:
+def _summary(args: argparse.Namespace, scenario: Scenario, result) -> str:
     ground = "chirp ground input" if args.chirp else args.obstacle
     if scenario.snow.is_bare:
         cover = "bare ground"
@@ -277,21 +278,23 @@ def _summary(args: argparse.Namespace, scenario: Scenario, metrics: dict[str, Ru
         )
     contact = f", {args.ground_contact} contact" if args.model in MUJOCO_MODELS else ""
     parts = []
-    for wheel, m in metrics.items():
-        label = f"{wheel} " if wheel else ""
-        lift_off = ", the wheel left the ground" if m.min_normal_force_n <= 0.0 else ""
+    for wheel, series in result.wheels.items():
+        label = f"{wheel} " if len(result.wheels) > 1 else ""
+        force = series["normal_force_n"]
+        lift_off = ", the wheel left the ground" if force.min() <= 0.0 else ""
         parts.append(
-            f"{label}normal force variation {m.normal_force_variation_n:.1f} N "
-            f"(min {m.min_normal_force_n:.1f} N{lift_off}), {label}max rut depth {m.max_sinkage_m * 100:.2f} cm"
+            f"{label}normal force variation {np.ptp(force):.1f} N (min {force.min():.1f} N{lift_off}), "
+            f"{label}max rut depth {series['sinkage_m'].max() * 100:.2f} cm"
         )
-    body = next(iter(metrics.values()))
-    accel_label = "seat" if args.model == "half-mujoco" else "body"
+    where = "seat" if args.model == "half-mujoco" else "body"
+    accel = result.seat_accel_mps2
+    ride = crossing_metrics(result)
     return (
         f"{args.model} {args.vehicle} ({scenario.corner.static_ground_pressure_pa / 1e3:.4g} kPa) over "
         f"{ground} at {scenario.speed_kmh:g} km/h on {cover}, {scenario.profile} profile, "
-        f"{scenario.tire_contact} tyre{contact}: " + "; ".join(parts) + f"; peak {accel_label} acceleration "
-        f"{body.peak_body_accel_mps2:.3f} m/s^2 ({body.peak_body_accel_mps2 / 9.80665:.3f} g), "
-        f"{accel_label} acceleration variation {body.body_accel_variation_mps2:.3f} m/s^2."
+        f"{scenario.tire_contact} tyre{contact}: " + "; ".join(parts) + f"; peak {where} acceleration "
+        f"{np.max(np.abs(accel)):.3f} m/s^2, {where} acceleration variation {np.ptp(accel):.3f} m/s^2, "
+        f"NRMM shock (30 Hz low-pass) {ride.peak_body_accel_g:.3f} g, absorbed power {ride.absorbed_power_w:.2f} W."
     )
 
 
@@ -319,13 +322,6 @@ def _run(args: argparse.Namespace) -> None:
         result = simulate_quarter_car(scenario)
     else:
         result = simulate_mujoco(scenario, args.model, args.ground_contact)
-    if isinstance(result, HalfCarResult):
-        metrics = {
-            wheel: RunMetrics.of(w["normal_force_n"], result.body_accel_seat_mps2, w["sinkage_m"])
-            for wheel, w in result.wheels.items()
-        }
-    else:
-        metrics = {"": RunMetrics.of(result.normal_force_n, result.body_accel_mps2, result.sinkage_m)}
     if args.out is not None:
         write_csv(args.out, result.columns())
     runs = {"mujoco" if args.model in MUJOCO_MODELS else "analytic": result}
@@ -335,7 +331,7 @@ def _run(args: argparse.Namespace) -> None:
         from snowcontact.recording import save_recording
 
         save_recording(args.rrd, runs)
-    print(_summary(args, scenario, metrics))
+    print(_summary(args, scenario, result))
     if args.compare_analytic:
         analytic = runs["analytic"]
         front = result.wheels["front"]["normal_force_n"] if isinstance(result, HalfCarResult) else result.normal_force_n

@@ -185,6 +185,10 @@ class HalfCarResult:
     body_accel_seat_mps2: np.ndarray
     scenario: Scenario = field(repr=False)
 
+    @property
+    def seat_accel_mps2(self) -> np.ndarray:
+        return self.body_accel_seat_mps2
+
     def columns(self) -> dict[str, np.ndarray]:
         columns = {"time_s": self.time_s, "x_m": self.x_m}
         for wheel in ("front", "rear"):

@@ -6,7 +6,6 @@ import contextlib
 import os
 import tempfile
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -56,32 +55,3 @@ def write_csv(path: str | os.PathLike, columns: Mapping[str, np.ndarray]) -> Non
         raise ValueError(f"refusing to write non-finite values in columns {bad}")
     with atomic_path(path) as temporary:
         np.savetxt(temporary, table, fmt="%.12g", delimiter=",", header=",".join(columns), comments="")
-
-
-@dataclass(frozen=True)
-class RunMetrics:
-    """Scalar measures of one run (model-notes section 7).
-
-    Attributes:
-        normal_force_variation_n: max - min of the normal force, N.
-        min_normal_force_n: smallest normal force (0 means wheel lift-off), N.
-        peak_body_accel_mps2: largest |body acceleration|, m/s^2.
-        body_accel_variation_mps2: max - min of body acceleration, m/s^2.
-        max_sinkage_m: deepest rut under the wheel, m.
-    """
-
-    normal_force_variation_n: float
-    min_normal_force_n: float
-    peak_body_accel_mps2: float
-    body_accel_variation_mps2: float
-    max_sinkage_m: float
-
-    @classmethod
-    def of(cls, normal_force_n, body_accel_mps2, sinkage_m) -> RunMetrics:
-        return cls(
-            normal_force_variation_n=float(np.ptp(normal_force_n)),
-            min_normal_force_n=float(np.min(normal_force_n)),
-            peak_body_accel_mps2=float(np.max(np.abs(body_accel_mps2))),
-            body_accel_variation_mps2=float(np.ptp(body_accel_mps2)),
-            max_sinkage_m=float(np.max(sinkage_m)),
-        )

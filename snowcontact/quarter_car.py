@@ -86,6 +86,17 @@ class QuarterCarResult:
         """The CSV columns in order."""
         return {name: getattr(self, name) for name in OUTPUT_COLUMNS}
 
+    @property
+    def wheels(self) -> dict[str, dict[str, np.ndarray]]:
+        """The one wheel as ``front``, in the shape of ``HalfCarResult.wheels``."""
+        names = ("ground_m", "surface_m", "normal_force_n", "sinkage_m", "wheel_z_m")
+        return {"front": {name: getattr(self, name) for name in names}}
+
+    @property
+    def seat_accel_mps2(self) -> np.ndarray:
+        """Body acceleration: the quarter-car has no seat apart from its body."""
+        return self.body_accel_mps2
+
 
 class _QuarterCarDynamics:
     """Right-hand side of the quarter-car with its contact law."""

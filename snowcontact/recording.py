@@ -42,16 +42,7 @@ LANE_HALF_WIDTH_M = 1.8
 def wheel_series(result: Result) -> dict[str, dict[str, np.ndarray]]:
     """Per wheel (``front``, ``rear``): x, ground, surface, normal force, sinkage, wheel z."""
     if isinstance(result, QuarterCarResult):
-        return {
-            "front": {
-                "x_m": result.x_m,
-                "ground_m": result.ground_m,
-                "surface_m": result.surface_m,
-                "normal_force_n": result.normal_force_n,
-                "sinkage_m": result.sinkage_m,
-                "wheel_z_m": result.wheel_z_m,
-            }
-        }
+        return {"front": {"x_m": result.x_m, **result.wheels["front"]}}
     wheelbase = HalfCar.from_front_corner(result.scenario.corner).wheelbase_m
     offsets = {"front": 0.0, "rear": wheelbase}
     return {name: {"x_m": result.x_m - offsets[name], **values} for name, values in result.wheels.items()}

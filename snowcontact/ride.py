@@ -77,15 +77,9 @@ class CrossingMetrics:
 
 def crossing_metrics(result) -> CrossingMetrics:
     """Metrics of a quarter-car or half-car result (seat acceleration for the half-car)."""
-    from snowcontact.quarter_car import QuarterCarResult
-
-    if isinstance(result, QuarterCarResult):
-        forces, sinkages = [result.normal_force_n], [result.sinkage_m]
-        seat = result.body_accel_mps2
-    else:
-        forces = [w["normal_force_n"] for w in result.wheels.values()]
-        sinkages = [w["sinkage_m"] for w in result.wheels.values()]
-        seat = result.body_accel_seat_mps2
+    forces = [w["normal_force_n"] for w in result.wheels.values()]
+    sinkages = [w["sinkage_m"] for w in result.wheels.values()]
+    seat = result.seat_accel_mps2
     return CrossingMetrics(
         normal_force_variation_n=float(np.ptp(forces[0])),
         min_normal_force_n=float(min(np.min(f) for f in forces)),
