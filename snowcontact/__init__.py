@@ -11,7 +11,7 @@ from snowcontact.params import VEHICLES, HalfCar, SnowCover, VehicleCorner, vehi
 from snowcontact.quarter_car import QuarterCarResult, simulate_quarter_car, state_space
 from snowcontact.ride import CrossingMetrics, crossing_metrics
 from snowcontact.scenario import Scenario, chirp_scenario, obstacle_scenario
-from snowcontact.snow import RutMemory, WongSnowLaw, tire_contact
+from snowcontact.snow import RutField, RutMemory, WongSnowLaw, tire_contact
 from snowcontact.terrain import (
     OBSTACLES,
     ChirpGround,
@@ -32,6 +32,7 @@ __all__ = [
     "HalfCarResult",
     "ParameterError",
     "QuarterCarResult",
+    "RutField",
     "RutMemory",
     "Scenario",
     "SimulationDiverged",

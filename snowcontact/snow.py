@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import wrightomega
 
-from snowcontact.errors import check_below, check_positive
+from snowcontact.errors import ParameterError, check_below, check_positive
 from snowcontact.params import SnowCover, VehicleCorner
 
 
@@ -181,3 +181,55 @@ class RutMemory:
         pressed = sinkage0_m + weight * (sinkage1_m - sinkage0_m)
         window = self.sinkage_nodes_m[first : last + 1]
         np.maximum(window, pressed, out=window)
+
+
+class RutField:
+    """Ruts over the width of a lane: one ``RutMemory`` per lateral strip, for multi-pass runs.
+
+    A pass at lateral position y (its tyres' centre line) with tyres of width b
+    covers the strips whose centres lie in [y - b/2, y + b/2]. For the pass, the
+    rut under the tyre is the mean of those strips (assumption: the footprint
+    shares the load over what it covers, compacted or not); after it, each
+    covered strip keeps the deeper of its own rut and the pass's.
+
+    Args:
+        start_m, end_m: track extent along x, m.
+        half_width_m: the field spans y in [-half_width_m, half_width_m], m.
+        strip_width_m: lateral resolution, m.
+        spacing_m: node spacing along x, m.
+    """
+
+    def __init__(
+        self,
+        start_m: float,
+        end_m: float,
+        half_width_m: float = 1.0,
+        strip_width_m: float = 0.02,
+        spacing_m: float = 0.002,
+    ) -> None:
+        check_positive("half_width_m", half_width_m)
+        check_positive("strip_width_m", strip_width_m)
+        count = round(2 * half_width_m / strip_width_m)
+        self.strip_y_m = -half_width_m + strip_width_m * (np.arange(count) + 0.5)
+        self.strips = [RutMemory(start_m, end_m, spacing_m) for _ in range(count)]
+
+    def _covered(self, y_m: float, tire_width_m: float) -> list[RutMemory]:
+        covered = [s for s, y in zip(self.strips, self.strip_y_m, strict=True) if abs(y - y_m) <= tire_width_m / 2]
+        if not covered:
+            raise ParameterError("lateral_offset_m", y_m, "within the rut field's width")
+        return covered
+
+    def track(self, y_m: float, tire_width_m: float) -> RutMemory:
+        """The rut a pass at lateral position y meets: a fresh RutMemory holding the footprint mean."""
+        covered = self._covered(y_m, tire_width_m)
+        first = covered[0]
+        track = RutMemory(
+            first.start_m, first.start_m + first.spacing_m * (first.sinkage_nodes_m.size - 1), first.spacing_m
+        )
+        track.sinkage_nodes_m[:] = np.mean([s.sinkage_nodes_m for s in covered], axis=0)
+        return track
+
+    def press(self, y_m: float, tire_width_m: float, track: RutMemory) -> None:
+        """After a pass: every covered strip keeps the deeper of its rut and the pass's."""
+        for strip in self._covered(y_m, tire_width_m):
+            np.maximum(strip.sinkage_nodes_m, track.sinkage_nodes_m, out=strip.sinkage_nodes_m)

@@ -142,3 +142,29 @@ def test_compiled_runs_on_concurrent_threads_match_serial_runs():
         for name in one:
             np.testing.assert_array_equal(one[name], other[name], err_msg=name)
     assert mujoco.get_mjcb_passive() is None
+
+
+def test_rut_field_passes_in_the_old_track_and_beside_it():
+    from snowcontact import RutField
+
+    corner = vehicle("lgp")
+    snow = SnowCover(0.305, 0.25, memory="plastic")
+    scenario = obstacle_scenario(corner, "bump3", 16.0, 1.0, 1.0, snow=snow)
+    field = RutField(-6.0, 12.0)
+    width = corner.tire_width_m
+
+    def drive(y_m):
+        track = field.track(y_m, width)
+        result = simulate_mujoco(scenario, "half-mujoco", rut=track)
+        field.press(y_m, width, track)
+        return result, track
+
+    first, first_track = drive(0.0)
+    beside, _ = drive(0.6)  # clear of the first track: fresh snow
+    np.testing.assert_array_equal(beside.wheels["front"]["normal_force_n"], first.wheels["front"]["normal_force_n"])
+    again, _ = drive(0.0)  # in the old track: the same as passing over its RutMemory
+    direct = simulate_mujoco(scenario, "half-mujoco", rut=first_track)
+    np.testing.assert_allclose(again.wheels["front"]["normal_force_n"], direct.wheels["front"]["normal_force_n"])
+    assert not np.array_equal(again.wheels["front"]["normal_force_n"], first.wheels["front"]["normal_force_n"])
+    covered = [s for s, y in zip(field.strips, field.strip_y_m, strict=True) if abs(y) <= width / 2]
+    assert all(np.all(s.sinkage_nodes_m >= first_track.sinkage_nodes_m - 1e-15) for s in covered)
