@@ -29,10 +29,9 @@ import mujoco
 import numpy as np
 from scipy.optimize import brentq
 
-from snowcontact import RutMemory, SnowCover, obstacle_scenario, simulate_quarter_car, vehicle
+from snowcontact import SnowCover, obstacle_scenario, simulate_quarter_car, vehicle
 from snowcontact.compiled import compiled_callback
-from snowcontact.mujoco_sim import WongContact, _set_initial_state, build_model, passive_callback
-from snowcontact.params import HalfCar
+from snowcontact.mujoco_sim import passive_callback, prepare_run
 from snowcontact.quarter_car import simulate_quarter_car_batch
 from snowcontact.snow import WongSnowLaw
 from snowcontact.sweep import SweepOptions, build_grid, run_sweep
@@ -101,25 +100,15 @@ def bench_sinkage(states: int) -> dict:
     }
 
 
-def _half_car_on_snow(steps: int):
-    scenario = obstacle_scenario(
-        vehicle("hmmwv"), "bump1", snow=SnowCover(0.145, 0.25, memory="plastic"), run_up_m=1.0, run_out_m=2.0
-    )
-    model = build_model(scenario, "half-mujoco", "wong")
-    data = mujoco.MjData(model)
-    half = HalfCar.from_front_corner(scenario.corner)
-    ids = np.array([model.body(f"{p}wheel").id for p in ("front_", "rear_")])
-    rut = RutMemory(-5.0, 20.0)
-    contact = WongContact(scenario, ids, scenario.corner.tire_radius_m, rut, -5.0, 20.0)
-    offsets = np.array([0.0, -half.wheelbase_m])
-    _set_initial_state(
-        model, data, scenario, contact, [half.front, half.rear], offsets, model.body("front_carrier").pos[0]
-    )
-    return model, data, contact
+def _half_car_on_snow():
+    snow = SnowCover(0.145, 0.25, memory="plastic")
+    scenario = obstacle_scenario(vehicle("hmmwv"), "bump1", snow=snow, run_up_m=1.0, run_out_m=2.0)
+    run = prepare_run(scenario, "half-mujoco", "wong")
+    return run.model, run.data, run.contact
 
 
 def bench_callback(steps: int) -> dict:
-    model, data, contact = _half_car_on_snow(steps)
+    model, data, contact = _half_car_on_snow()
     start_state = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
     mujoco.mj_getState(model, data, start_state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
 

@@ -210,6 +210,64 @@ def _check_warnings(data: mujoco.MjData, step: int) -> None:
             raise SimulationDiverged(data.time, step, f"MuJoCo warning {name}", warning.lastinfo)
 
 
+@dataclass
+class PreparedRun:
+    """A MuJoCo run set up at its initial static equilibrium, ready to step.
+
+    Attributes:
+        model, data: the compiled scene and its state.
+        contact: the snow contact of its wheels.
+        wheel_prefixes: ``[""]`` or ``["front_", "rear_"]``.
+        steps: steps to the end of the run.
+    """
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    contact: WongContact
+    wheel_prefixes: list[str]
+    steps: int
+
+
+def prepare_run(
+    scenario: Scenario, model: str = "quarter-mujoco", ground_contact: str = "wong", rut: RutMemory | None = None
+) -> PreparedRun:
+    """Build the scene, the contact and the static initial state of a run (see ``simulate_mujoco``)."""
+    check_choice("ground_contact", ground_contact, GROUND_CONTACTS)
+    if ground_contact == "native" and not scenario.snow.is_bare:
+        raise ParameterError("ground_contact", ground_contact, "wong when snow_depth_m > 0 (native is bare ground)")
+    if ground_contact == "native" and not scenario.unilateral:
+        raise ParameterError("tire_contact", scenario.tire_contact, "unilateral with native contact")
+    if ground_contact == "native" and not isinstance(scenario.ground, CircularBump | FlatGround):
+        raise ParameterError("ground_contact", ground_contact, "wong for grounds other than flat or a bump")
+    mj_model = build_model(scenario, model, ground_contact)
+    data = mujoco.MjData(mj_model)
+    corner = scenario.corner
+    prefixes = mjcf.wheel_prefixes(mj_model)
+    wheel_ids = np.array([mj_model.body(f"{p}wheel").id for p in prefixes])
+    front_x0 = mj_model.body(f"{prefixes[0]}carrier").pos[0]
+    wheel_offsets = np.array([mj_model.body(f"{p}carrier").pos[0] for p in prefixes]) - front_x0
+    wheelbase = -wheel_offsets[-1]
+    distance_m = scenario.distance_m + wheelbase
+    if scenario.snow.memory == "plastic" and rut is None:
+        rut = RutMemory(-wheelbase - 1.0, distance_m + 1.0)
+    elif scenario.snow.memory == "elastic":
+        rut = None
+    contact = WongContact(scenario, wheel_ids, corner.tire_radius_m, rut, -wheelbase - 1.0, distance_m + 1.0)
+    if len(prefixes) == 2:
+        half_car = HalfCar.from_front_corner(corner)
+        corners = [half_car.front, half_car.rear]
+    else:
+        corners = [corner]
+    if rut is not None:
+        # The vehicle arrived rolling in its own front track: the run-in behind x = 0 holds the front
+        # wheel's static rut, so the rear wheel starts in it instead of dropping into it at x = 0.
+        static_sinkage = float(scenario.snow_law.sinkage_at_pressure_m(corners[0].static_ground_pressure_pa))
+        rut.commit(rut.start_m, 0.0, static_sinkage, static_sinkage)
+    _set_initial_state(mj_model, data, scenario, contact, corners, wheel_offsets, front_x0)
+    steps = round(distance_m / scenario.speed_mps / scenario.dt_s)
+    return PreparedRun(mj_model, data, contact, prefixes, steps)
+
+
 def simulate_mujoco(
     scenario: Scenario,
     model: str = "quarter-mujoco",
@@ -223,49 +281,18 @@ def simulate_mujoco(
     ``scenario.distance_m`` so that the rear wheel covers the whole scenario too;
     the rear wheel follows on the same track and, with plastic snow, in the
     front wheel's rut. Pass ``rut`` to run again over old ruts (multi-pass).
+    ``backend`` ``compiled`` (default) installs the native snow callback of
+    ``snowcontact.compiled``; ``python`` the Python one (same law, the reference).
 
     Raises:
         ParameterError: native contact asked for on snow.
         SimulationDiverged: a non-finite state or a MuJoCo warning.
     """
-    check_choice("ground_contact", ground_contact, GROUND_CONTACTS)
     check_choice("backend", backend, BACKENDS)
-    if ground_contact == "native" and not scenario.snow.is_bare:
-        raise ParameterError("ground_contact", ground_contact, "wong when snow_depth_m > 0 (native is bare ground)")
-    if ground_contact == "native" and not scenario.unilateral:
-        raise ParameterError("tire_contact", scenario.tire_contact, "unilateral with native contact")
-    if ground_contact == "native" and not isinstance(scenario.ground, CircularBump | FlatGround):
-        raise ParameterError("ground_contact", ground_contact, "wong for grounds other than flat or a bump")
-    mj_model = build_model(scenario, model, ground_contact)
-    data = mujoco.MjData(mj_model)
-    half = model == "half-mujoco"
-    corner = scenario.corner
-    prefixes = mjcf.wheel_prefixes(mj_model)
-    wheel_ids = np.array([mj_model.body(f"{p}wheel").id for p in prefixes])
-    front_x0 = mj_model.body(f"{prefixes[0]}carrier").pos[0]
-    wheel_offsets = np.array([mj_model.body(f"{p}carrier").pos[0] for p in prefixes]) - front_x0
-    wheelbase = -wheel_offsets[-1] if half else 0.0
-    distance_m = scenario.distance_m + wheelbase
-    if scenario.snow.memory == "plastic" and rut is None:
-        rut = RutMemory(-wheelbase - 1.0, distance_m + 1.0)
-    elif scenario.snow.memory == "elastic":
-        rut = None
-    contact = WongContact(scenario, wheel_ids, corner.tire_radius_m, rut, -wheelbase - 1.0, distance_m + 1.0)
-
-    if half:
-        half_car = HalfCar.from_front_corner(corner)
-        corners = [half_car.front, half_car.rear]
-    else:
-        corners = [corner]
-    if rut is not None:
-        # The vehicle arrived rolling in its own front track: the run-in behind x = 0 holds the front
-        # wheel's static rut, so the rear wheel starts in it instead of dropping into it at x = 0.
-        static_sinkage = float(scenario.snow_law.sinkage_at_pressure_m(corners[0].static_ground_pressure_pa))
-        rut.commit(rut.start_m, 0.0, static_sinkage, static_sinkage)
-    _set_initial_state(mj_model, data, scenario, contact, corners, wheel_offsets, front_x0)
-
-    steps = round(distance_m / scenario.speed_mps / scenario.dt_s)
-    if ground_contact == "wong" and backend == "compiled" and rut is None:
+    run = prepare_run(scenario, model, ground_contact, rut)
+    mj_model, data, contact, prefixes, steps = run.model, run.data, run.contact, run.wheel_prefixes, run.steps
+    half = len(prefixes) == 2
+    if ground_contact == "wong" and backend == "compiled" and contact.rut is None:
         time_s, qpos, sensors = _rollout(mj_model, data, contact, steps)
     else:
         time_s, qpos, sensors = _step_loop(mj_model, data, contact, steps, ground_contact, backend)

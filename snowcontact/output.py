@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import contextlib
+import csv
+import io
+import math
 import os
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -55,3 +58,22 @@ def write_csv(path: str | os.PathLike, columns: Mapping[str, np.ndarray]) -> Non
         raise ValueError(f"refusing to write non-finite values in columns {bad}")
     with atomic_path(path) as temporary:
         np.savetxt(temporary, table, fmt="%.12g", delimiter=",", header=",".join(columns), comments="")
+
+
+def write_rows(path: str | os.PathLike, rows: Sequence[Mapping[str, object]]) -> None:
+    """Write rows of mixed values as CSV with a header, atomically.
+
+    Floats are written with ``repr`` so they read back exactly; a non-finite
+    float is refused. Strings are quoted only where CSV needs it.
+    """
+    if not rows:
+        raise ValueError("no rows to write")
+    for row in rows:
+        if any(isinstance(v, float) and not math.isfinite(v) for v in row.values()):
+            raise ValueError(f"refusing to write non-finite values in row {dict(row)}")
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
+    writer.writeheader()
+    writer.writerows({k: repr(v) if isinstance(v, float) else v for k, v in row.items()} for row in rows)
+    with atomic_path(path) as temporary:
+        temporary.write_text(buffer.getvalue())

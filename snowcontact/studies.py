@@ -9,10 +9,8 @@ experiment and writes ``summary.csv``, ``summary.md`` and an index.
 
 from __future__ import annotations
 
-import csv
 import functools
 import importlib.util
-import io
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -21,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
-from snowcontact.output import atomic_path, write_csv
+from snowcontact.output import atomic_path, write_csv, write_rows
 
 EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "experiments"
 PSD_BAND_HZ = (1.25, 14.0)
@@ -172,12 +170,7 @@ def _row_values(row: Row) -> list[str]:
 
 
 def write_rows_csv(path: Path, rows: Sequence[Row]) -> None:
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(ROW_FIELDS)
-    writer.writerows(_row_values(row) for row in rows)
-    with atomic_path(path) as temporary:
-        temporary.write_text(buffer.getvalue())
+    write_rows(path, [dict(zip(ROW_FIELDS, _row_values(row), strict=True)) for row in rows])
 
 
 def write_summary_markdown(path: Path, rows: Sequence[Row], artefacts: Sequence[Path], root: Path) -> None:

@@ -26,6 +26,7 @@ import numpy as np
 from snowcontact.errors import ParameterError, check_positive
 from snowcontact.mujoco_sim import MUJOCO_MODELS, simulate_mujoco
 from snowcontact.output import atomic_path
+from snowcontact.output import write_rows as write_csv_rows
 from snowcontact.params import SnowCover, vehicle
 from snowcontact.quarter_car import simulate_quarter_car, simulate_quarter_car_batch
 from snowcontact.ride import CrossingMetrics, crossing_metrics
@@ -275,21 +276,14 @@ def _run_dask(chunks: Sequence[Sequence[SweepCase]], options: SweepOptions, clie
 
 def write_rows(path: Path, rows: Sequence[dict]) -> None:
     """Write sweep rows as CSV, or as Parquet for a ``.parquet`` path, atomically; never a NaN."""
+    if path.suffix != ".parquet":
+        write_csv_rows(path, rows)
+        return
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     for row in rows:
         if not all(np.isfinite(v) for v in row.values() if isinstance(v, float)):
             raise ValueError(f"refusing to write non-finite values in sweep row {row.get('index')}")
-    if path.suffix == ".parquet":
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
-        table = pa.Table.from_pylist(list(rows))
-        with atomic_path(path) as temporary:
-            pq.write_table(table, temporary)
-        return
     with atomic_path(path) as temporary:
-        header = list(rows[0])
-        lines = [",".join(header)]
-        for row in rows:
-            # repr keeps every float exactly (round trip); ints and names as they are.
-            lines.append(",".join(repr(row[c]) if isinstance(row[c], float) else str(row[c]) for c in header))
-        temporary.write_text("\n".join(lines) + "\n")
+        pq.write_table(pa.Table.from_pylist(list(rows)), temporary)
