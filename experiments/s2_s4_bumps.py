@@ -104,7 +104,7 @@ def run(folder: Path, quick: bool = False) -> list[Measure]:
                 "reduction_percent",
                 ((bare, "normal_force_n"), (snow, "normal_force_n")),
                 report_value=MEASURED_BUMP1["normal_force"] if bump == "bump1" else None,
-                assumptions=ASSUMPTION + "; report value is the measured one",
+                assumptions=ASSUMPTION + ("; report value is the measured one" if bump == "bump1" else ""),
             ),
             Measure(
                 STUDY,
@@ -113,7 +113,7 @@ def run(folder: Path, quick: bool = False) -> list[Measure]:
                 "reduction_percent",
                 ((bare, "body_accel_mps2"), (snow, "body_accel_mps2")),
                 report_value=MEASURED_BUMP1["body_accel"] if bump == "bump1" else None,
-                assumptions=ASSUMPTION + "; report value is the measured one",
+                assumptions=ASSUMPTION + ("; report value is the measured one" if bump == "bump1" else ""),
             ),
             Measure(STUDY, f"{bump} max rut depth", "m", "max", ((snow, "sinkage_m"),), assumptions=ASSUMPTION),
         ]
