@@ -10,7 +10,7 @@ from snowcontact.mujoco_sim import HalfCarResult, simulate_mujoco
 from snowcontact.params import VEHICLES, HalfCar, SnowCover, VehicleCorner, vehicle
 from snowcontact.quarter_car import QuarterCarResult, simulate_quarter_car, state_space
 from snowcontact.ride import CrossingMetrics, crossing_metrics
-from snowcontact.scenario import Scenario, chirp_scenario, obstacle_scenario
+from snowcontact.scenario import Scenario, chirp_scenario, obstacle_scenario, road_scenario
 from snowcontact.snow import RutField, RutMemory, WongSnowLaw, tire_contact
 from snowcontact.terrain import (
     OBSTACLES,
@@ -43,6 +43,7 @@ __all__ = [
     "crossing_metrics",
     "iso_8608_road",
     "obstacle_scenario",
+    "road_scenario",
     "simulate_mujoco",
     "simulate_quarter_car",
     "state_space",

@@ -19,7 +19,14 @@ from snowcontact.output import check_writable, write_csv
 from snowcontact.params import FINAL_DENSITY_READINGS, SNOW_MEMORIES, VEHICLES, SnowCover, vehicle
 from snowcontact.quarter_car import simulate_quarter_car, state_space
 from snowcontact.ride import crossing_metrics
-from snowcontact.scenario import DEFAULT_DT_S, TIRE_CONTACTS, Scenario, chirp_scenario, obstacle_scenario
+from snowcontact.scenario import (
+    DEFAULT_DT_S,
+    TIRE_CONTACTS,
+    Scenario,
+    chirp_scenario,
+    obstacle_scenario,
+    road_scenario,
+)
 from snowcontact.snow import WongSnowLaw
 from snowcontact.terrain import OBSTACLES, PROFILE_MODES
 
@@ -149,6 +156,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--chirp", action="store_true", help="replace the obstacle by the report's chirp ground input in time"
     )
     run.add_argument(
+        "--iso-road",
+        choices=tuple("ABCDEFGH"),
+        metavar="CLASS",
+        help="replace the obstacle by a random ISO 8608 road of class A-H (seeded)",
+    )
+    run.add_argument("--road-length-m", type=float, default=100.0, metavar="L", help="ISO road length, m (default 100)")
+    run.add_argument("--road-seed", type=int, default=0, metavar="N", help="ISO road random seed (default 0)")
+    run.add_argument(
         "--chirp-f0-hz", type=float, default=0.0, metavar="F", help="chirp start frequency, Hz (default 0)"
     )
     run.add_argument(
@@ -254,6 +269,8 @@ def _scenario(args: argparse.Namespace) -> Scenario:
     corner = vehicle(args.vehicle, args.ground_pressure_kpa)
     snow = SnowCover(args.snow_depth_m, args.snow_density_gcc, args.final_density, args.snow_memory)
     options = dict(snow=snow, profile=args.profile, tire_contact=args.tire_contact, dt_s=args.dt_s)
+    if args.iso_road is not None:
+        return road_scenario(corner, args.iso_road, args.road_length_m, args.road_seed, args.speed_kmh, **options)
     if args.chirp:
         return chirp_scenario(
             corner,
@@ -269,6 +286,8 @@ def _scenario(args: argparse.Namespace) -> Scenario:
 
 def _summary(args: argparse.Namespace, scenario: Scenario, result) -> str:
     ground = "chirp ground input" if args.chirp else args.obstacle
+    if args.iso_road is not None:
+        ground = f"ISO 8608 class {args.iso_road} road ({args.road_length_m:g} m, seed {args.road_seed})"
     if scenario.snow.is_bare:
         cover = "bare ground"
     else:
@@ -281,7 +300,8 @@ def _summary(args: argparse.Namespace, scenario: Scenario, result) -> str:
     for wheel, series in result.wheels.items():
         label = f"{wheel} " if len(result.wheels) > 1 else ""
         force = series["normal_force_n"]
-        lift_off = ", the wheel left the ground" if force.min() <= 0.0 else ""
+        lift_off = ", the tyre pulled on the ground" if force.min() < 0.0 else ""
+        lift_off = lift_off or (", the wheel left the ground" if force.min() == 0.0 else "")
         parts.append(
             f"{label}normal force variation {np.ptp(force):.1f} N (min {force.min():.1f} N{lift_off}), "
             f"{label}max rut depth {series['sinkage_m'].max() * 100:.2f} cm"
@@ -308,6 +328,10 @@ def _run(args: argparse.Namespace) -> None:
         raise ParameterError("rrd", args.rrd, "a different file from --out")
     if args.chirp and args.obstacle is not None:
         raise ParameterError("obstacle", args.obstacle, "no obstacle with --chirp (the chirp is the ground input)")
+    if args.iso_road is not None and (args.chirp or args.obstacle is not None):
+        raise ParameterError("iso_road", args.iso_road, "alone: not with --chirp or --obstacle")
+    if args.iso_road is not None and args.ground_contact == "native":
+        raise ParameterError("ground_contact", "native", "wong on an ISO road (no mesh for it)")
     if args.ground_contact == "native" and (args.profile != "point" or args.tire_contact != "unilateral"):
         option = "profile" if args.profile != "point" else "tire_contact"
         raise ParameterError(

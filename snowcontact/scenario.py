@@ -16,6 +16,7 @@ from snowcontact.terrain import (
     CircularBump,
     FlatGround,
     Ground,
+    iso_8608_road,
     wheel_following,
 )
 
@@ -160,6 +161,26 @@ def obstacle_scenario(
         speed_kmh=default_speed if speed_kmh is None else speed_kmh,
         **options,
     )
+
+
+def road_scenario(
+    corner: VehicleCorner,
+    road_class: str = "C",
+    length_m: float = 100.0,
+    seed: int = 0,
+    speed_kmh: float | None = None,
+    **options,
+) -> Scenario:
+    """A run over a random ISO 8608 road of the given class, reproducible by its seed.
+
+    The road starts level at x = 0 (the vehicle starts from static equilibrium there).
+    """
+    check_positive("road_length_m", length_m)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterError("road_seed", seed, "an integer >= 0")
+    speed_kmh = DEFAULT_SPEED_KMH if speed_kmh is None else check_positive("speed_kmh", speed_kmh)
+    ground = iso_8608_road(road_class, length_m + 1.0, seed)
+    return Scenario(corner=corner, ground=ground, distance_m=length_m, speed_kmh=speed_kmh, **options)
 
 
 def chirp_scenario(

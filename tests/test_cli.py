@@ -78,6 +78,11 @@ BAD_INPUTS = [
     (["--model", "quarter-mujoco", "--ground-contact", "native", "--profile", "report"], "--profile"),
     (["--model", "quarter-mujoco", "--ground-contact", "native", "--tire-contact", "bilateral"], "--tire-contact"),
     (["--ground-pressure-kpa", "0.01"], "--ground-pressure-kpa"),
+    (["--iso-road", "Z"], "--iso-road"),
+    (["--iso-road", "C", "--chirp"], "--iso-road"),
+    (["--iso-road", "C", "--road-length-m", "-5"], "--road-length-m"),
+    (["--iso-road", "C", "--road-seed", "-1"], "--road-seed"),
+    (["--iso-road", "C", "--profile", "report"], "--profile"),
 ]
 NO_BAD_VALUE = {"-h", "--help", "--chirp", "--out"}  # flags, and --out, tested on its own below
 
@@ -218,3 +223,14 @@ def test_sweep_and_speed_limit_bad_input(tmp_path, capsys, argv, option):
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and option in lines[0], lines
     assert list(tmp_path.iterdir()) == []
+
+
+def test_iso_road_run_is_seeded(tmp_path, capsys):
+    argv = ["run", "--iso-road", "D", "--road-length-m", "20", "--snow-depth-m", "0.145"]
+    first, second, other = tmp_path / "1.csv", tmp_path / "2.csv", tmp_path / "3.csv"
+    assert main([*argv, "--out", str(first)]) == 0
+    assert main([*argv, "--out", str(second)]) == 0
+    assert main([*argv, "--road-seed", "5", "--out", str(other)]) == 0
+    assert first.read_bytes() == second.read_bytes() != other.read_bytes()
+    ground = np.loadtxt(first, delimiter=",", skiprows=1, usecols=2)
+    assert 0.005 < np.ptp(ground) < 0.5 and "ISO 8608 class D road" in capsys.readouterr().out
