@@ -216,10 +216,14 @@ def blueprint(half_car: bool) -> rrb.Blueprint:
     """Force and acceleration time series, rut profiles, and the 3D view."""
     # The analytic quarter-car logs body/accel_mps2 beside a half-car's seat and CG.
     accel = ["body/accel_seat_mps2/**", "body/accel_cg_mps2/**", "body/accel_mps2/**"]
+    wheels = ("front", "rear") if half_car else ("front",)
+    # Entity filters take no wildcard inside a path: list each wheel.
     series = rrb.Vertical(
-        rrb.TimeSeriesView(name="Normal force (N)", origin="wheels", contents="wheels/*/normal_force_n/**"),
+        rrb.TimeSeriesView(
+            name="Normal force (N)", origin="wheels", contents=[f"wheels/{w}/normal_force_n/**" for w in wheels]
+        ),
         rrb.TimeSeriesView(name="Body acceleration (m/s^2)", origin="body", contents=accel),
-        rrb.TimeSeriesView(name="Sinkage (m)", origin="wheels", contents="wheels/*/sinkage_m/**"),
+        rrb.TimeSeriesView(name="Sinkage (m)", origin="wheels", contents=[f"wheels/{w}/sinkage_m/**" for w in wheels]),
         *([rrb.TimeSeriesView(name="Pitch (rad)", origin="body/pitch_rad")] if half_car else []),
     )
     right = rrb.Vertical(

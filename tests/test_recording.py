@@ -76,3 +76,26 @@ def test_cli_writes_a_recording_with_the_analytic_beside(tmp_path, capsys):
     series = _read_series(path)
     assert "/wheels/front/normal_force_n/mujoco" in series and "/wheels/front/normal_force_n/analytic" in series
     assert [p.name for p in tmp_path.iterdir()] == ["run.rrd"]
+
+
+def test_every_time_series_view_shows_logged_entities(half_car_recording):
+    """Rerun entity filters take only a trailing /**: an inner * matches nothing (it left views empty)."""
+    import rerun.blueprint as rrb
+
+    from snowcontact.recording import blueprint
+
+    path, _ = half_car_recording
+    entities = set(_read_series(path))
+
+    def views(container):
+        for part in container.contents:
+            yield from views(part) if hasattr(part, "contents") and not isinstance(part, rrb.View) else [part]
+
+    for view in views(blueprint(True).root_container):
+        if not isinstance(view, rrb.TimeSeriesView):
+            continue
+        filters = view.contents if isinstance(view.contents, list) else [view.contents]
+        filters = [f.replace("$origin", view.origin) for f in filters]
+        shown = [e for e in entities if any(e.lstrip("/").startswith(f.removesuffix("/**")) for f in filters)]
+        assert shown, f"view {view.name!r} with filters {filters} shows nothing"
+        assert all("*" not in f.removesuffix("/**") for f in filters), filters
