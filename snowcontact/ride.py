@@ -7,6 +7,10 @@
   vertical absorbed-power filter H(s) = 14.5 s (s + 44) / ((s + 63)(s^2 + 24 s
   + 750)) (coefficients as in Project Chrono's ChAbsorbed_Power_Vertical), then
   the mean square of its output, in watts; 6 W is the NRMM ride limit.
+- ISO 2631-1 whole-body vibration: the r.m.s. of the seat acceleration weighted
+  by Wk (vertical), m/s^2: band limits 0.4-100 Hz (2nd-order Butterworth), a-v
+  transition (f3 = f4 = 12.5 Hz, Q4 = 0.63) and upward step (f5 = 2.37 Hz,
+  Q5 = 0.91, f6 = 3.35 Hz, Q6 = 0.91), the standard's parameters.
 """
 
 from __future__ import annotations
@@ -25,6 +29,35 @@ ABSORBED_POWER_LIMIT_W = 6.0
 FEET_PER_METRE = 1.0 / 0.3048
 ABSORBED_POWER_NUMERATOR = (14.5, 14.5 * 44.0, 0.0)
 ABSORBED_POWER_DENOMINATOR = tuple(np.polymul([1.0, 63.0], [1.0, 24.0, 750.0]))
+
+
+WK_BAND_HZ = (0.4, 100.0)
+WK_TRANSITION_HZ, WK_TRANSITION_Q = 12.5, 0.63
+WK_STEP_HZ, WK_STEP_Q = (2.37, 3.35), (0.91, 0.91)
+
+
+def wk_weighting() -> tuple[np.ndarray, np.ndarray]:
+    """ISO 2631-1 Wk as an analog transfer function (numerator, denominator in s)."""
+    w1, w2 = (2 * np.pi * f for f in WK_BAND_HZ)
+    w4 = 2 * np.pi * WK_TRANSITION_HZ
+    w5, w6 = (2 * np.pi * f for f in WK_STEP_HZ)
+    q5, q6 = WK_STEP_Q
+    high_pass = ([1.0, 0.0, 0.0], [1.0, np.sqrt(2) * w1, w1**2])
+    low_pass = ([w2**2], [1.0, np.sqrt(2) * w2, w2**2])
+    transition = ([1.0 / w4, 1.0], [1.0 / w4**2, 1.0 / (WK_TRANSITION_Q * w4), 1.0])
+    upward_step = ([1.0, w5 / q5, w5**2], [1.0, w6 / q6, w6**2])
+    numerator, denominator = np.array([1.0]), np.array([1.0])
+    for b, a in (high_pass, low_pass, transition, upward_step):
+        numerator, denominator = np.polymul(numerator, b), np.polymul(denominator, a)
+    return numerator, denominator
+
+
+def wk_weighted_rms_mps2(time_s: np.ndarray, accel_mps2: np.ndarray) -> float:
+    """ISO 2631-1 frequency-weighted r.m.s. vertical acceleration (Wk), m/s^2."""
+    numerator, denominator = wk_weighting()
+    zeros, poles, gain = signal.tf2zpk(numerator, denominator)
+    sos = signal.zpk2sos(*signal.bilinear_zpk(zeros, poles, gain, fs=_sample_rate_hz(time_s)))
+    return float(np.sqrt(np.mean(signal.sosfilt(sos, accel_mps2) ** 2)))
 
 
 def _sample_rate_hz(time_s: np.ndarray) -> float:
@@ -58,6 +91,7 @@ class CrossingMetrics:
         peak_body_accel_mps2: NRMM shock: peak |seat acceleration| after the
             30 Hz low-pass (body acceleration for the quarter-car), m/s^2.
         absorbed_power_w: mean absorbed power at the seat, W.
+        weighted_rms_accel_mps2: ISO 2631-1 Wk-weighted r.m.s. seat acceleration, m/s^2.
         max_sinkage_m: deepest rut under any wheel, m.
     """
 
@@ -65,6 +99,7 @@ class CrossingMetrics:
     min_normal_force_n: float
     peak_body_accel_mps2: float
     absorbed_power_w: float
+    weighted_rms_accel_mps2: float
     max_sinkage_m: float
 
     @property
@@ -85,5 +120,6 @@ def crossing_metrics(result) -> CrossingMetrics:
         min_normal_force_n=float(min(np.min(f) for f in forces)),
         peak_body_accel_mps2=peak_shock_mps2(result.time_s, seat),
         absorbed_power_w=absorbed_power_w(result.time_s, seat),
+        weighted_rms_accel_mps2=wk_weighted_rms_mps2(result.time_s, seat),
         max_sinkage_m=float(max(np.max(s) for s in sinkages)),
     )
