@@ -314,7 +314,8 @@ def _summary(args: argparse.Namespace, scenario: Scenario, result) -> str:
         f"{ground} at {scenario.speed_kmh:g} km/h on {cover}, {scenario.profile} profile, "
         f"{scenario.tire_contact} tyre{contact}: " + "; ".join(parts) + f"; peak {where} acceleration "
         f"{np.max(np.abs(accel)):.3f} m/s^2, {where} acceleration variation {np.ptp(accel):.3f} m/s^2, "
-        f"NRMM shock (30 Hz low-pass) {ride.peak_body_accel_g:.3f} g, absorbed power {ride.absorbed_power_w:.2f} W."
+        f"NRMM shock (30 Hz low-pass) {ride.peak_body_accel_g:.3f} g, absorbed power {ride.absorbed_power_w:.2f} W, "
+        f"ISO 2631-1 Wk r.m.s. {ride.weighted_rms_accel_mps2:.3f} m/s^2."
     )
 
 
