@@ -8,7 +8,8 @@ Four benchmarks, each timing the fast route and its baseline in the same run
    and both methods' largest error;
 2. the half-car on plastic snow, MuJoCo steps per second with the compiled
    snow callback against the same model with contact off and no callback
-   (target >= 0.7), and the Python callback for reference;
+   (target >= 0.7), and the Python callback for reference; and a native
+   mujoco.rollout of many starts on 1 and 2 threads (the callback takes no GIL);
 3. the batched analytic quarter-car: scenario-steps per second against one
    scenario at a time;
 4. a half-car sweep: scenarios per minute per core, and the speed-up from 1 to
@@ -133,6 +134,30 @@ def bench_callback(steps: int) -> dict:
     }
 
 
+def bench_rollout_threads(states: int) -> dict:
+    """Native rollout of many starts with the compiled contact, on 1 and on 2 threads."""
+    from mujoco import rollout
+
+    model, data, contact = _half_car_on_snow()
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    initial = np.empty(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, initial, spec)
+    starts = np.tile(initial, (states, 1))
+    steps = 2_000
+    timings = {}
+    for threads in (1, 2):
+        datas = [mujoco.MjData(model) for _ in range(threads)]
+        with compiled_callback(contact, model, datas):
+            timings[threads] = _best_of(lambda datas=datas: rollout.rollout(model, datas, starts, nstep=steps), 3)
+    return {
+        "rollouts": states,
+        "steps_each": steps,
+        "steps_per_s_1_thread": states * steps / timings[1],
+        "steps_per_s_2_threads": states * steps / timings[2],
+        "speedup_1_to_2_threads": timings[1] / timings[2],
+    }
+
+
 def bench_batch(scenarios: int) -> dict:
     speeds = np.linspace(4.0, 20.0, scenarios)
     batch = [
@@ -176,6 +201,7 @@ def bench_sweep(scenarios: int) -> dict:
 BENCHMARKS = {
     "sinkage_solve": (bench_sinkage, 100_000, 1_000_000),
     "snow_callback": (bench_callback, 2_000, 20_000),
+    "rollout_threads": (bench_rollout_threads, 8, 32),
     "batched_quarter_car": (bench_batch, 200, 1_000),
     "half_car_sweep": (bench_sweep, 40, 200),
 }

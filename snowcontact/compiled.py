@@ -23,7 +23,7 @@ import ctypes
 import functools
 import math
 import threading
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 
 import mujoco
 import numpy as np
@@ -204,35 +204,39 @@ def _wheel_chain(model: mujoco.MjModel, body_id: int) -> list[tuple[int, int, in
 
 
 @contextlib.contextmanager
-def compiled_callback(contact, model: mujoco.MjModel, data: mujoco.MjData) -> Iterator[None]:
-    """Give ``data`` a context slot filled from a ``WongContact`` and make sure the callback is installed.
+def compiled_callback(contact, model: mujoco.MjModel, data: mujoco.MjData | Sequence[mujoco.MjData]) -> Iterator[None]:
+    """Give each ``data`` a context slot filled from a ``WongContact``; make sure the callback is installed.
 
-    Several simulations (threads) may hold slots at once; the process-wide
-    ``mjcb_passive`` is installed with the first and removed with the last,
-    also when an exception flies.
+    Pass the per-thread datas of a ``mujoco.rollout`` to run it on several
+    threads. Several simulations may hold slots at once; the process-wide
+    ``mjcb_passive`` is installed with the first slot and removed with the
+    last, also when an exception flies. The rut is shared and only read.
     """
+    datas = [data] if isinstance(data, mujoco.MjData) else list(data)
     if len(contact.wheel_body_ids) > MAX_WHEELS:
         raise ValueError(f"at most {MAX_WHEELS} wheels")
     offsets = _mjdata_pointer_offsets()
     function = passive_cfunc()
     with _lock:
         free = [slot for slot in range(MAX_SLOTS) if slot not in _slots_in_use]
-        if not free:
+        if len(free) < len(datas):
             raise RuntimeError(f"more than {MAX_SLOTS} simultaneous compiled snow contacts")
         if not _slots_in_use and mujoco.get_mjcb_passive() is not None:
             raise RuntimeError("another mjcb_passive callback is installed; remove it first")
-        slot = free[0]
-        _slots_in_use[slot] = (contact.surface_x_m, contact.virgin_surface_m, contact.rut)
-        _fill_slot(slot, contact, model, offsets)
-        _CONTEXT_INT[slot, I_DATA] = data._address  # last: the slot is live from here
-        if len(_slots_in_use) == 1:
+        slots = free[: len(datas)]
+        for slot, one in zip(slots, datas, strict=True):
+            _slots_in_use[slot] = (contact.surface_x_m, contact.virgin_surface_m, contact.rut)
+            _fill_slot(slot, contact, model, offsets)
+            _CONTEXT_INT[slot, I_DATA] = one._address  # last: the slot is live from here
+        if len(_slots_in_use) == len(slots):
             mujoco.set_mjcb_passive(function.ctypes)
     try:
         yield
     finally:
         with _lock:
-            _CONTEXT_INT[slot, I_DATA] = 0
-            del _slots_in_use[slot]
+            for slot in slots:
+                _CONTEXT_INT[slot, I_DATA] = 0
+                del _slots_in_use[slot]
             if not _slots_in_use:
                 mujoco.set_mjcb_passive(None)
 

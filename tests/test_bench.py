@@ -40,7 +40,13 @@ def test_bench_quick_writes_finite_ratios(tmp_path, capsys):
     out = tmp_path / "bench.json"
     assert main(["bench", "--quick", "--json", str(out)]) == 0
     results = json.loads(out.read_text())
-    assert set(results) == {"sinkage_solve", "snow_callback", "batched_quarter_car", "half_car_sweep"}
+    assert set(results) == {
+        "sinkage_solve",
+        "snow_callback",
+        "rollout_threads",
+        "batched_quarter_car",
+        "half_car_sweep",
+    }
     for name, values in results.items():
         for key, value in values.items():
             assert math.isfinite(value) and value >= 0, (name, key)

@@ -168,3 +168,29 @@ def test_rut_field_passes_in_the_old_track_and_beside_it():
     assert not np.array_equal(again.wheels["front"]["normal_force_n"], first.wheels["front"]["normal_force_n"])
     covered = [s for s, y in zip(field.strips, field.strip_y_m, strict=True) if abs(y) <= width / 2]
     assert all(np.all(s.sinkage_nodes_m >= first_track.sinkage_nodes_m - 1e-15) for s in covered)
+
+
+def test_multithreaded_rollout_with_the_compiled_contact():
+    from mujoco import rollout
+
+    from snowcontact.compiled import compiled_callback
+    from snowcontact.mujoco_sim import prepare_run
+
+    scenario = obstacle_scenario(HMMWV, "bump1", snow=SNOW, run_up_m=0.5, run_out_m=0.5)
+    run = prepare_run(scenario, "half-mujoco")
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    initial = np.empty(mujoco.mj_stateSize(run.model, spec))
+    mujoco.mj_getState(run.model, run.data, initial, spec)
+    starts = np.tile(initial, (4, 1))
+    starts[:, 1 + run.model.joint("heave").qposadr[0]] += np.array([0.0, 0.01, 0.02, 0.03])  # four drops
+    datas = [mujoco.MjData(run.model) for _ in range(2)]
+    with compiled_callback(run.contact, run.model, datas):
+        threaded, _ = rollout.rollout(run.model, datas, starts, nstep=run.steps)
+    with compiled_callback(run.contact, run.model, run.data):
+        serial, _ = rollout.rollout(run.model, run.data, starts, nstep=run.steps)
+    np.testing.assert_array_equal(threaded, serial)
+    assert not np.array_equal(threaded[0], threaded[3])
+    # Without snow forces the body would fall through the ground: it stays up.
+    heave = 1 + run.model.joint("heave").qposadr[0]
+    assert np.all(threaded[:, -1, heave] > -0.2)
+    assert mujoco.get_mjcb_passive() is None
