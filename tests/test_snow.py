@@ -45,9 +45,11 @@ def test_equilibrium_satisfies_eq9_to_round_off(law, fraction):
     depth = float(law.compressible_depth_m(overlap))
     tire_pressure = law.tire_stiffness_n_per_m / law.contact_area_m2 * (overlap - law.max_sinkage_m + depth)
     snow_pressure = -law.strength_pa * math.log(depth / law.max_sinkage_m)
-    # Relative to the largest term of eq. 9, k_u max(delta, z_w) / A_c: the tyre side
-    # subtracts two lengths of that size, so round-off in d alone is of that order.
-    scale = law.tire_stiffness_n_per_m / law.contact_area_m2 * max(overlap, law.max_sinkage_m)
+    # Relative to the largest term of eq. 9: the tyre side k_u (delta - z_w + r) / A_c subtracts
+    # lengths of size max(delta, z_w), and the snow side P_w ln(r / z_w) cannot resolve less than
+    # P_w times an ulp of r / z_w; round-off in d alone is of that order.
+    stiffness_per_area = law.tire_stiffness_n_per_m / law.contact_area_m2
+    scale = max(stiffness_per_area * max(overlap, law.max_sinkage_m), law.strength_pa)
     assert abs(snow_pressure - tire_pressure) <= 1e-9 * scale
 
 
