@@ -18,7 +18,7 @@ from snowcontact.mujoco_sim import GROUND_CONTACTS, MUJOCO_MODELS, HalfCarResult
 from snowcontact.output import check_writable, write_csv
 from snowcontact.params import FINAL_DENSITY_READINGS, SNOW_MEMORIES, VEHICLES, SnowCover, vehicle
 from snowcontact.quarter_car import simulate_quarter_car, state_space
-from snowcontact.ride import crossing_metrics
+from snowcontact.ride import ABSORBED_POWER_LIMIT_W, SHOCK_LIMIT_G, crossing_metrics
 from snowcontact.scenario import (
     DEFAULT_DT_S,
     TIRE_CONTACTS,
@@ -244,9 +244,9 @@ def build_parser() -> argparse.ArgumentParser:
     limit.add_argument(
         "--accel-limit-g",
         type=float,
-        default=2.5,
+        default=SHOCK_LIMIT_G,
         metavar="G",
-        help="seat shock limit after the 30 Hz low-pass, g (default 2.5, NRMM)",
+        help=f"seat shock limit after the 30 Hz low-pass, g (default {SHOCK_LIMIT_G:g}, NRMM)",
     )
     limit.add_argument("--require-contact", action="store_true", help="also require that the wheels keep contact")
     limit.add_argument(
@@ -314,7 +314,8 @@ def _summary(args: argparse.Namespace, scenario: Scenario, result) -> str:
         f"{ground} at {scenario.speed_kmh:g} km/h on {cover}, {scenario.profile} profile, "
         f"{scenario.tire_contact} tyre{contact}: " + "; ".join(parts) + f"; peak {where} acceleration "
         f"{np.max(np.abs(accel)):.3f} m/s^2, {where} acceleration variation {np.ptp(accel):.3f} m/s^2, "
-        f"NRMM shock (30 Hz low-pass) {ride.peak_body_accel_g:.3f} g, absorbed power {ride.absorbed_power_w:.2f} W, "
+        f"NRMM shock (30 Hz low-pass) {ride.peak_body_accel_g:.3f} g (limit {SHOCK_LIMIT_G:g} g), "
+        f"absorbed power {ride.absorbed_power_w:.2f} W (limit {ABSORBED_POWER_LIMIT_W:g} W), "
         f"ISO 2631-1 Wk r.m.s. {ride.weighted_rms_accel_mps2:.3f} m/s^2."
     )
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from snowcontact.errors import ParameterError, check_positive
-from snowcontact.ride import CrossingMetrics, crossing_metrics
+from snowcontact.ride import SHOCK_LIMIT_G, CrossingMetrics, crossing_metrics
 from snowcontact.sweep import SweepCase, SweepOptions, simulate_case
 
 SCAN_STEP_KMH = 2.0
@@ -54,7 +54,7 @@ def _failure(metrics: CrossingMetrics, accel_limit_g: float, require_contact: bo
 def speed_limit(
     case: SweepCase,
     options: SweepOptions,
-    accel_limit_g: float = 2.5,
+    accel_limit_g: float = SHOCK_LIMIT_G,
     require_contact: bool = False,
     min_speed_kmh: float = DEFAULT_MIN_SPEED_KMH,
     max_speed_kmh: float = DEFAULT_MAX_SPEED_KMH,
