@@ -14,7 +14,7 @@ import sys
 import numpy as np
 
 from snowcontact.errors import ParameterError, SimulationDiverged, check_positive
-from snowcontact.mujoco_sim import GROUND_CONTACTS, MUJOCO_MODELS, HalfCarResult, simulate_mujoco
+from snowcontact.mujoco_sim import GROUND_CONTACTS, MUJOCO_MODELS, simulate_mujoco
 from snowcontact.output import check_writable, write_csv
 from snowcontact.params import FINAL_DENSITY_READINGS, SNOW_MEMORIES, VEHICLES, SnowCover, vehicle
 from snowcontact.quarter_car import simulate_quarter_car, state_space
@@ -360,7 +360,7 @@ def _run(args: argparse.Namespace) -> None:
     print(_summary(args, scenario, result))
     if args.compare_analytic:
         analytic = runs["analytic"]
-        front = result.wheels["front"]["normal_force_n"] if isinstance(result, HalfCarResult) else result.normal_force_n
+        front = result.wheels["front"]["normal_force_n"]
         count = min(front.size, analytic.normal_force_n.size)
         difference = front[:count] - analytic.normal_force_n[:count]
         nrmse = np.sqrt(np.mean(difference**2)) / np.ptp(analytic.normal_force_n)
