@@ -13,12 +13,11 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.special import wrightomega
 
 from snowcontact.errors import MAX_PLAUSIBLE_ACCEL_MPS2, ParameterError, SimulationDiverged, check_physical
 from snowcontact.params import STANDARD_GRAVITY_MPS2, VehicleCorner
 from snowcontact.scenario import Scenario
-from snowcontact.snow import RutMemory, WongSnowLaw, tire_contact
+from snowcontact.snow import RutMemory, WongSnowLaw, equilibrium_depth_m, spring_force_n, tire_contact
 
 OUTPUT_COLUMNS: tuple[str, ...] = (
     "time_s",
@@ -99,18 +98,33 @@ class QuarterCarResult:
 
 
 class _QuarterCarDynamics:
-    """Right-hand side of the quarter-car with its contact law."""
+    """Right-hand side of the quarter-car with its contact law.
 
-    def __init__(self, scenario: Scenario) -> None:
-        corner = scenario.corner
-        self.k_s = corner.spring_stiffness_n_per_m
-        self.c_s = corner.damping_n_s_per_m
-        self.m_s = corner.sprung_mass_kg
-        self.m_u = corner.unsprung_mass_kg
-        self.tire_radius_m = corner.tire_radius_m
-        self.ride_height_m = corner.ride_height_m
-        self.law: WongSnowLaw = scenario.snow_law
-        self.unilateral = scenario.unilateral
+    Parameters are floats for one scenario or arrays of shape (scenarios,) for
+    a batch; ``contact(overlap, rut)`` returns (normal force, sinkage).
+    """
+
+    def __init__(self, corners: list[VehicleCorner], contact) -> None:
+        def column(values):
+            return values[0] if len(corners) == 1 else np.array(values, dtype=float)
+
+        self.k_s = column([c.spring_stiffness_n_per_m for c in corners])
+        self.c_s = column([c.damping_n_s_per_m for c in corners])
+        self.m_s = column([c.sprung_mass_kg for c in corners])
+        self.m_u = column([c.unsprung_mass_kg for c in corners])
+        self.tire_radius_m = column([c.tire_radius_m for c in corners])
+        self.ride_height_m = column([c.ride_height_m for c in corners])
+        self.contact = contact
+
+    @classmethod
+    def of(cls, scenario: Scenario) -> _QuarterCarDynamics:
+        law, unilateral = scenario.snow_law, scenario.unilateral
+
+        def contact(overlap, rut):
+            force, sinkage = tire_contact(law, overlap, rut, unilateral)
+            return float(force), float(sinkage)  # Python floats keep the scalar loop fast
+
+        return cls([scenario.corner], contact)
 
     def suspension_force_n(self, z_s, z_u, v_s, v_u):
         """Force on the body, up; equal to the body weight at static equilibrium."""
@@ -120,12 +134,11 @@ class _QuarterCarDynamics:
     def derivative(self, state, surface_m, rut_m):
         """(d state / dt, normal force, sinkage) for state [z_s, z_u, v_s, v_u]."""
         z_s, z_u, v_s, v_u = state
-        overlap = surface_m - (z_u - self.tire_radius_m)
-        force, sinkage = tire_contact(self.law, overlap, rut_m, self.unilateral)
+        force, sinkage = self.contact(surface_m - (z_u - self.tire_radius_m), rut_m)
         suspension = self.suspension_force_n(z_s, z_u, v_s, v_u)
         a_s = suspension / self.m_s - STANDARD_GRAVITY_MPS2
-        a_u = (float(force) - suspension) / self.m_u - STANDARD_GRAVITY_MPS2
-        return (v_s, v_u, a_s, a_u), float(force), float(sinkage)
+        a_u = (force - suspension) / self.m_u - STANDARD_GRAVITY_MPS2
+        return (v_s, v_u, a_s, a_u), force, sinkage
 
 
 def static_overlap_m(law: WongSnowLaw, corner: VehicleCorner, rut_m: float = 0.0) -> float:
@@ -150,7 +163,7 @@ def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None) -> Qu
         rut = RutMemory(0.0, scenario.distance_m)
     elif scenario.snow.memory == "elastic":
         rut = None
-    dynamics = _QuarterCarDynamics(scenario)
+    dynamics = _QuarterCarDynamics.of(scenario)
     dt, steps, speed = scenario.dt_s, scenario.step_count, scenario.speed_mps
     depth = scenario.snow.depth_m
 
@@ -231,24 +244,21 @@ def simulate_quarter_car_batch(scenarios: list[Scenario]) -> list[QuarterCarResu
     total = int(steps.max())
     time_s = dt * np.arange(total + 1)
 
-    def column(values):
-        return np.array(values, dtype=float)
-
     corners = [s.corner for s in scenarios]
     laws = [s.snow_law for s in scenarios]
-    k_s = column([c.spring_stiffness_n_per_m for c in corners])
-    c_s = column([c.damping_n_s_per_m for c in corners])
-    m_s = column([c.sprung_mass_kg for c in corners])
-    m_u = column([c.unsprung_mass_kg for c in corners])
-    radius = column([c.tire_radius_m for c in corners])
-    ride = column([c.ride_height_m for c in corners])
-    k_u = column([law.tire_stiffness_n_per_m for law in laws])
-    z_w = column([law.max_sinkage_m for law in laws])
+    k_u = np.array([law.tire_stiffness_n_per_m for law in laws])
+    z_w = np.array([law.max_sinkage_m for law in laws])
     snowy = z_w > 0.0
-    kappa = np.where(snowy, column([law.kappa_per_m for law in laws]), 1.0)
+    # Bare ground takes kappa = 1 and a zero log term (equilibrium_depth_m then gives r = 0).
+    kappa = np.where(snowy, [law.kappa_per_m for law in laws], 1.0)
     log_kappa_zw = np.where(snowy, np.log(kappa * np.where(snowy, z_w, 1.0)), 0.0)
     unilateral = np.array([s.unilateral for s in scenarios])
-    gravity = STANDARD_GRAVITY_MPS2
+
+    def contact(overlap, rut):
+        sinkage = np.maximum(z_w - equilibrium_depth_m(overlap, z_w, kappa, log_kappa_zw), rut)
+        return spring_force_n(overlap, sinkage, k_u, unilateral), sinkage
+
+    dynamics = _QuarterCarDynamics(corners, contact)
 
     # Ground at every step and half step; held at the last value past a scenario's end.
     surface_at_step = np.empty((total + 1, len(scenarios)))
@@ -260,33 +270,20 @@ def simulate_quarter_car_batch(scenarios: list[Scenario]) -> list[QuarterCarResu
         surface_at_step[:, i] = profile.elevation_m(scenario.speed_mps * t_step) + depth
         surface_at_half[:, i] = profile.elevation_m(scenario.speed_mps * t_half) + depth
 
-    def contact(overlap):
-        depth = np.real(wrightomega(kappa * (z_w - overlap) + log_kappa_zw)) / kappa
-        depth = np.where(overlap > 0.0, np.minimum(depth, z_w), z_w)
-        sinkage = np.where(snowy, z_w - depth, 0.0)
-        compression = overlap - sinkage
-        compression = np.where(unilateral, np.maximum(compression, 0.0), compression)
-        return k_u * compression, sinkage
-
-    def derivative(z_s, z_u, v_s, v_u, surface):
-        force, sinkage = contact(surface - (z_u - radius))
-        suspension = k_s * (z_u - z_s + ride) + m_s * gravity + c_s * (v_u - v_s)
-        return (v_s, v_u, suspension / m_s - gravity, (force - suspension) / m_u - gravity), force, sinkage
-
     overlap0 = np.array([static_overlap_m(law, c) for law, c in zip(laws, corners, strict=True)])
-    z_u = surface_at_step[0] + radius - overlap0
-    state = (z_u + ride, z_u, np.zeros_like(z_u), np.zeros_like(z_u))
+    z_u = surface_at_step[0] + dynamics.tire_radius_m - overlap0
+    state = (z_u + dynamics.ride_height_m, z_u, np.zeros_like(z_u), np.zeros_like(z_u))
     outputs = np.empty((total + 1, 5, len(scenarios)))
-    rate, force, sinkage = derivative(*state, surface_at_step[0])
+    rate, force, sinkage = dynamics.derivative(state, surface_at_step[0], 0.0)
     h = dt / 2
     for step in range(total):
         outputs[step] = (force, sinkage, state[0], state[1], rate[2])
         k1 = rate
-        k2, _, _ = derivative(*(s + h * r for s, r in zip(state, k1, strict=True)), surface_at_half[step])
-        k3, _, _ = derivative(*(s + h * r for s, r in zip(state, k2, strict=True)), surface_at_half[step])
-        k4, _, _ = derivative(*(s + dt * r for s, r in zip(state, k3, strict=True)), surface_at_step[step + 1])
+        k2, _, _ = dynamics.derivative(_advance(state, k1, h), surface_at_half[step], 0.0)
+        k3, _, _ = dynamics.derivative(_advance(state, k2, h), surface_at_half[step], 0.0)
+        k4, _, _ = dynamics.derivative(_advance(state, k3, dt), surface_at_step[step + 1], 0.0)
         state = tuple(s + dt / 6 * (a + 2 * b + 2 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True))
-        rate, force, sinkage = derivative(*state, surface_at_step[step + 1])
+        rate, force, sinkage = dynamics.derivative(state, surface_at_step[step + 1], 0.0)
         if not np.all(np.isfinite(force)):
             bad = int(np.argmax(~np.isfinite(force)))
             raise SimulationDiverged(time_s[step + 1], step + 1, f"batch scenario {bad} normal force", float("nan"))

@@ -85,9 +85,7 @@ class WongSnowLaw:
         if self.max_sinkage_m == 0.0:
             return np.zeros_like(overlap_m)
         kappa = self.kappa_per_m
-        y = kappa * (self.max_sinkage_m - overlap_m) + math.log(kappa * self.max_sinkage_m)
-        depth = np.real(wrightomega(y)) / kappa
-        return np.where(overlap_m > 0.0, np.minimum(depth, self.max_sinkage_m), self.max_sinkage_m)
+        return equilibrium_depth_m(overlap_m, self.max_sinkage_m, kappa, math.log(kappa * self.max_sinkage_m))
 
     def sinkage_m(self, overlap_m):
         """Equilibrium sinkage d of report eq. 9 on virgin snow, m."""
@@ -101,6 +99,25 @@ class WongSnowLaw:
         pressure_pa = np.asarray(pressure_pa, dtype=float)
         tire_deflection_m = pressure_pa * self.contact_area_m2 / self.tire_stiffness_n_per_m
         return self.sinkage_at_pressure_m(pressure_pa) + tire_deflection_m
+
+
+def equilibrium_depth_m(overlap_m, max_sinkage_m, kappa_per_m, log_kappa_max_sinkage):
+    """Closed-form compressible depth r = omega(y) / kappa (module docstring), m.
+
+    Every argument may be an array (one law per element, as in a batch). r = z_w
+    where there is no overlap. For bare ground (z_w = 0) pass kappa = 1 and a log
+    term of 0: r is then 0.
+    """
+    y = kappa_per_m * (max_sinkage_m - overlap_m) + log_kappa_max_sinkage
+    depth = np.real(wrightomega(y)) / kappa_per_m
+    return np.where(overlap_m > 0.0, np.minimum(depth, max_sinkage_m), max_sinkage_m)
+
+
+def spring_force_n(overlap_m, sinkage_m, tire_stiffness_n_per_m, unilateral):
+    """Tyre spring force over the overlap beyond the sinkage; no pull where ``unilateral`` (bool or array)."""
+    compression_m = overlap_m - sinkage_m
+    compression_m = np.where(unilateral, np.maximum(compression_m, 0.0), compression_m)
+    return tire_stiffness_n_per_m * compression_m
 
 
 def tire_contact(
@@ -123,10 +140,7 @@ def tire_contact(
         (normal_force_n, sinkage_m), both shaped like ``overlap_m``.
     """
     sinkage_m = np.maximum(law.sinkage_m(overlap_m), rut_sinkage_m)
-    compression_m = overlap_m - sinkage_m
-    if unilateral:
-        compression_m = np.maximum(compression_m, 0.0)
-    return law.tire_stiffness_n_per_m * compression_m, sinkage_m
+    return spring_force_n(overlap_m, sinkage_m, law.tire_stiffness_n_per_m, unilateral), sinkage_m
 
 
 class RutMemory:
