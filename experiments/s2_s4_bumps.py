@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt
 
 from snowcontact import SnowCover, obstacle_scenario, simulate_quarter_car, vehicle
 from snowcontact.recording import save_recording
-from snowcontact.studies import Measure, experiment_main, save_figure, save_run
+from snowcontact.studies import Measure, experiment_main, plot_rut_profile, save_figure, save_run
 
 STUDY = "S2-S4"
 STUDY_DIR = "s2_s4_bumps"
@@ -62,12 +62,7 @@ def plot(folder: Path, runs: dict[str, dict]) -> None:
         save_figure(figure, folder / f"{name}.png")
     figure, axes = plt.subplots(3, 1, figsize=(8, 9))
     for axis, (bump, covers) in zip(axes, runs.items(), strict=True):
-        snow = covers["snow"]
-        axis.plot(snow.x_m, snow.ground_m * 100, "k", label="ground")
-        axis.plot(snow.x_m, (snow.ground_m + SNOW.depth_m) * 100, ":", label="virgin snow")
-        axis.plot(snow.x_m, snow.surface_m * 100, label="rut (compacted snow)")
-        axis.set(ylabel="Height (cm)", title=f"Rut profile: {bump}: snow depth 14.5 cm")
-        axis.legend()
+        plot_rut_profile(axis, covers["snow"], f"Rut profile: {bump}: snow depth 14.5 cm")
     axes[-1].set_xlabel("Distance (m)")
     save_figure(figure, folder / "rut_depth.png")
 

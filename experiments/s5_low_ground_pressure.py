@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt
 
 from snowcontact import SnowCover, obstacle_scenario, simulate_quarter_car, vehicle
 from snowcontact.recording import save_recording
-from snowcontact.studies import Measure, experiment_main, save_figure, save_run
+from snowcontact.studies import Measure, experiment_main, plot_rut_profile, save_figure, save_run
 
 STUDY = "S5"
 STUDY_DIR = "s5_low_ground_pressure"
@@ -48,13 +48,9 @@ def plot(folder: Path, runs: dict) -> None:
     )
     axis.legend()
     save_figure(figure, folder / "normal_force.png")
-    snow = runs["snow"]
     figure, axis = plt.subplots(figsize=(8, 4))
-    axis.plot(snow.x_m, snow.ground_m * 100, "k", label="ground")
-    axis.plot(snow.x_m, (snow.ground_m + SNOW.depth_m) * 100, ":", label="virgin snow")
-    axis.plot(snow.x_m, snow.surface_m * 100, label="rut (compacted snow)")
-    axis.set(xlabel="Distance (m)", ylabel="Height (cm)", title="Predicted rut profile: 13.8 kPa, 30.5 cm of snow")
-    axis.legend()
+    plot_rut_profile(axis, runs["snow"], "Predicted rut profile: 13.8 kPa, 30.5 cm of snow")
+    axis.set_xlabel("Distance (m)")
     save_figure(figure, folder / "rut_profile.png")
 
 

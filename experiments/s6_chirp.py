@@ -21,7 +21,7 @@ import numpy as np
 
 from snowcontact import SnowCover, chirp_scenario, simulate_quarter_car, vehicle
 from snowcontact.recording import save_recording
-from snowcontact.studies import PSD_BAND_HZ, Measure, experiment_main, save_figure, save_run, welch_psd
+from snowcontact.studies import PSD_BAND_HZ, Measure, band_mask, experiment_main, save_figure, save_run, welch_psd
 
 STUDY = "S6"
 STUDY_DIR = "s6_chirp"
@@ -54,7 +54,7 @@ def plot(folder: Path, runs: dict, resolution_hz: float) -> None:
     figure, axis = plt.subplots(figsize=(9, 4))
     for cover, result in runs.items():
         frequency, psd = welch_psd(result.time_s, result.body_accel_mps2, resolution_hz)
-        band = (frequency >= PSD_BAND_HZ[0]) & (frequency <= PSD_BAND_HZ[1])
+        band = band_mask(frequency, *PSD_BAND_HZ)
         axis.plot(frequency[band], 10 * np.log10(psd[band]), label=cover)
     axis.set(
         xlabel="Frequency (Hz)",

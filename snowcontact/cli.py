@@ -103,9 +103,6 @@ def _grid(args: argparse.Namespace, speeds: list[float]):
     from snowcontact.sweep import SweepOptions, build_grid, parse_names, parse_numbers
 
     options = SweepOptions(args.profile, args.snow_memory, args.final_density, args.run_up_m, args.run_out_m, args.dt_s)
-    for name in parse_names("vehicle", args.vehicle):
-        if name not in VEHICLES:
-            raise ParameterError("vehicle", name, "one of " + ", ".join(VEHICLES))
     cases = build_grid(
         parse_names("obstacle", args.obstacle),
         speeds,

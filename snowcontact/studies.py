@@ -52,7 +52,7 @@ def welch_psd(time_s: np.ndarray, accel: np.ndarray, resolution_hz: float) -> tu
     return signal.welch(accel, fs=sample_hz, nperseg=segment, noverlap=segment // 2)
 
 
-def _band(frequency: np.ndarray, low: float, high: float) -> np.ndarray:
+def band_mask(frequency: np.ndarray, low: float, high: float) -> np.ndarray:
     return (frequency >= low) & (frequency <= high)
 
 
@@ -60,7 +60,7 @@ def _attenuation_db(bare_t, bare_a, snow_t, snow_a, resolution_hz, low_hz, high_
     """Mean of 10 log10(PSD_snow / PSD_bare) over a band, dB (negative: attenuated)."""
     frequency, bare = welch_psd(bare_t, bare_a, resolution_hz)
     _, snow = welch_psd(snow_t, snow_a, resolution_hz)
-    band = _band(frequency, low_hz, high_hz)
+    band = band_mask(frequency, low_hz, high_hz)
     return float(np.mean(10 * np.log10(snow[band] / bare[band])))
 
 
@@ -74,7 +74,7 @@ def wheel_hop_frequency_hz(time_s, ground_m, wheel_z_m, resolution_hz) -> float:
     segment = min(round(sample_hz / resolution_hz), ground_m.size)
     frequency, cross = signal.csd(ground_m, wheel_z_m, fs=sample_hz, nperseg=segment, noverlap=segment // 2)
     _, auto = signal.welch(ground_m, fs=sample_hz, nperseg=segment, noverlap=segment // 2)
-    band = _band(frequency, *WHEEL_HOP_SEARCH_HZ)
+    band = band_mask(frequency, *WHEEL_HOP_SEARCH_HZ)
     return float(frequency[band][np.argmax(np.abs(cross[band]) / auto[band])])
 
 
@@ -238,6 +238,16 @@ def save_run(folder: Path, name: str, result) -> str:
     """Write a run's time series as ``<name>.csv`` in the study folder; returns the file name."""
     write_csv(folder / f"{name}.csv", result.columns())
     return f"{name}.csv"
+
+
+def plot_rut_profile(axis, result, title: str) -> None:
+    """Ground, virgin snow surface and compacted rut along x, in cm, as the report draws them."""
+    depth_m = result.scenario.snow.depth_m
+    axis.plot(result.x_m, result.ground_m * 100, "k", label="ground")
+    axis.plot(result.x_m, (result.ground_m + depth_m) * 100, ":", label="virgin snow")
+    axis.plot(result.x_m, result.surface_m * 100, label="rut (compacted snow)")
+    axis.set(ylabel="Height (cm)", title=title)
+    axis.legend()
 
 
 def save_figure(figure, path: Path) -> None:
