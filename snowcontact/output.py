@@ -60,6 +60,13 @@ def write_csv(path: str | os.PathLike, columns: Mapping[str, np.ndarray]) -> Non
         np.savetxt(temporary, table, fmt="%.12g", delimiter=",", header=",".join(columns), comments="")
 
 
+def check_finite_rows(rows: Sequence[Mapping[str, object]]) -> None:
+    """Refuse rows holding a non-finite float: no NaN is ever written."""
+    for row in rows:
+        if any(isinstance(v, float) and not math.isfinite(v) for v in row.values()):
+            raise ValueError(f"refusing to write non-finite values in row {dict(row)}")
+
+
 def write_rows(path: str | os.PathLike, rows: Sequence[Mapping[str, object]]) -> None:
     """Write rows of mixed values as CSV with a header, atomically.
 
@@ -68,9 +75,7 @@ def write_rows(path: str | os.PathLike, rows: Sequence[Mapping[str, object]]) ->
     """
     if not rows:
         raise ValueError("no rows to write")
-    for row in rows:
-        if any(isinstance(v, float) and not math.isfinite(v) for v in row.values()):
-            raise ValueError(f"refusing to write non-finite values in row {dict(row)}")
+    check_finite_rows(rows)
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
     writer.writeheader()

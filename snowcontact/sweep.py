@@ -25,7 +25,7 @@ import numpy as np
 
 from snowcontact.errors import ParameterError, check_positive
 from snowcontact.mujoco_sim import MUJOCO_MODELS, simulate_mujoco
-from snowcontact.output import atomic_path
+from snowcontact.output import atomic_path, check_finite_rows
 from snowcontact.output import write_rows as write_csv_rows
 from snowcontact.params import SnowCover, vehicle
 from snowcontact.quarter_car import simulate_quarter_car, simulate_quarter_car_batch
@@ -282,8 +282,6 @@ def write_rows(path: Path, rows: Sequence[dict]) -> None:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    for row in rows:
-        if not all(np.isfinite(v) for v in row.values() if isinstance(v, float)):
-            raise ValueError(f"refusing to write non-finite values in sweep row {row.get('index')}")
+    check_finite_rows(rows)
     with atomic_path(path) as temporary:
         pq.write_table(pa.Table.from_pylist(list(rows)), temporary)
