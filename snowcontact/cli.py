@@ -329,13 +329,6 @@ def _run(args: argparse.Namespace) -> None:
         raise ParameterError("obstacle", args.obstacle, "no obstacle with --chirp (the chirp is the ground input)")
     if args.iso_road is not None and (args.chirp or args.obstacle is not None):
         raise ParameterError("iso_road", args.iso_road, "alone: not with --chirp or --obstacle")
-    if args.iso_road is not None and args.ground_contact == "native":
-        raise ParameterError("ground_contact", "native", "wong on an ISO road (no mesh for it)")
-    if args.ground_contact == "native" and (args.profile != "point" or args.tire_contact != "unilateral"):
-        option = "profile" if args.profile != "point" else "tire_contact"
-        raise ParameterError(
-            option, getattr(args, option), "the default with --ground-contact native (the mesh shapes the contact)"
-        )
     if args.obstacle is None:
         args.obstacle = "bump1"
     scenario = _scenario(args)

@@ -237,6 +237,8 @@ def prepare_run(
         raise ParameterError("ground_contact", ground_contact, "wong when snow_depth_m > 0 (native is bare ground)")
     if ground_contact == "native" and not scenario.unilateral:
         raise ParameterError("tire_contact", scenario.tire_contact, "unilateral with native contact")
+    if ground_contact == "native" and scenario.profile != "point":
+        raise ParameterError("profile", scenario.profile, "point with native contact (the mesh shapes the contact)")
     if ground_contact == "native" and not isinstance(scenario.ground, CircularBump | FlatGround):
         raise ParameterError("ground_contact", ground_contact, "wong for grounds other than flat or a bump")
     mj_model = build_model(scenario, model, ground_contact)

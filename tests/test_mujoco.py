@@ -35,9 +35,8 @@ def test_quarter_mujoco_report_and_envelope_profiles_match_too():
 
 
 def test_native_contact_on_bump1_gives_the_envelope_peak_within_5_percent():
-    scenario = obstacle_scenario(HMMWV, "bump1", profile="envelope", run_up_m=1.0, run_out_m=2.0)
-    native = simulate_mujoco(scenario, "quarter-mujoco", "native")
-    analytic = simulate_quarter_car(scenario)
+    native = simulate_mujoco(obstacle_scenario(HMMWV, "bump1", run_up_m=1.0, run_out_m=2.0), "quarter-mujoco", "native")
+    analytic = simulate_quarter_car(obstacle_scenario(HMMWV, "bump1", profile="envelope", run_up_m=1.0, run_out_m=2.0))
     assert native.normal_force_n.max() == pytest.approx(analytic.normal_force_n.max(), rel=0.05)
     point = simulate_quarter_car(obstacle_scenario(HMMWV, "bump1", run_up_m=1.0, run_out_m=2.0))
     # The round wheel is far from the point follower: native contact widens the bump by itself.
