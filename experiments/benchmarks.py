@@ -30,12 +30,12 @@ import mujoco
 import numpy as np
 from scipy.optimize import brentq
 
-from snowcontact import SnowCover, obstacle_scenario, simulate_quarter_car, vehicle
-from snowcontact.compiled import compiled_callback
-from snowcontact.mujoco_sim import passive_callback, prepare_run
+from snowcontact import RunSpec, SnowCover, obstacle_scenario, simulate, vehicle
+from snowcontact.multibody.native_law import native_callback
+from snowcontact.multibody.simulation import passive_callback, prepare_run
 from snowcontact.quarter_car import simulate_quarter_car_batch
 from snowcontact.snow import WongSnowLaw
-from snowcontact.sweep import SweepOptions, build_grid, run_sweep
+from snowcontact.sweep import build_grid, run_sweep
 
 TABLE_STEP_M = 0.25e-3
 """The report's candidate-sinkage spacing (section 3)."""
@@ -105,7 +105,7 @@ def _half_car_on_snow():
     snow = SnowCover(0.145, 0.25, memory="plastic")
     scenario = obstacle_scenario(vehicle("hmmwv"), "bump1", snow=snow, run_up_m=1.0, run_out_m=2.0)
     run = prepare_run(scenario, "half-mujoco", "wong")
-    return run.model, run.data, run.contact
+    return run.mj_model, run.data, run.contact
 
 
 def bench_callback(steps: int) -> dict:
@@ -118,7 +118,7 @@ def bench_callback(steps: int) -> dict:
         for _ in range(steps):
             mujoco.mj_step(model, data)
 
-    with compiled_callback(contact, model, data):
+    with native_callback(contact, model, data):
         compiled_s = _best_of(run, 5)
     with passive_callback(contact.callback):
         python_s = _best_of(run, 1)
@@ -147,7 +147,7 @@ def bench_rollout_threads(states: int) -> dict:
     timings = {}
     for threads in (1, 2):
         datas = [mujoco.MjData(model) for _ in range(threads)]
-        with compiled_callback(contact, model, datas):
+        with native_callback(contact, model, datas):
             timings[threads] = _best_of(lambda datas=datas: rollout.rollout(model, datas, starts, nstep=steps), 3)
     return {
         "rollouts": states,
@@ -166,7 +166,7 @@ def bench_batch(scenarios: int) -> dict:
     step_count = sum(s.step_count for s in batch)
     batch_s = _best_of(lambda: simulate_quarter_car_batch(batch), 1)
     sample = batch[: max(2, scenarios // 20)]
-    single_s = _best_of(lambda: [simulate_quarter_car(s) for s in sample], 1)
+    single_s = _best_of(lambda: [simulate(s) for s in sample], 1)
     single_rate = sum(s.step_count for s in sample) / single_s
     return {
         "scenarios": scenarios,
@@ -177,14 +177,14 @@ def bench_batch(scenarios: int) -> dict:
 
 
 def bench_sweep(scenarios: int) -> dict:
-    options = SweepOptions(run_up_m=1.0, run_out_m=2.0)
     speeds = list(np.linspace(4.0, 24.0, max(scenarios // 4, 1)))
-    cases = build_grid(["bump1", "bump3"], speeds, [0.0, 0.145], [0.25], ["hmmwv"], ["half-mujoco"], options)
+    base = RunSpec(model="half-mujoco", run_up_m=1.0, run_out_m=2.0)
+    cases = build_grid(base, {"obstacle": ["bump1", "bump3"], "speed_kmh": speeds, "snow_depth_m": [0.0, 0.145]})
     timings = {}
     with tempfile.TemporaryDirectory() as folder:
         for workers in (1, 2):
             start = time.perf_counter()
-            run_sweep(cases, options, Path(folder) / f"w{workers}.csv", workers=workers)
+            run_sweep(cases, Path(folder) / f"w{workers}.csv", workers=workers)
             timings[workers] = time.perf_counter() - start
     per_minute_per_core = len(cases) / timings[1] * 60
     return {

@@ -15,7 +15,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from snowcontact import SnowCover, obstacle_scenario, simulate_quarter_car, vehicle
+from snowcontact import SnowCover, obstacle_scenario, simulate, vehicle
 from snowcontact.recording import save_recording
 from snowcontact.studies import Measure, experiment_main, save_figure, save_run
 
@@ -24,19 +24,19 @@ STUDY_DIR = "s1_convergence"
 NEAR_ZERO_SNOW = SnowCover(0.05, 0.02)
 
 
-def simulate(quick: bool) -> dict:
+def simulate_study(quick: bool) -> dict:
     run_out = 2.0 if quick else 5.0
     rigid = obstacle_scenario(vehicle("hmmwv"), "bump3", run_up_m=1.0, run_out_m=run_out)
     snow = obstacle_scenario(vehicle("hmmwv"), "bump3", snow=NEAR_ZERO_SNOW, run_up_m=1.0, run_out_m=run_out)
-    return {"rigid": simulate_quarter_car(rigid), "snow": simulate_quarter_car(snow)}
+    return {"rigid": simulate(rigid), "snow": simulate(snow)}
 
 
 def plot(folder: Path, runs: dict) -> None:
     figure, (force, accel) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for label, result in runs.items():
         style = "-" if label == "rigid" else "--"
-        force.plot(result.x_m, result.normal_force_n, style, label=label)
-        accel.plot(result.x_m, result.body_accel_mps2, style, label=label)
+        force.plot(result.x_m, result.front["normal_force_n"], style, label=label)
+        accel.plot(result.x_m, result.body["body_accel_mps2"], style, label=label)
     force.set(ylabel="Normal force (N)", title="Rigid and low-density snow cover: bump 3, snow depth 5 cm")
     accel.set(xlabel="Distance (m)", ylabel="Body acceleration (m/s$^2$)")
     force.legend()
@@ -44,7 +44,7 @@ def plot(folder: Path, runs: dict) -> None:
 
 
 def run(folder: Path, quick: bool = False) -> list[Measure]:
-    runs = simulate(quick)
+    runs = simulate_study(quick)
     files = {label: save_run(folder, label, result) for label, result in runs.items()}
     plot(folder, runs)
     save_recording(folder / "s1_convergence.rrd", runs)

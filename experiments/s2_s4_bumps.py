@@ -18,7 +18,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from snowcontact import SnowCover, obstacle_scenario, simulate_quarter_car, vehicle
+from snowcontact import SnowCover, obstacle_scenario, simulate, vehicle
 from snowcontact.recording import save_recording
 from snowcontact.studies import Measure, experiment_main, plot_rut_profile, save_figure, save_run
 
@@ -33,12 +33,12 @@ MEASURED_BUMP1 = {"normal_force": 45.0, "body_accel": 43.0}
 """Report section 2: measured reductions with snow on bump 1 (%)."""
 
 
-def simulate(quick: bool) -> dict[str, dict]:
+def simulate_study(quick: bool) -> dict[str, dict]:
     run_out = 2.0 if quick else 5.0
     runs = {}
     for bump in ("bump1", "bump2", "bump3"):
         runs[bump] = {
-            cover: simulate_quarter_car(
+            cover: simulate(
                 obstacle_scenario(vehicle("hmmwv"), bump, snow=snow, profile=PROFILE, run_up_m=1.0, run_out_m=run_out)
             )
             for cover, snow in (("bare", SnowCover()), ("snow", SNOW))
@@ -48,8 +48,8 @@ def simulate(quick: bool) -> dict[str, dict]:
 
 def plot(folder: Path, runs: dict[str, dict]) -> None:
     quantities = [
-        ("normal_force", "Normal force (N)", lambda r: r.normal_force_n),
-        ("body_accel", "Body acceleration (m/s$^2$)", lambda r: r.body_accel_mps2),
+        ("normal_force", "Normal force (N)", lambda r: r.front["normal_force_n"]),
+        ("body_accel", "Body acceleration (m/s$^2$)", lambda r: r.body["body_accel_mps2"]),
     ]
     for name, label, values in quantities:
         figure, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=False)
@@ -68,7 +68,7 @@ def plot(folder: Path, runs: dict[str, dict]) -> None:
 
 
 def run(folder: Path, quick: bool = False) -> list[Measure]:
-    runs = simulate(quick)
+    runs = simulate_study(quick)
     plot(folder, runs)
     measures = []
     for bump, covers in runs.items():

@@ -16,7 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from snowcontact import SnowCover, obstacle_scenario, simulate_quarter_car, vehicle
+from snowcontact import SnowCover, obstacle_scenario, simulate, vehicle
 from snowcontact.recording import save_recording
 from snowcontact.studies import Measure, experiment_main, plot_rut_profile, save_figure, save_run
 
@@ -27,10 +27,10 @@ SPEED_KMH = 16.0
 ASSUMPTION = "lgp 13.8 kPa, bump 3, 16 km/h (speed not stated), point profile, literal final density"
 
 
-def simulate(quick: bool) -> dict:
+def simulate_study(quick: bool) -> dict:
     run_out = 2.0 if quick else 5.0
     return {
-        cover: simulate_quarter_car(
+        cover: simulate(
             obstacle_scenario(vehicle("lgp"), "bump3", SPEED_KMH, run_up_m=1.0, run_out_m=run_out, snow=snow)
         )
         for cover, snow in (("bare", SnowCover()), ("snow", SNOW))
@@ -40,7 +40,7 @@ def simulate(quick: bool) -> dict:
 def plot(folder: Path, runs: dict) -> None:
     figure, axis = plt.subplots(figsize=(8, 4))
     for cover, result in runs.items():
-        axis.plot(result.x_m, result.normal_force_n, label=cover)
+        axis.plot(result.x_m, result.front["normal_force_n"], label=cover)
     axis.set(
         xlabel="Distance (m)",
         ylabel="Normal force (N)",
@@ -55,7 +55,7 @@ def plot(folder: Path, runs: dict) -> None:
 
 
 def run(folder: Path, quick: bool = False) -> list[Measure]:
-    runs = simulate(quick)
+    runs = simulate_study(quick)
     files = {cover: save_run(folder, cover, result) for cover, result in runs.items()}
     plot(folder, runs)
     save_recording(folder / "s5_low_ground_pressure.rrd", runs, scene_run="snow")

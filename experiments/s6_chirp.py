@@ -19,7 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from snowcontact import SnowCover, chirp_scenario, simulate_quarter_car, vehicle
+from snowcontact import SnowCover, chirp_scenario, simulate, vehicle
 from snowcontact.recording import save_recording
 from snowcontact.studies import PSD_BAND_HZ, Measure, band_mask, experiment_main, save_figure, save_run, welch_psd
 
@@ -31,10 +31,10 @@ QUICK = {"duration_s": 20.0, "resolution_hz": 0.25}
 ASSUMPTION = "HMMWV 55 kPa, chirp 0-15 Hz, 2.54 cm, point profile, elastic snow, Hann windows"
 
 
-def simulate(quick: bool) -> dict:
+def simulate_study(quick: bool) -> dict:
     duration = (QUICK if quick else FULL)["duration_s"]
     return {
-        cover: simulate_quarter_car(chirp_scenario(vehicle("hmmwv"), duration_s=duration, snow=snow))
+        cover: simulate(chirp_scenario(vehicle("hmmwv"), duration_s=duration, snow=snow))
         for cover, snow in (("bare", SnowCover()), ("snow", SNOW))
     }
 
@@ -42,7 +42,7 @@ def simulate(quick: bool) -> dict:
 def plot(folder: Path, runs: dict, resolution_hz: float) -> None:
     figure, axis = plt.subplots(figsize=(9, 4))
     for cover, result in runs.items():
-        axis.plot(result.time_s, result.body_accel_mps2, label=cover, linewidth=0.5)
+        axis.plot(result.time_s, result.body["body_accel_mps2"], label=cover, linewidth=0.5)
     axis.set(
         xlabel="Time (s)",
         ylabel="Body acceleration (m/s$^2$)",
@@ -53,7 +53,7 @@ def plot(folder: Path, runs: dict, resolution_hz: float) -> None:
 
     figure, axis = plt.subplots(figsize=(9, 4))
     for cover, result in runs.items():
-        frequency, psd = welch_psd(result.time_s, result.body_accel_mps2, resolution_hz)
+        frequency, psd = welch_psd(result.time_s, result.body["body_accel_mps2"], resolution_hz)
         band = band_mask(frequency, *PSD_BAND_HZ)
         axis.plot(frequency[band], 10 * np.log10(psd[band]), label=cover)
     axis.set(
@@ -66,8 +66,8 @@ def plot(folder: Path, runs: dict, resolution_hz: float) -> None:
 
     snow = runs["snow"]
     figure, axis = plt.subplots(figsize=(9, 4))
-    axis.plot(snow.time_s, snow.ground_m * 100, "k", linewidth=0.5, label="ground")
-    axis.plot(snow.time_s, (snow.surface_m - SNOW.depth_m) * 100, linewidth=0.5, label="rut - snow depth")
+    axis.plot(snow.time_s, snow.front["ground_m"] * 100, "k", linewidth=0.5, label="ground")
+    axis.plot(snow.time_s, (snow.front["surface_m"] - SNOW.depth_m) * 100, linewidth=0.5, label="rut - snow depth")
     axis.set(xlabel="Time (s)", ylabel="Height (cm)", title="Chirp ground and rut profiles: snow (30.5 cm)")
     axis.legend()
     save_figure(figure, folder / "rut_profile.png")
@@ -75,7 +75,7 @@ def plot(folder: Path, runs: dict, resolution_hz: float) -> None:
 
 def run(folder: Path, quick: bool = False) -> list[Measure]:
     resolution = (QUICK if quick else FULL)["resolution_hz"]
-    runs = simulate(quick)
+    runs = simulate_study(quick)
     files = {cover: save_run(folder, cover, result) for cover, result in runs.items()}
     plot(folder, runs, resolution)
     save_recording(folder / "s6_chirp.rrd", runs, scene_run="snow")

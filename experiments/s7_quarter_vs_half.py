@@ -19,7 +19,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from snowcontact import SnowCover, obstacle_scenario, simulate_mujoco, simulate_quarter_car, vehicle
+from snowcontact import SnowCover, obstacle_scenario, simulate, vehicle
 from snowcontact.recording import save_recording
 from snowcontact.studies import Measure, experiment_main, save_figure, save_run
 
@@ -30,7 +30,7 @@ PROFILE = "envelope"
 ASSUMPTION = "HMMWV 55 kPa, test speed, envelope profile, half-car data of model-notes section 8"
 
 
-def simulate(quick: bool) -> dict[tuple[str, str], dict]:
+def simulate_study(quick: bool) -> dict[tuple[str, str], dict]:
     bumps = ("bump1",) if quick else ("bump1", "bump2", "bump3")
     runs = {}
     for bump in bumps:
@@ -39,8 +39,8 @@ def simulate(quick: bool) -> dict[tuple[str, str], dict]:
                 vehicle("hmmwv"), bump, snow=snow, profile=PROFILE, run_up_m=1.0, run_out_m=2.0
             )
             runs[bump, cover] = {
-                "quarter": simulate_quarter_car(scenario),
-                "half": simulate_mujoco(scenario, "half-mujoco"),
+                "quarter": simulate(scenario),
+                "half": simulate(scenario, "half-mujoco"),
             }
     return runs
 
@@ -48,15 +48,15 @@ def simulate(quick: bool) -> dict[tuple[str, str], dict]:
 def plot(folder: Path, bump: str, cover: str, pair: dict) -> None:
     quarter, half = pair["quarter"], pair["half"]
     figure, (force, accel, pitch) = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
-    force.plot(quarter.time_s, quarter.normal_force_n, "k--", label="quarter-car")
+    force.plot(quarter.time_s, quarter.front["normal_force_n"], "k--", label="quarter-car")
     for wheel in ("front", "rear"):
         force.plot(half.time_s, half.wheels[wheel]["normal_force_n"], label=f"half-car {wheel}")
     force.set(ylabel="Normal force (N)", title=f"Quarter-car vs half-car: {bump}, {cover}")
-    accel.plot(quarter.time_s, quarter.body_accel_mps2, "k--", label="quarter-car body")
-    accel.plot(half.time_s, half.body_accel_cg_mps2, label="half-car CG")
-    accel.plot(half.time_s, half.body_accel_seat_mps2, label="half-car seat")
+    accel.plot(quarter.time_s, quarter.body["body_accel_mps2"], "k--", label="quarter-car body")
+    accel.plot(half.time_s, half.body["body_accel_cg_mps2"], label="half-car CG")
+    accel.plot(half.time_s, half.body["body_accel_seat_mps2"], label="half-car seat")
     accel.set(ylabel="Body acceleration (m/s$^2$)")
-    pitch.plot(half.time_s, half.pitch_rad * 1e3)
+    pitch.plot(half.time_s, half.body["pitch_rad"] * 1e3)
     pitch.set(xlabel="Time (s)", ylabel="Pitch (mrad)")
     force.legend()
     accel.legend()
@@ -65,7 +65,7 @@ def plot(folder: Path, bump: str, cover: str, pair: dict) -> None:
 
 def run(folder: Path, quick: bool = False) -> list[Measure]:
     measures = []
-    for (bump, cover), pair in simulate(quick).items():
+    for (bump, cover), pair in simulate_study(quick).items():
         quarter = save_run(folder, f"{bump}_{cover}_quarter", pair["quarter"])
         half = save_run(folder, f"{bump}_{cover}_half", pair["half"])
         plot(folder, bump, cover, pair)

@@ -18,7 +18,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from snowcontact import RutMemory, SnowCover, obstacle_scenario, simulate_mujoco, vehicle
+from snowcontact import RutMemory, SnowCover, obstacle_scenario, simulate, vehicle
 from snowcontact.params import HalfCar
 from snowcontact.recording import save_recording
 from snowcontact.studies import Measure, experiment_main, save_figure, save_run
@@ -29,7 +29,7 @@ SPEED_KMH = 16.0
 ASSUMPTION = "lgp 13.8 kPa half-car, bump 3 at 16 km/h, 30.5 cm of 0.25 g/cm^3 snow, envelope profile"
 
 
-def simulate(quick: bool) -> dict:
+def simulate_study(quick: bool) -> dict:
     run_out = 1.0 if quick else 3.0
 
     def scenario(memory):
@@ -41,21 +41,19 @@ def simulate(quick: bool) -> dict:
     wheelbase = HalfCar.from_front_corner(vehicle("lgp")).wheelbase_m
     rut = RutMemory(-wheelbase - 1.0, plastic.distance_m + 1.0)
     runs = {
-        "elastic": simulate_mujoco(elastic, "half-mujoco"),
-        "plastic": simulate_mujoco(plastic, "half-mujoco", rut=rut),
+        "elastic": simulate(elastic, "half-mujoco"),
+        "plastic": simulate(plastic, "half-mujoco", rut=rut),
     }
-    runs["plastic_second_pass"] = simulate_mujoco(plastic, "half-mujoco", rut=rut)
+    runs["plastic_second_pass"] = simulate(plastic, "half-mujoco", rut=rut)
     return runs
 
 
 def plot(folder: Path, runs: dict) -> None:
     figure, (sinkage, force) = plt.subplots(2, 1, figsize=(8, 7))
-    wheelbase = HalfCar.from_front_corner(vehicle("lgp")).wheelbase_m
     for label, result in runs.items():
-        for wheel, offset in (("front", 0.0), ("rear", wheelbase)):
-            x = result.x_m - offset
-            sinkage.plot(x, result.wheels[wheel]["sinkage_m"] * 100, label=f"{label} {wheel}")
-            force.plot(x, result.wheels[wheel]["normal_force_n"], label=f"{label} {wheel}")
+        for wheel, series in result.wheels.items():
+            sinkage.plot(series["x_m"], series["sinkage_m"] * 100, label=f"{label} {wheel}")
+            force.plot(series["x_m"], series["normal_force_n"], label=f"{label} {wheel}")
     sinkage.set(ylabel="Sinkage (cm)", title="Rut memory: half-car on snow, elastic vs plastic, two passes")
     force.set(xlabel="Position along the track (m)", ylabel="Normal force (N)")
     sinkage.legend(fontsize=7)
@@ -63,7 +61,7 @@ def plot(folder: Path, runs: dict) -> None:
 
 
 def run(folder: Path, quick: bool = False) -> list[Measure]:
-    runs = simulate(quick)
+    runs = simulate_study(quick)
     files = {label: save_run(folder, label, result) for label, result in runs.items()}
     plot(folder, runs)
     save_recording(folder / "s8_rut_memory.rrd", runs, scene_run="plastic")

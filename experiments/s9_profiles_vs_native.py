@@ -17,7 +17,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from snowcontact import obstacle_scenario, simulate_mujoco, simulate_quarter_car, vehicle
+from snowcontact import obstacle_scenario, simulate, vehicle
 from snowcontact.recording import save_recording
 from snowcontact.studies import Measure, experiment_main, save_figure, save_run
 
@@ -27,16 +27,16 @@ PROFILES = ("point", "report", "envelope")
 ASSUMPTION = "HMMWV, bare bump at test speed; native: sphere tyre, force along the contact normal"
 
 
-def simulate(quick: bool) -> dict[str, dict]:
+def simulate_study(quick: bool) -> dict[str, dict]:
     bumps = ("bump1",) if quick else ("bump1", "bump2", "bump3")
     runs = {}
     for bump in bumps:
         runs[bump] = {
-            profile: simulate_quarter_car(obstacle_scenario(vehicle("hmmwv"), bump, profile=profile, run_out_m=2.0))
+            profile: simulate(obstacle_scenario(vehicle("hmmwv"), bump, profile=profile, run_out_m=2.0))
             for profile in PROFILES
         }
-        runs[bump]["native"] = simulate_mujoco(
-            obstacle_scenario(vehicle("hmmwv"), bump, run_out_m=2.0), ground_contact="native"
+        runs[bump]["native"] = simulate(
+            obstacle_scenario(vehicle("hmmwv"), bump, run_out_m=2.0), "quarter-mujoco", ground_contact="native"
         )
     return runs
 
@@ -45,7 +45,7 @@ def plot(folder: Path, runs: dict[str, dict]) -> None:
     figure, axes = plt.subplots(len(runs), 1, figsize=(8, 3.2 * len(runs)), squeeze=False)
     for axis, (bump, by_profile) in zip(axes[:, 0], runs.items(), strict=True):
         for label, result in by_profile.items():
-            axis.plot(result.x_m, result.normal_force_n, "k" if label == "native" else "-", label=label)
+            axis.plot(result.x_m, result.front["normal_force_n"], "k" if label == "native" else "-", label=label)
         axis.set(
             xlim=(4.0, 7.5), ylabel="Normal force (N)", title=f"Wheel-following profiles vs native contact: {bump}"
         )
@@ -55,7 +55,7 @@ def plot(folder: Path, runs: dict[str, dict]) -> None:
 
 
 def run(folder: Path, quick: bool = False) -> list[Measure]:
-    runs = simulate(quick)
+    runs = simulate_study(quick)
     plot(folder, runs)
     measures = []
     for bump, by_profile in runs.items():

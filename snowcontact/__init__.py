@@ -2,14 +2,16 @@
 
 Reproduces and extends the ERDC report "Snow-Covered Obstacles' Effect on
 Vehicle Mobility" (2020): rigid and deformable-snow quarter-car models, and MuJoCo quarter- and half-cars whose
-ground contact is the report's snow law.
+ground contact is the report's snow law. ``simulate(scenario, model=...)`` runs
+any of them and returns a ``Result`` of one shape.
 """
 
 from snowcontact.errors import ParameterError, SimulationDiverged
-from snowcontact.mujoco_sim import HalfCarResult, simulate_mujoco
 from snowcontact.params import VEHICLES, HalfCar, SnowCover, VehicleCorner, vehicle
-from snowcontact.quarter_car import QuarterCarResult, simulate_quarter_car, state_space
+from snowcontact.quarter_car import state_space
+from snowcontact.result import Result
 from snowcontact.ride import CrossingMetrics, crossing_metrics
+from snowcontact.runs import MODELS, RunSpec, simulate
 from snowcontact.scenario import Scenario, chirp_scenario, obstacle_scenario, road_scenario
 from snowcontact.snow import RutField, RutMemory, WongSnowLaw, tire_contact
 from snowcontact.terrain import (
@@ -22,6 +24,7 @@ from snowcontact.terrain import (
 )
 
 __all__ = [
+    "MODELS",
     "OBSTACLES",
     "VEHICLES",
     "ChirpGround",
@@ -29,9 +32,9 @@ __all__ = [
     "CrossingMetrics",
     "FlatGround",
     "HalfCar",
-    "HalfCarResult",
     "ParameterError",
-    "QuarterCarResult",
+    "Result",
+    "RunSpec",
     "RutField",
     "RutMemory",
     "Scenario",
@@ -44,8 +47,7 @@ __all__ = [
     "iso_8608_road",
     "obstacle_scenario",
     "road_scenario",
-    "simulate_mujoco",
-    "simulate_quarter_car",
+    "simulate",
     "state_space",
     "tire_contact",
     "vehicle",

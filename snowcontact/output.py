@@ -16,12 +16,24 @@ import numpy as np
 from snowcontact.errors import ParameterError
 
 
-def check_writable(name: str, path: str | os.PathLike) -> Path:
-    """Fail before any work if ``path`` cannot be written."""
+def check_output(name: str, path: str | os.PathLike, suffixes: Sequence[str] | None = None) -> Path:
+    """Fail before any work if ``path`` has the wrong extension or cannot be written.
+
+    The folder is tried by creating (and removing) a file in it, so that a folder
+    that looks writable but is not (read-only mount, full disk, ACLs) is found now.
+    """
     path = Path(path)
+    if suffixes is not None and path.suffix.lower() not in suffixes:
+        raise ParameterError(name, str(path), "a file ending in " + " or ".join(suffixes))
     folder = path.parent if str(path.parent) else Path(".")
-    if path.is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK):
+    if path.is_dir() or not folder.is_dir():
         raise ParameterError(name, str(path), "a file path in an existing, writable directory")
+    try:
+        handle, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".probe", dir=folder)
+    except OSError as error:
+        raise ParameterError(name, str(path), f"a file path in a writable directory ({error.strerror})") from None
+    os.close(handle)
+    os.unlink(probe)
     return path
 
 
@@ -58,6 +70,22 @@ def write_csv(path: str | os.PathLike, columns: Mapping[str, np.ndarray]) -> Non
         raise ValueError(f"refusing to write non-finite values in columns {bad}")
     with atomic_path(path) as temporary:
         np.savetxt(temporary, table, fmt="%.12g", delimiter=",", header=",".join(columns), comments="")
+
+
+def write_columns(path: str | os.PathLike, columns: Mapping[str, np.ndarray]) -> None:
+    """Write a run's columns as CSV, or as Parquet for a ``.parquet`` path; never a non-finite value."""
+    if Path(path).suffix.lower() != ".parquet":
+        write_csv(path, columns)
+        return
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    for name, values in columns.items():
+        if not np.all(np.isfinite(values)):
+            raise ValueError(f"refusing to write non-finite values in column {name}")
+    table = pa.table({name: np.asarray(values, dtype=float) for name, values in columns.items()})
+    with atomic_path(path) as temporary:
+        pq.write_table(table, temporary)
 
 
 def check_finite_rows(rows: Sequence[Mapping[str, object]]) -> None:

@@ -11,13 +11,13 @@ decreases when the acceleration limit is raised.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
 from snowcontact.errors import ParameterError, check_positive
 from snowcontact.ride import SHOCK_LIMIT_G, CrossingMetrics, crossing_metrics
-from snowcontact.sweep import SweepCase, SweepOptions, simulate_case
+from snowcontact.runs import RunSpec
 
 SCAN_STEP_KMH = 2.0
 DEFAULT_MIN_SPEED_KMH = 1.0
@@ -32,7 +32,7 @@ class SpeedLimit:
     Attributes:
         speed_limit_kmh: highest acceptable speed found, km/h (``min_speed_kmh``
             if even that fails, then ``acceptable`` is False).
-        limited_by: ``shock``, ``lift-off``, ``none`` (acceptable up to the
+        limited_by: ``shock``, ``lift_off``, ``none`` (acceptable up to the
             maximum speed searched) or ``unacceptable at the minimum speed``.
         metrics: metrics of the run at the limit.
     """
@@ -42,18 +42,28 @@ class SpeedLimit:
     acceptable: bool
     metrics: CrossingMetrics
 
+    def row(self, spec: RunSpec) -> dict:
+        """The table row: the case's settings (its speed is searched), the limit and why, the metrics at it."""
+        settings = {k: v for k, v in asdict(spec).items() if k != "speed_kmh"}
+        return {
+            **settings,
+            "speed_limit_kmh": self.speed_limit_kmh if self.acceptable else 0.0,
+            "acceptable": self.acceptable,
+            "limited_by": self.limited_by,
+            **{f"at_limit_{name}": value for name, value in self.metrics.as_dict().items()},
+        }
+
 
 def _failure(metrics: CrossingMetrics, accel_limit_g: float, require_contact: bool) -> str | None:
-    if metrics.peak_body_accel_g >= accel_limit_g:
+    if metrics.peak_shock_g >= accel_limit_g:
         return "shock"
     if require_contact and metrics.min_normal_force_n <= 0.0:
-        return "lift-off"
+        return "lift_off"
     return None
 
 
 def speed_limit(
-    case: SweepCase,
-    options: SweepOptions,
+    spec: RunSpec,
     accel_limit_g: float = SHOCK_LIMIT_G,
     require_contact: bool = False,
     min_speed_kmh: float = DEFAULT_MIN_SPEED_KMH,
@@ -73,7 +83,7 @@ def speed_limit(
     def evaluate(speed_kmh: float) -> tuple[str | None, CrossingMetrics]:
         speed_kmh = round(speed_kmh, 6)
         if speed_kmh not in cache:
-            cache[speed_kmh] = crossing_metrics(simulate_case(replace(case, speed_kmh=speed_kmh), options))
+            cache[speed_kmh] = crossing_metrics(replace(spec, speed_kmh=speed_kmh).simulate())
         return _failure(cache[speed_kmh], accel_limit_g, require_contact), cache[speed_kmh]
 
     failure, metrics = evaluate(min_speed_kmh)

@@ -10,26 +10,14 @@ completed step, and the same scheme is what MuJoCo's RK4 does.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from snowcontact.errors import MAX_PLAUSIBLE_ACCEL_MPS2, ParameterError, SimulationDiverged, check_physical
-from snowcontact.params import STANDARD_GRAVITY_MPS2, VehicleCorner
+from snowcontact.params import STANDARD_GRAVITY_MPS2, SnowCover, VehicleCorner
+from snowcontact.result import Result
 from snowcontact.scenario import Scenario
 from snowcontact.snow import RutMemory, WongSnowLaw, equilibrium_depth_m, spring_force_n, tire_contact
-
-OUTPUT_COLUMNS: tuple[str, ...] = (
-    "time_s",
-    "x_m",
-    "ground_m",
-    "surface_m",
-    "normal_force_n",
-    "sinkage_m",
-    "body_z_m",
-    "wheel_z_m",
-    "body_accel_mps2",
-)
 
 
 def state_space(corner: VehicleCorner) -> tuple[np.ndarray, np.ndarray]:
@@ -52,49 +40,19 @@ def state_space(corner: VehicleCorner) -> tuple[np.ndarray, np.ndarray]:
     return a, b
 
 
-@dataclass(frozen=True)
-class QuarterCarResult:
-    """Time series of one quarter-car run, one sample per step, shape (n,) each.
-
-    Attributes:
-        time_s: time, s.
-        x_m: distance travelled, m.
-        ground_m: ground height under the wheel centre, m.
-        surface_m: height the tyre spring stands on (wheel-following profile,
-            plus snow, minus sinkage), m.
-        normal_force_n: tyre normal force, N.
-        sinkage_m: rut depth under the wheel below the virgin snow surface, m.
-        body_z_m: body reference height, m.
-        wheel_z_m: wheel centre height, m.
-        body_accel_mps2: body vertical acceleration, m/s^2.
-        scenario: the inputs.
-    """
-
-    time_s: np.ndarray
-    x_m: np.ndarray
-    ground_m: np.ndarray
-    surface_m: np.ndarray
-    normal_force_n: np.ndarray
-    sinkage_m: np.ndarray
-    body_z_m: np.ndarray
-    wheel_z_m: np.ndarray
-    body_accel_mps2: np.ndarray
-    scenario: Scenario = field(repr=False)
-
-    def columns(self) -> dict[str, np.ndarray]:
-        """The CSV columns in order."""
-        return {name: getattr(self, name) for name in OUTPUT_COLUMNS}
-
-    @property
-    def wheels(self) -> dict[str, dict[str, np.ndarray]]:
-        """The one wheel as ``front``, in the shape of ``HalfCarResult.wheels``."""
-        names = ("ground_m", "surface_m", "normal_force_n", "sinkage_m", "wheel_z_m")
-        return {"front": {name: getattr(self, name) for name in names}}
-
-    @property
-    def seat_accel_mps2(self) -> np.ndarray:
-        """Body acceleration: the quarter-car has no seat apart from its body."""
-        return self.body_accel_mps2
+def _result(scenario: Scenario, time_s: np.ndarray, surface_m: np.ndarray, outputs: np.ndarray) -> Result:
+    """The run's ``Result`` from its outputs (rows: steps; columns: force, sinkage, z_s, z_u, a_s)."""
+    x_m = scenario.speed_mps * time_s
+    wheel = {
+        "x_m": x_m,
+        "ground_m": scenario.ground.elevation_m(x_m),
+        "surface_m": surface_m - outputs[:, 1],
+        "normal_force_n": outputs[:, 0],
+        "sinkage_m": outputs[:, 1],
+        "wheel_z_m": outputs[:, 3],
+    }
+    body = {"body_z_m": outputs[:, 2], "body_accel_mps2": outputs[:, 4]}
+    return Result("quarter", time_s, x_m, {"front": wheel}, body, scenario)
 
 
 class _QuarterCarDynamics:
@@ -147,7 +105,7 @@ def static_overlap_m(law: WongSnowLaw, corner: VehicleCorner, rut_m: float = 0.0
     return max(virgin, rut_m + corner.static_tire_deflection_m)
 
 
-def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None) -> QuarterCarResult:
+def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None) -> Result:
     """Run the analytic quarter-car over a scenario.
 
     Args:
@@ -200,32 +158,20 @@ def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None) -> Qu
         rate, force, sinkage = new_rate, new_force, new_sinkage
     outputs[steps] = (force, sinkage, state[0], state[1], rate[2])
 
-    x_m = speed * time_s
     check_physical(
         time_s,
         {"normal_force_n": outputs[:, 0], "sinkage_m": outputs[:, 1], "body_accel_mps2": outputs[:, 4]},
         law.max_sinkage_m,
         scenario.unilateral,
     )
-    return QuarterCarResult(
-        time_s=time_s,
-        x_m=x_m,
-        ground_m=scenario.ground.elevation_m(x_m),
-        surface_m=surface_at_step - outputs[:, 1],
-        normal_force_n=outputs[:, 0],
-        sinkage_m=outputs[:, 1],
-        body_z_m=outputs[:, 2],
-        wheel_z_m=outputs[:, 3],
-        body_accel_mps2=outputs[:, 4],
-        scenario=scenario,
-    )
+    return _result(scenario, time_s, surface_at_step, outputs)
 
 
 def _advance(state, rate, h):
     return tuple(s + h * r for s, r in zip(state, rate, strict=True))
 
 
-def simulate_quarter_car_batch(scenarios: list[Scenario]) -> list[QuarterCarResult]:
+def simulate_quarter_car_batch(scenarios: list[Scenario]) -> list[Result]:
     """Many elastic-snow scenarios at once: the same RK4 on arrays of shape (scenarios,).
 
     Scenarios may differ in vehicle, ground, snow, speed and length but share
@@ -298,19 +244,36 @@ def simulate_quarter_car_batch(scenarios: list[Scenario]) -> list[QuarterCarResu
             z_w[i],
             bool(unilateral[i]),
         )
-        x_m = scenario.speed_mps * time_s[:n]
-        results.append(
-            QuarterCarResult(
-                time_s=time_s[:n],
-                x_m=x_m,
-                ground_m=scenario.ground.elevation_m(x_m),
-                surface_m=surface_at_step[:n, i] - outputs[:n, 1, i],
-                normal_force_n=outputs[:n, 0, i],
-                sinkage_m=outputs[:n, 1, i],
-                body_z_m=outputs[:n, 2, i],
-                wheel_z_m=outputs[:n, 3, i],
-                body_accel_mps2=outputs[:n, 4, i],
-                scenario=scenario,
-            )
-        )
+        results.append(_result(scenario, time_s[:n], surface_at_step[:n, i], outputs[:n, :, i]))
     return results
+
+
+def describe_corner(corner: VehicleCorner, snow: SnowCover) -> list[tuple[str, str]]:
+    """(quantity, value with unit) rows of a corner's derived quantities on this snow."""
+    law = WongSnowLaw.for_corner(snow, corner)
+    eigenvalues = np.linalg.eigvals(state_space(corner)[0])
+    modes = sorted({round(abs(v.imag) / (2 * math.pi), 6) for v in eigenvalues if v.imag > 0})
+    damping = sorted(-v.real / abs(v) for v in eigenvalues if v.imag > 0)
+    pressure_pa = corner.static_ground_pressure_pa
+    return [
+        ("sprung mass m_s", f"{corner.sprung_mass_kg:.1f} kg"),
+        ("unsprung mass m_u", f"{corner.unsprung_mass_kg:.1f} kg"),
+        ("static wheel load", f"{corner.static_load_n:.0f} N"),
+        ("body frequency sqrt(k_s/m_s)/2pi", f"{corner.sprung_frequency_hz:.3f} Hz"),
+        ("wheel frequency sqrt(k_u/m_u)/2pi", f"{corner.unsprung_frequency_hz:.3f} Hz"),
+        ("coupled damped modes (eq. 1 eigenvalues)", ", ".join(f"{f:.3f} Hz" for f in modes)),
+        ("coupled modal damping ratios", ", ".join(f"{z:.3f}" for z in damping)),
+        ("body damping ratio c_s/(2 sqrt(k_s m_s))", f"{corner.body_damping_ratio:.3f}"),
+        ("wheel-hop damping ratio c_s/(2 sqrt((k_s+k_u) m_u))", f"{corner.wheel_hop_damping_ratio:.3f}"),
+        ("static tyre deflection (m_s+m_u) g / k_u", f"{corner.static_tire_deflection_m * 100:.2f} cm"),
+        ("contact area A_c", f"{corner.contact_area_m2:.4f} m^2"),
+        ("static ground pressure", f"{pressure_pa / 1e3:.2f} kPa"),
+        (
+            "snow",
+            f"{snow.depth_m:g} m at {snow.density_gcc:g} g/cm^3, {snow.final_density} final density "
+            f"{snow.effective_final_density_gcc(corner.tire_width_m):.4g} g/cm^3",
+        ),
+        ("snow strength P_w = C_r rho_0", f"{law.strength_pa / 1e3:.3f} kPa"),
+        ("max sinkage z_w", f"{law.max_sinkage_m * 100:.2f} cm"),
+        ("static sinkage", f"{float(law.sinkage_at_pressure_m(pressure_pa)) * 100:.2f} cm"),
+    ]

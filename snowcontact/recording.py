@@ -12,51 +12,39 @@ position of the front wheel along the track, whole millimetres):
 - ``world/...``: a 3D scene with the ground, bump and snow meshes, the final rut
   as a mesh, and the moving body and wheels.
 
-Whole arrays go in with ``send_columns``; a default blueprint lays them out.
+Whole arrays go in with ``send_columns``; a default blueprint lays them out and
+opens on ``distance_mm``, so the rut profile reads along the track at once (the
+time series too; switch the timeline to ``time`` for time plots) and playback
+runs at the vehicle's speed. A file's recording id comes from its path: the same
+run saved twice gives the same bytes, two files never merge in one viewer.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import uuid
 from collections.abc import Mapping
+from pathlib import Path
 
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from snowcontact.mjcf import bump_mesh
-from snowcontact.mujoco_sim import HalfCarResult
 from snowcontact.output import atomic_path
 from snowcontact.params import HalfCar
-from snowcontact.quarter_car import QuarterCarResult
-from snowcontact.terrain import CircularBump
+from snowcontact.result import Result
+from snowcontact.terrain import CircularBump, bump_mesh
 
-Result = QuarterCarResult | HalfCarResult
 APPLICATION_ID = "snowcontact"
 FRAMES_PER_SECOND_3D = 100
 """Rate of the 3D vehicle pose (every step would only bloat the file)."""
 LANE_HALF_WIDTH_M = 1.8
 
 
-def wheel_series(result: Result) -> dict[str, dict[str, np.ndarray]]:
-    """Per wheel (``front``, ``rear``): x, ground, surface, normal force, sinkage, wheel z."""
-    if isinstance(result, QuarterCarResult):
-        return {"front": {"x_m": result.x_m, **result.wheels["front"]}}
-    wheelbase = HalfCar.from_front_corner(result.scenario.corner).wheelbase_m
-    offsets = {"front": 0.0, "rear": wheelbase}
-    return {name: {"x_m": result.x_m - offsets[name], **values} for name, values in result.wheels.items()}
-
-
 def body_series(result: Result) -> dict[str, np.ndarray]:
-    if isinstance(result, QuarterCarResult):
-        return {"accel_mps2": result.body_accel_mps2, "z_m": result.body_z_m}
-    return {
-        "accel_cg_mps2": result.body_accel_cg_mps2,
-        "accel_seat_mps2": result.body_accel_seat_mps2,
-        "pitch_rad": result.pitch_rad,
-        "z_m": result.body_z_m,
-    }
+    """The body's series by their recording names (``accel_seat_mps2``, ``pitch_rad``, ...)."""
+    return {name.removeprefix("body_"): values for name, values in result.body.items()}
 
 
 def _time_index(result: Result, rows: slice | np.ndarray = slice(None)) -> list[rr.TimeColumn]:
@@ -69,7 +57,7 @@ def _time_index(result: Result, rows: slice | np.ndarray = slice(None)) -> list[
 def log_time_series(recording: rr.RecordingStream, label: str, result: Result) -> None:
     """Wheel and body quantities of one run, as ``.../<label>`` series."""
     index = _time_index(result)
-    for wheel, series in wheel_series(result).items():
+    for wheel, series in result.wheels.items():
         for name in ("normal_force_n", "sinkage_m", "surface_m", "ground_m"):
             columns = rr.Scalars.columns(scalars=series[name])
             rr.send_columns(f"wheels/{wheel}/{name}/{label}", indexes=index, columns=columns, recording=recording)
@@ -81,7 +69,7 @@ def log_time_series(recording: rr.RecordingStream, label: str, result: Result) -
 def log_profiles(recording: rr.RecordingStream, result: Result) -> None:
     """Ground, virgin snow and each wheel's rut along x, indexed by position."""
     depth = result.scenario.snow.depth_m
-    for wheel, series in wheel_series(result).items():
+    for wheel, series in result.wheels.items():
         ahead = series["x_m"] >= 0.0
         position_mm = np.round(series["x_m"][ahead] * 1e3).astype(np.int64)
         nanoseconds = np.round(result.time_s[ahead] * 1e9).astype("timedelta64[ns]")
@@ -115,7 +103,7 @@ def _strip_mesh(x_m: np.ndarray, z_m: np.ndarray, half_width_m: float) -> tuple[
 def log_scene_3d(recording: rr.RecordingStream, result: Result) -> None:
     """Static ground, bump and snow meshes; the final rut; the moving vehicle."""
     scenario = result.scenario
-    series = wheel_series(result)
+    series = result.wheels
     start = min(s["x_m"][0] for s in series.values()) - 1.0
     end = float(result.x_m[-1]) + 1.0
     vertices, triangles = _strip_mesh(np.array([start, end]), np.zeros(2), LANE_HALF_WIDTH_M + 1.0)
@@ -164,7 +152,7 @@ def log_scene_3d(recording: rr.RecordingStream, result: Result) -> None:
     corner = scenario.corner
     body = body_series(result)
     pitch = body.get("pitch_rad", np.zeros_like(result.time_s))[rows]
-    if isinstance(result, HalfCarResult):
+    if "rear" in result.wheels:
         cg_behind = HalfCar.from_front_corner(corner).cg_behind_front_axle_m
         body_size = [4.7, 0.6, 0.4]
     else:
@@ -212,8 +200,11 @@ def log_scene_3d(recording: rr.RecordingStream, result: Result) -> None:
         )
 
 
-def blueprint(half_car: bool) -> rrb.Blueprint:
-    """Force and acceleration time series, rut profiles, and the 3D view."""
+def blueprint(half_car: bool, speed_mps: float | None = None) -> rrb.Blueprint:
+    """Force and acceleration series, rut profiles and the 3D view, opening along ``distance_mm``.
+
+    ``speed_mps`` sets the playback rate (mm per second) so the vehicle moves at its speed.
+    """
     # The analytic quarter-car logs body/accel_mps2 beside a half-car's seat and CG.
     accel = ["body/accel_seat_mps2/**", "body/accel_cg_mps2/**", "body/accel_mps2/**"]
     wheels = ("front", "rear") if half_car else ("front",)
@@ -227,10 +218,36 @@ def blueprint(half_car: bool) -> rrb.Blueprint:
         *([rrb.TimeSeriesView(name="Pitch (rad)", origin="body/pitch_rad")] if half_car else []),
     )
     right = rrb.Vertical(
-        rrb.TimeSeriesView(name="Rut profile along x (m): switch the timeline to distance_mm", origin="profile"),
+        rrb.TimeSeriesView(name="Rut profile along the track (m)", origin="profile"),
         rrb.Spatial3DView(name="3D", origin="world"),
     )
-    return rrb.Blueprint(rrb.Horizontal(series, right), rrb.TimePanel(timeline="time"), collapse_panels=False)
+    fps = None if speed_mps is None else speed_mps * 1e3
+    return rrb.Blueprint(
+        rrb.Horizontal(series, right), rrb.TimePanel(timeline="distance_mm", fps=fps), collapse_panels=False
+    )
+
+
+def recording_id(path: str | os.PathLike) -> str:
+    """A recording id of this output file: stable across reruns, distinct between files."""
+    return str(uuid.uuid5(uuid.NAMESPACE_URL, Path(path).resolve().as_uri()))
+
+
+def _check_finite(runs: Mapping[str, Result]) -> None:
+    for label, result in runs.items():
+        for name, values in {**result.body, **result.front}.items():
+            if not np.all(np.isfinite(values)):
+                raise ValueError(f"refusing to record non-finite {name} of run {label}")
+
+
+def _log_runs(recording: rr.RecordingStream, runs: Mapping[str, Result], main: Result) -> None:
+    for label, result in runs.items():
+        log_time_series(recording, label, result)
+    log_profiles(recording, main)
+    log_scene_3d(recording, main)
+
+
+def _blueprint_of(main: Result) -> rrb.Blueprint:
+    return blueprint("rear" in main.wheels, main.scenario.speed_mps)
 
 
 def save_recording(path: str | os.PathLike, runs: Mapping[str, Result], scene_run: str | None = None) -> None:
@@ -238,17 +255,20 @@ def save_recording(path: str | os.PathLike, runs: Mapping[str, Result], scene_ru
 
     The 3D scene and rut profiles come from ``scene_run`` (default: the first run).
     """
-    labels = list(runs)
-    main = runs[scene_run or labels[0]]
-    for label, result in runs.items():
-        for name, values in {**body_series(result), **wheel_series(result)["front"]}.items():
-            if not np.all(np.isfinite(values)):
-                raise ValueError(f"refusing to record non-finite {name} of run {label}")
-    recording = rr.RecordingStream(APPLICATION_ID, recording_id="snowcontact-run")
+    main = runs[scene_run or next(iter(runs))]
+    _check_finite(runs)
+    recording = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(path))
     with atomic_path(path) as temporary:
-        recording.save(temporary, default_blueprint=blueprint(isinstance(main, HalfCarResult)))
-        for label, result in runs.items():
-            log_time_series(recording, label, result)
-        log_profiles(recording, main)
-        log_scene_3d(recording, main)
+        recording.save(temporary, default_blueprint=_blueprint_of(main))
+        _log_runs(recording, runs, main)
         recording.disconnect()
+
+
+def spawn_recording(runs: Mapping[str, Result], scene_run: str | None = None) -> None:
+    """Stream runs to a rerun viewer started for them (rerun's ``--spawn`` convention)."""
+    main = runs[scene_run or next(iter(runs))]
+    _check_finite(runs)
+    recording = rr.RecordingStream(APPLICATION_ID)
+    recording.spawn(default_blueprint=_blueprint_of(main))
+    _log_runs(recording, runs, main)
+    recording.flush()

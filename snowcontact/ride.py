@@ -5,7 +5,8 @@
   the limit is 2.5 g.
 - Absorbed power (Lee and Pradko): seat acceleration in ft/s^2 through the
   vertical absorbed-power filter H(s) = 14.5 s (s + 44) / ((s + 63)(s^2 + 24 s
-  + 750)) (coefficients as in Project Chrono's ChAbsorbed_Power_Vertical), then
+  + 750)) (the coefficients Project Chrono's vehicle module uses for its vertical
+  absorbed-power measure), then
   the mean square of its output, in watts; 6 W is the NRMM ride limit.
 - ISO 2631-1 whole-body vibration: the r.m.s. of the seat acceleration weighted
   by Wk (vertical), m/s^2: band limits 0.4-100 Hz (2nd-order Butterworth), a-v
@@ -21,6 +22,7 @@ import numpy as np
 from scipy import signal
 
 from snowcontact.params import STANDARD_GRAVITY_MPS2
+from snowcontact.result import Result
 
 SHOCK_FILTER_POLES = 4
 SHOCK_FILTER_CUTOFF_HZ = 30.0
@@ -88,8 +90,10 @@ class CrossingMetrics:
     Attributes:
         normal_force_variation_n: max - min of the (front) normal force, N.
         min_normal_force_n: smallest normal force of any wheel (0: lift-off), N.
-        peak_body_accel_mps2: NRMM shock: peak |seat acceleration| after the
-            30 Hz low-pass (body acceleration for the quarter-car), m/s^2.
+        peak_seat_accel_mps2: peak |seat acceleration| as computed, unfiltered
+            (body acceleration for the quarter-car), m/s^2.
+        peak_shock_accel_mps2: NRMM shock: peak |seat acceleration| after the
+            4-pole 30 Hz Butterworth low-pass, m/s^2.
         absorbed_power_w: mean absorbed power at the seat, W.
         weighted_rms_accel_mps2: ISO 2631-1 Wk-weighted r.m.s. seat acceleration, m/s^2.
         max_sinkage_m: deepest rut under any wheel, m.
@@ -97,28 +101,31 @@ class CrossingMetrics:
 
     normal_force_variation_n: float
     min_normal_force_n: float
-    peak_body_accel_mps2: float
+    peak_seat_accel_mps2: float
+    peak_shock_accel_mps2: float
     absorbed_power_w: float
     weighted_rms_accel_mps2: float
     max_sinkage_m: float
 
     @property
-    def peak_body_accel_g(self) -> float:
-        return self.peak_body_accel_mps2 / STANDARD_GRAVITY_MPS2
+    def peak_shock_g(self) -> float:
+        """The NRMM shock in g, the unit of its 2.5 g limit."""
+        return self.peak_shock_accel_mps2 / STANDARD_GRAVITY_MPS2
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
 
 
-def crossing_metrics(result) -> CrossingMetrics:
-    """Metrics of a quarter-car or half-car result (seat acceleration for the half-car)."""
+def crossing_metrics(result: Result) -> CrossingMetrics:
+    """Metrics of a run of any model, at its seat."""
     forces = [w["normal_force_n"] for w in result.wheels.values()]
     sinkages = [w["sinkage_m"] for w in result.wheels.values()]
     seat = result.seat_accel_mps2
     return CrossingMetrics(
         normal_force_variation_n=float(np.ptp(forces[0])),
         min_normal_force_n=float(min(np.min(f) for f in forces)),
-        peak_body_accel_mps2=peak_shock_mps2(result.time_s, seat),
+        peak_seat_accel_mps2=float(np.max(np.abs(seat))),
+        peak_shock_accel_mps2=peak_shock_mps2(result.time_s, seat),
         absorbed_power_w=absorbed_power_w(result.time_s, seat),
         weighted_rms_accel_mps2=wk_weighted_rms_mps2(result.time_s, seat),
         max_sinkage_m=float(max(np.max(s) for s in sinkages)),

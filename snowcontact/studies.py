@@ -20,6 +20,7 @@ import numpy as np
 from scipy import signal
 
 from snowcontact.output import atomic_path, write_csv, write_rows
+from snowcontact.result import Result, nrmse
 
 EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "experiments"
 PSD_BAND_HZ = (1.25, 14.0)
@@ -40,9 +41,7 @@ def _reduction_percent(bare: np.ndarray, snow: np.ndarray) -> float:
 
 
 def _nrmse_percent(value: np.ndarray, reference: np.ndarray) -> float:
-    count = min(value.size, reference.size)
-    difference = value[:count] - reference[:count]
-    return 100.0 * float(np.sqrt(np.mean(difference**2)) / np.ptp(reference[:count]))
+    return 100.0 * nrmse(value, reference)
 
 
 def welch_psd(time_s: np.ndarray, accel: np.ndarray, resolution_hz: float) -> tuple[np.ndarray, np.ndarray]:
@@ -234,18 +233,18 @@ def reproduce(out_dir: Path, quick: bool, progress: Callable | None = None) -> l
     return rows
 
 
-def save_run(folder: Path, name: str, result) -> str:
+def save_run(folder: Path, name: str, result: Result) -> str:
     """Write a run's time series as ``<name>.csv`` in the study folder; returns the file name."""
     write_csv(folder / f"{name}.csv", result.columns())
     return f"{name}.csv"
 
 
-def plot_rut_profile(axis, result, title: str) -> None:
-    """Ground, virgin snow surface and compacted rut along x, in cm, as the report draws them."""
-    depth_m = result.scenario.snow.depth_m
-    axis.plot(result.x_m, result.ground_m * 100, "k", label="ground")
-    axis.plot(result.x_m, (result.ground_m + depth_m) * 100, ":", label="virgin snow")
-    axis.plot(result.x_m, result.surface_m * 100, label="rut (compacted snow)")
+def plot_rut_profile(axis, result: Result, title: str) -> None:
+    """Ground, virgin snow surface and the front wheel's compacted rut along x, in cm, as the report draws them."""
+    depth_m, front = result.scenario.snow.depth_m, result.front
+    axis.plot(front["x_m"], front["ground_m"] * 100, "k", label="ground")
+    axis.plot(front["x_m"], (front["ground_m"] + depth_m) * 100, ":", label="virgin snow")
+    axis.plot(front["x_m"], front["surface_m"] * 100, label="rut (compacted snow)")
     axis.set(ylabel="Height (cm)", title=title)
     axis.legend()
 

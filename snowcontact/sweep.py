@@ -18,23 +18,18 @@ import os
 import shutil
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
 
-from snowcontact.errors import ParameterError, check_positive
-from snowcontact.mujoco_sim import MUJOCO_MODELS, simulate_mujoco
+from snowcontact.errors import ParameterError
 from snowcontact.output import atomic_path, check_finite_rows
 from snowcontact.output import write_rows as write_csv_rows
-from snowcontact.params import SnowCover, vehicle
-from snowcontact.quarter_car import simulate_quarter_car, simulate_quarter_car_batch
-from snowcontact.ride import CrossingMetrics, crossing_metrics
-from snowcontact.scenario import DEFAULT_DT_S, Scenario, obstacle_scenario
-from snowcontact.terrain import OBSTACLES, CircularBump
+from snowcontact.quarter_car import simulate_quarter_car_batch
+from snowcontact.ride import crossing_metrics
+from snowcontact.runs import SWEEP_FIELDS, RunSpec
 
-SWEEP_MODELS: tuple[str, ...] = ("quarter", *MUJOCO_MODELS)
-METRIC_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(CrossingMetrics))
 MAX_RANGE_VALUES = 100_000
 CHUNK_SIZE = 8
 """Scenarios per unit of work: small enough to lose little when killed, large enough to batch."""
@@ -71,128 +66,61 @@ def parse_names(name: str, text: str) -> list[str]:
     return names
 
 
-def obstacle_from_name(name: str) -> CircularBump | str:
-    """A table-1 bump name or flat, or ``height_m:chord_m``."""
-    if name in OBSTACLES or name == "flat":
-        return name
-    parts = name.split(":")
-    try:
-        height, chord = (float(p) for p in parts)
-    except ValueError:
-        raise ParameterError(
-            "obstacle", name, "flat, " + ", ".join(OBSTACLES) + " or height_m:chord_m (e.g. 0.05:0.3)"
-        ) from None
-    return CircularBump(height, chord)
+def spec_key(spec: RunSpec) -> str:
+    """Hash of every input, so a journal entry is only reused for the same scenario."""
+    payload = json.dumps(asdict(spec), sort_keys=True)
+    return hashlib.sha256(payload.encode()).hexdigest()[:16]
 
 
-@dataclass(frozen=True)
-class SweepCase:
-    """One scenario of a sweep (inputs only; options shared by the sweep are in ``SweepOptions``)."""
-
-    index: int
-    obstacle: str
-    speed_kmh: float
-    snow_depth_m: float
-    snow_density_gcc: float
-    vehicle: str
-    model: str
-
-    def key(self, options: SweepOptions) -> str:
-        """Hash of every input, so a journal entry is only reused for the same scenario."""
-        payload = json.dumps([asdict(self), asdict(options)], sort_keys=True)
-        return hashlib.sha256(payload.encode()).hexdigest()[:16]
+def row_of(spec: RunSpec, result) -> dict:
+    """Every setting of the run, then its crossing metrics: one flat table row."""
+    return {**asdict(spec), **crossing_metrics(result).as_dict()}
 
 
-@dataclass(frozen=True)
-class SweepOptions:
-    """Options shared by every scenario of a sweep."""
-
-    profile: str = "point"
-    snow_memory: str = "elastic"
-    final_density: str = "literal"
-    run_up_m: float = 2.0
-    run_out_m: float = 3.0
-    dt_s: float = DEFAULT_DT_S
+def run_case(spec: RunSpec) -> dict:
+    """The row of one scenario: what ``snowcontact run`` of the same spec gives."""
+    return row_of(spec, spec.simulate())
 
 
-def scenario_of(case: SweepCase, options: SweepOptions) -> Scenario:
-    snow = SnowCover(case.snow_depth_m, case.snow_density_gcc, options.final_density, options.snow_memory)
-    return obstacle_scenario(
-        vehicle(case.vehicle),
-        obstacle_from_name(case.obstacle),
-        case.speed_kmh,
-        options.run_up_m,
-        options.run_out_m,
-        snow=snow,
-        profile=options.profile,
-        dt_s=options.dt_s,
-    )
-
-
-def simulate_case(case: SweepCase, options: SweepOptions):
-    scenario = scenario_of(case, options)
-    if case.model == "quarter":
-        return simulate_quarter_car(scenario)
-    return simulate_mujoco(scenario, case.model)
-
-
-def run_case(case: SweepCase, options: SweepOptions) -> dict:
-    """Inputs and metrics of one scenario, as a flat row."""
-    metrics = crossing_metrics(simulate_case(case, options))
-    return {**asdict(case), **metrics.as_dict()}
-
-
-def run_cases(cases: Sequence[SweepCase], options: SweepOptions) -> list[dict]:
+def run_cases(specs: Sequence[RunSpec]) -> list[dict]:
     """Rows of several scenarios: analytic quarter-cars on elastic snow go through one batch."""
-    batchable = options.snow_memory == "elastic"
-    quarter = [case for case in cases if case.model == "quarter" and batchable]
-    rows = {}
-    if quarter:
-        results = simulate_quarter_car_batch([scenario_of(case, options) for case in quarter])
-        for case, result in zip(quarter, results, strict=True):
-            rows[case.index] = {**asdict(case), **crossing_metrics(result).as_dict()}
-    for case in cases:
-        if case.index not in rows:
-            rows[case.index] = run_case(case, options)
-    return [rows[case.index] for case in cases]
+    batch = [i for i, spec in enumerate(specs) if spec.model == "quarter" and spec.snow_memory == "elastic"]
+    rows: dict[int, dict] = {}
+    if batch:
+        results = simulate_quarter_car_batch([specs[i].scenario() for i in batch])
+        rows.update({i: row_of(specs[i], result) for i, result in zip(batch, results, strict=True)})
+    return [rows[i] if i in rows else run_case(spec) for i, spec in enumerate(specs)]
 
 
-def build_grid(
-    obstacles: Sequence[str],
-    speeds_kmh: Sequence[float],
-    depths_m: Sequence[float],
-    densities_gcc: Sequence[float],
-    vehicles: Sequence[str],
-    models: Sequence[str],
-    options: SweepOptions,
-) -> list[SweepCase]:
-    """Every combination, in a fixed order; each is validated before any work."""
-    for model in models:
-        if model not in SWEEP_MODELS:
-            raise ParameterError("model", model, "one of " + ", ".join(SWEEP_MODELS))
-    for speed in speeds_kmh:
-        check_positive("speed_kmh", speed)
-    cases = [
-        SweepCase(index, *values)
-        for index, values in enumerate(
-            itertools.product(obstacles, speeds_kmh, depths_m, densities_gcc, vehicles, models)
-        )
-    ]
-    validated: set = set()
-    for case in cases:
-        signature = (case.obstacle, case.speed_kmh, case.snow_depth_m, case.snow_density_gcc, case.vehicle)
-        if signature not in validated:
-            scenario_of(case, options)
-            validated.add(signature)
-    return cases
+def build_grid(base: RunSpec, values: dict[str, Sequence]) -> list[RunSpec]:
+    """Every combination of ``values`` (lists for ``SWEEP_FIELDS``) over ``base``, in a fixed order.
+
+    Each is validated before any work; a speed left to its default is written as
+    the bump's test speed, an obstacle left to its default as ``bump1``.
+    """
+    names = [name for name in SWEEP_FIELDS if name in values]
+    for name in values:
+        if name not in SWEEP_FIELDS:
+            raise ParameterError(name, values[name], "a single value (lists only for " + ", ".join(SWEEP_FIELDS) + ")")
+        if not values[name]:
+            raise ParameterError(name, values[name], "at least one value")
+    specs = []
+    for combination in itertools.product(*(values[name] for name in names)):
+        spec = replace(base, **dict(zip(names, combination, strict=True)))
+        scenario = spec.scenario()
+        resolved = {"speed_kmh": scenario.speed_kmh}
+        if spec.obstacle is None and not spec.chirp and spec.iso_road is None:
+            resolved["obstacle"] = "bump1"
+        specs.append(replace(spec, **resolved))
+    return specs
 
 
 def _journal_dir(out_path: Path) -> Path:
     return out_path.with_name(out_path.name + ".parts")
 
 
-def _part_path(journal: Path, case: SweepCase, options: SweepOptions) -> Path:
-    return journal / f"{case.index:07d}-{case.key(options)}.json"
+def _part_path(journal: Path, index: int, spec: RunSpec) -> Path:
+    return journal / f"{index:07d}-{spec_key(spec)}.json"
 
 
 def _write_part(path: Path, row: dict) -> None:
@@ -201,14 +129,13 @@ def _write_part(path: Path, row: dict) -> None:
 
 
 def run_sweep(
-    cases: Sequence[SweepCase],
-    options: SweepOptions,
+    specs: Sequence[RunSpec],
     out_path: str | os.PathLike,
     workers: int = 1,
     scheduler: str | None = None,
     progress: Callable[[int, int], Iterable] | None = None,
 ) -> list[dict]:
-    """Run the cases not yet in the journal, then write all rows to ``out_path`` (CSV or Parquet).
+    """Run the specs not yet in the journal, then write all rows to ``out_path`` (CSV or Parquet).
 
     Args:
         progress: ``progress(total, done)`` returns an object with ``update(n)``
@@ -218,32 +145,33 @@ def run_sweep(
     client = _dask_client(scheduler) if scheduler is not None else None
     journal = _journal_dir(out_path)
     journal.mkdir(parents=True, exist_ok=True)
-    todo = [case for case in cases if not _part_path(journal, case, options).exists()]
-    bar = progress(len(cases), len(cases) - len(todo)) if progress else None
+    todo = [i for i, spec in enumerate(specs) if not _part_path(journal, i, spec).exists()]
+    bar = progress(len(specs), len(specs) - len(todo)) if progress else None
 
-    def finished(case: SweepCase, row: dict) -> None:
-        _write_part(_part_path(journal, case, options), row)
+    def finished(index: int, row: dict) -> None:
+        _write_part(_part_path(journal, index, specs[index]), row)
         if bar is not None:
             bar.update(1)
 
     chunks = [todo[i : i + CHUNK_SIZE] for i in range(0, len(todo), CHUNK_SIZE)]
+    work = [[specs[i] for i in chunk] for chunk in chunks]
     if client is not None:
         with client:
-            _run_dask(chunks, options, client, finished)
+            _run_dask(chunks, work, client, finished)
     elif workers > 1 and len(chunks) > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(run_cases, chunk, options): chunk for chunk in chunks}
+            futures = {pool.submit(run_cases, specs_): chunk for chunk, specs_ in zip(chunks, work, strict=True)}
             for future in as_completed(futures):
-                for case, row in zip(futures[future], future.result(), strict=True):
-                    finished(case, row)
+                for index, row in zip(futures[future], future.result(), strict=True):
+                    finished(index, row)
     else:
-        for chunk in chunks:
-            for case, row in zip(chunk, run_cases(chunk, options), strict=True):
-                finished(case, row)
+        for chunk, specs_ in zip(chunks, work, strict=True):
+            for index, row in zip(chunk, run_cases(specs_), strict=True):
+                finished(index, row)
     if bar is not None and hasattr(bar, "close"):
         bar.close()
 
-    rows = [json.loads(_part_path(journal, case, options).read_text()) for case in cases]
+    rows = [json.loads(_part_path(journal, i, spec).read_text()) for i, spec in enumerate(specs)]
     write_rows(out_path, rows)
     shutil.rmtree(journal)
     return rows
@@ -264,14 +192,14 @@ def _dask_client(scheduler: str):
         ) from None
 
 
-def _run_dask(chunks: Sequence[Sequence[SweepCase]], options: SweepOptions, client, finished) -> None:
+def _run_dask(chunks: Sequence[Sequence[int]], work: Sequence[Sequence[RunSpec]], client, finished) -> None:
     from distributed import as_completed as dask_completed
 
-    futures = client.map(run_cases, chunks, options=options, pure=False)
+    futures = client.map(run_cases, work, pure=False)
     by_key = {future.key: chunk for future, chunk in zip(futures, chunks, strict=True)}
     for future in dask_completed(futures):
-        for case, row in zip(by_key[future.key], future.result(), strict=True):
-            finished(case, row)
+        for index, row in zip(by_key[future.key], future.result(), strict=True):
+            finished(index, row)
 
 
 def write_rows(path: Path, rows: Sequence[dict]) -> None:

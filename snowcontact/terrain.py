@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
+import trimesh
 from scipy.signal import chirp
 
 from snowcontact.errors import (
@@ -302,3 +303,28 @@ def wheel_following(
     if mode == "report":
         raise ParameterError("profile", mode, "point or envelope for a ground that is not a bump")
     return sampled_envelope(ground, tire_radius_m - deflection_m, start_m, end_m)
+
+
+def bump_mesh(bump: CircularBump, arc_segments: int = 48) -> trimesh.Trimesh:
+    """A circular-chord prism centred on the bump centre, base at z = 0, across y."""
+    half_angle = math.asin((bump.chord_m / 2) / bump.radius_m)
+    angles = np.linspace(-half_angle, half_angle, arc_segments + 1)
+    section_x = bump.radius_m * np.sin(angles)
+    section_z = np.maximum(bump.radius_m * np.cos(angles) - (bump.radius_m - bump.height_m), 0.0)
+    count = section_x.size
+    half_length = bump.length_m / 2
+    vertices = np.concatenate(
+        [
+            np.column_stack([section_x, np.full(count, -half_length), section_z]),
+            np.column_stack([section_x, np.full(count, half_length), section_z]),
+        ]
+    )
+    faces = []
+    for i in range(count):  # sides, including the base from the last point to the first
+        j = (i + 1) % count
+        faces += [[i, j, count + j], [i, count + j, count + i]]
+    for i in range(1, count - 1):  # end caps, fans from the first point
+        faces += [[0, i + 1, i], [count, count + i, count + i + 1]]
+    mesh = trimesh.Trimesh(vertices, np.array(faces), process=True)
+    mesh.fix_normals()
+    return mesh

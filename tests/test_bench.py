@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from snowcontact import SnowCover, obstacle_scenario, simulate_quarter_car, vehicle
+from snowcontact import SnowCover, obstacle_scenario, simulate, vehicle
 from snowcontact.cli import main
 from snowcontact.quarter_car import simulate_quarter_car_batch
 from snowcontact.snow import WongSnowLaw
@@ -29,9 +29,7 @@ def test_batch_equals_one_scenario_at_a_time():
         for depth in (0.0, 0.145)
         for profile in ("point", "envelope")
     ]
-    for single, batched in zip(
-        (simulate_quarter_car(s) for s in scenarios), simulate_quarter_car_batch(scenarios), strict=True
-    ):
+    for single, batched in zip((simulate(s) for s in scenarios), simulate_quarter_car_batch(scenarios), strict=True):
         for name, values in single.columns().items():
             np.testing.assert_allclose(batched.columns()[name], values, rtol=0, atol=1e-12 * max(np.ptp(values), 1))
 

@@ -7,7 +7,17 @@ import numpy as np
 import pytest
 
 from snowcontact.cli import main
-from snowcontact.quarter_car import OUTPUT_COLUMNS
+
+OUTPUT_COLUMNS = (
+    "time_s", "x_m", "ground_m", "surface_m", "normal_force_n", "sinkage_m", "wheel_z_m", "body_z_m", "body_accel_mps2",
+)  # fmt: skip
+HALF_CAR_COLUMNS = (
+    "time_s", "x_m",
+    *(f"{w}_{c}" for w in ("front", "rear")
+      for c in ("ground_m", "surface_m", "normal_force_n", "sinkage_m", "wheel_z_m")),
+    "body_z_m", "pitch_rad", "body_accel_cg_mps2", "body_accel_seat_mps2",
+)  # fmt: skip
+"""The CSV contracts of README, written out here so that a change to them fails a test."""
 
 
 def test_newcomer_run_writes_the_csv_and_a_summary(tmp_path, capsys):
@@ -72,6 +82,8 @@ BAD_INPUTS = [
     (["--model", "quarter-mujoco", "--ground-contact", "native", "--snow-depth-m", "0.1"], "--ground-contact"),
     (["--compare-analytic"], "--compare-analytic"),
     (["--rrd", "/nonexistent/folder/run.rrd"], "--rrd"),
+    (["--rrd", "run.csv"], "--rrd"),
+    (["--obstacle", "0.05:-0.3"], "--obstacle"),
     (["--config", "/nonexistent/run.toml"], "--config"),
     (["--chirp", "--obstacle", "bump2"], "--obstacle"),
     (["--chirp", "--chirp-f1-hz", "1000"], "--chirp-f1-hz"),
@@ -84,14 +96,14 @@ BAD_INPUTS = [
     (["--iso-road", "C", "--road-seed", "-1"], "--road-seed"),
     (["--iso-road", "C", "--profile", "report"], "--profile"),
 ]
-NO_BAD_VALUE = {"-h", "--help", "--chirp", "--out"}  # flags, and --out, tested on its own below
+NO_BAD_VALUE = {"--chirp", "--out", "--spawn"}  # flags, and --out, tested on its own below
 
 
 def test_the_bad_input_table_covers_every_option_of_run():
     from snowcontact.cli import build_parser
 
-    run = build_parser()._subparsers._group_actions[0].choices["run"]
-    options = {option for action in run._actions for option in action.option_strings}
+    _, commands = build_parser()
+    options = {"--" + name.replace("_", "-") for name in commands["run"].types}
     covered = {token for tokens, _ in BAD_INPUTS for token in tokens if token.startswith("--")}
     assert options - NO_BAD_VALUE <= covered, sorted(options - NO_BAD_VALUE - covered)
 
@@ -129,15 +141,13 @@ def test_unwritable_output_is_rejected_before_work(tmp_path, capsys):
 
 
 def test_mujoco_models_write_their_csv_columns(tmp_path, capsys):
-    from snowcontact.mujoco_sim import HALF_CAR_COLUMNS
-
     quarter, half = tmp_path / "q.csv", tmp_path / "h.csv"
     common = ["--obstacle", "bump2", "--run-up-m", "0.5", "--run-out-m", "0.5", "--snow-depth-m", "0.145"]
     assert main(["run", "--model", "quarter-mujoco", *common, "--out", str(quarter)]) == 0
     assert main(["run", "--model", "half-mujoco", "--snow-memory", "plastic", *common, "--out", str(half)]) == 0
     assert quarter.read_text().splitlines()[0].split(",") == list(OUTPUT_COLUMNS)
     assert half.read_text().splitlines()[0].split(",") == list(HALF_CAR_COLUMNS)
-    assert "seat acceleration" in capsys.readouterr().out
+    assert "at the seat: peak acceleration" in capsys.readouterr().out
     assert main(["run", "--model", "quarter-mujoco", "--ground-contact", "native", "--snow-depth-m", "0.1"]) == 2
 
 
@@ -173,7 +183,14 @@ def test_config_file_sets_options_and_the_command_line_wins(tmp_path, capsys):
     assert main(["run", "--config", str(config)]) == 2
     config.write_text("warp_factor = 9\n")
     assert main(["run", "--config", str(config)]) == 2
-    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("snowcontact: error: --config = 'warp_factor'")
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert error.startswith(f"snowcontact: error: {config}: warp_factor = 9 is invalid"), error
+    config.write_text('speed_kmh = "fast"\n')
+    assert main(["run", "--config", str(config)]) == 2
+    assert f"{config}: speed_kmh = 'fast' is invalid: valid range is a number" in capsys.readouterr().err
+    config.write_text("snow-depth-m = [0.1, 0.2]\n")
+    assert main(["run", "--config", str(config)]) == 2
+    assert main(["sweep", "--config", str(config), "--out", str(tmp_path / "s.csv"), "--model", "quarter"]) == 0
 
 
 def test_run_killed_at_a_random_moment_leaves_the_old_file_or_none(tmp_path):
@@ -195,10 +212,23 @@ def test_run_killed_at_a_random_moment_leaves_the_old_file_or_none(tmp_path):
     assert not out.exists() or np.loadtxt(out, delimiter=",", skiprows=1).shape[0] == 60001
 
 
-def test_out_and_rrd_must_differ(tmp_path, capsys):
-    path = str(tmp_path / "same")
-    assert main(["run", "--model", "quarter-mujoco", "--out", path, "--rrd", path]) == 2
-    assert "--rrd" in capsys.readouterr().err and not (tmp_path / "same").exists()
+def test_outputs_follow_their_extension_or_are_refused_before_work(tmp_path, capsys):
+    import pyarrow.parquet as pq
+
+    for out, rrd in (("same.csv", "same.csv"), ("run.txt", None), ("run.csv", "run.csv.rrd.csv")):
+        argv = ["run", "--out", str(tmp_path / out)] + ([] if rrd is None else ["--rrd", str(tmp_path / rrd)])
+        assert main(argv) == 2
+    assert not list(tmp_path.iterdir())
+    parquet, csv_path = tmp_path / "run.parquet", tmp_path / "run.csv"
+    assert main(["run", "--obstacle", "bump2", "--run-up-m", "0.5", "--out", str(parquet)]) == 0
+    assert main(["run", "--obstacle", "bump2", "--run-up-m", "0.5", "--out", str(csv_path)]) == 0
+    table = pq.read_table(parquet)
+    assert table.column_names == list(OUTPUT_COLUMNS)
+    np.testing.assert_allclose(
+        np.column_stack([table[name].to_numpy() for name in OUTPUT_COLUMNS]),
+        np.loadtxt(csv_path, delimiter=",", skiprows=1),
+        rtol=1e-11,
+    )
 
 
 @pytest.mark.parametrize(

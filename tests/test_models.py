@@ -1,5 +1,6 @@
-"""The generated MJCF models under models/: fresh, loadable, named, calibrated."""
+"""The generated MJCF models under models/: fresh, Menagerie-laid-out, loadable, named, at rest at home, calibrated."""
 
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import mujoco
@@ -7,10 +8,11 @@ import numpy as np
 import pytest
 
 from snowcontact import vehicle
-from snowcontact.mjcf import MODELS_DIR, generated_files, static_deflections_m
+from snowcontact.multibody.mjcf import MODELS_DIR, generated_files, static_deflections_m, wheel_prefixes
 from snowcontact.params import HalfCar
 
 SCENES = sorted(MODELS_DIR.glob("*/scene*.xml"))
+MODEL_FOLDERS = sorted(p for p in MODELS_DIR.iterdir() if p.is_dir())
 
 
 def test_committed_models_equal_a_fresh_generation():
@@ -25,11 +27,26 @@ def test_committed_models_equal_a_fresh_generation():
     assert not stale, f"run `snowcontact generate-models`: stale {stale}"
 
 
-def test_every_model_folder_has_readme_and_changelog():
-    for folder in ("hmmwv_quarter", "hmmwv_half"):
-        assert (MODELS_DIR / folder / "README.md").is_file()
-        assert (MODELS_DIR / folder / "CHANGELOG.md").is_file()
-        assert (MODELS_DIR / folder / f"{folder}.xml").is_file()
+@pytest.mark.parametrize("folder", MODEL_FOLDERS, ids=lambda p: p.name)
+def test_model_folder_has_the_menagerie_layout(folder: Path):
+    """Loading and stepping every scene is the scene test's job; this one checks the folder around them."""
+    vehicle = f"{folder.name}.xml"
+    for required in (vehicle, "scene.xml", "README.md", "LICENSE", "CHANGELOG.md"):
+        assert (folder / required).is_file(), f"{folder.name} lacks {required}"
+    assert (folder / "assets").is_dir()
+    roots = {xml.name: ET.parse(xml).getroot() for xml in folder.glob("*.xml")}
+    referenced = {element.get("file") for root in roots.values() for element in root.iter() if element.tag != "include"}
+    assets = {p.relative_to(folder / "assets").as_posix() for p in (folder / "assets").rglob("*") if p.is_file()}
+    assert assets, f"{folder.name}/assets is empty"
+    assert not assets - referenced, f"unreferenced assets in {folder.name}: {sorted(assets - referenced)}"
+    scenes = sorted(name for name in roots if name.startswith("scene"))
+    assert "scene.xml" in scenes
+    for scene in scenes:
+        assert [i.get("file") for i in roots[scene].iter("include")] == [vehicle], f"{scene} does not include {vehicle}"
+    assert "Requires MuJoCo 4.0 or later" in (folder / "README.md").read_text()
+    assert roots[vehicle].find("keyframe/key[@name='home']") is not None
+    model = mujoco.MjModel.from_xml_path(str(folder / vehicle))
+    assert model.key("home").qpos.size == model.nq
 
 
 @pytest.mark.parametrize("scene", SCENES, ids=lambda p: f"{p.parent.name}/{p.name}")
@@ -58,3 +75,26 @@ def test_native_tire_deflection_matches_the_tire_spring_within_2_percent():
     assert quarter == pytest.approx(corner.static_tire_deflection_m, rel=0.02)
     assert front == pytest.approx(half.front.static_tire_deflection_m, rel=0.02)
     assert rear == pytest.approx(half.rear.static_tire_deflection_m, rel=0.02)
+
+
+@pytest.mark.parametrize("scene", SCENES, ids=lambda p: f"{p.parent.name}/{p.name}")
+def test_home_keyframe_is_the_static_equilibrium_under_native_contact(scene: Path):
+    model = mujoco.MjModel.from_xml_path(str(scene))
+    bodies = ["chassis", *(f"{p}wheel" for p in wheel_prefixes(model))]
+    home = model.key("home")
+    assert not np.any(home.qvel), "home is at rest"
+    # Warm-started, the solver can accept qacc = 0 a little off equilibrium and hold that state still
+    # (the quarter-car's qpos0 does not move), so the check runs without warmstart too.
+    shipped = model.opt.disableflags
+    for disabled in (0, mujoco.mjtDisableBit.mjDSBL_WARMSTART):
+        model.opt.disableflags = shipped | disabled
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, home.id)
+        mujoco.mj_forward(model, data)
+        assert data.ncon == len(bodies) - 1, "each tyre, and only the tyres, on the ground"
+        np.testing.assert_allclose(data.qacc, 0.0, atol=1e-6)
+        start = np.array([data.body(b).xpos[2] for b in bodies])
+        for _ in range(round(1.0 / model.opt.timestep)):
+            mujoco.mj_step(model, data)
+        heights = np.array([data.body(b).xpos[2] for b in bodies])
+        np.testing.assert_allclose(heights, start, rtol=0, atol=1e-4)

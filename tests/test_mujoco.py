@@ -4,51 +4,48 @@ import mujoco
 import numpy as np
 import pytest
 
-from snowcontact import RutMemory, SnowCover, obstacle_scenario, simulate_quarter_car, vehicle
-from snowcontact.mujoco_sim import passive_callback, simulate_mujoco
+from snowcontact import RutMemory, SnowCover, obstacle_scenario, simulate, vehicle
+from snowcontact.multibody.simulation import passive_callback
 from snowcontact.params import HalfCar
+from snowcontact.result import nrmse
 
 HMMWV = vehicle("hmmwv")
 SNOW = SnowCover(0.145, 0.25)
-
-
-def nrmse(value, reference):
-    return float(np.sqrt(np.mean((value - reference) ** 2)) / np.ptp(reference))
 
 
 @pytest.mark.parametrize("snow", [SnowCover(), SNOW], ids=["bare", "snow"])
 @pytest.mark.parametrize("obstacle", ["bump1", "bump2", "bump3"])
 def test_quarter_mujoco_wong_matches_the_analytic_quarter_car(obstacle, snow):
     scenario = obstacle_scenario(HMMWV, obstacle, snow=snow, run_up_m=1.0, run_out_m=2.0)
-    analytic = simulate_quarter_car(scenario)
-    multibody = simulate_mujoco(scenario, "quarter-mujoco", "wong")
+    analytic = simulate(scenario)
+    multibody = simulate(scenario, "quarter-mujoco", "wong")
     np.testing.assert_allclose(multibody.time_s, analytic.time_s, atol=1e-9)
-    assert nrmse(multibody.normal_force_n, analytic.normal_force_n) <= 0.01
-    assert nrmse(multibody.body_accel_mps2, analytic.body_accel_mps2) <= 0.01
+    assert nrmse(multibody.front["normal_force_n"], analytic.front["normal_force_n"]) <= 0.01
+    assert nrmse(multibody.body["body_accel_mps2"], analytic.body["body_accel_mps2"]) <= 0.01
 
 
 def test_quarter_mujoco_report_and_envelope_profiles_match_too():
     for profile in ("report", "envelope"):
         scenario = obstacle_scenario(HMMWV, "bump1", snow=SNOW, profile=profile, run_up_m=1.0, run_out_m=2.0)
-        multibody = simulate_mujoco(scenario, "quarter-mujoco")
-        assert nrmse(multibody.normal_force_n, simulate_quarter_car(scenario).normal_force_n) <= 0.01
+        multibody = simulate(scenario, "quarter-mujoco")
+        assert nrmse(multibody.front["normal_force_n"], simulate(scenario).front["normal_force_n"]) <= 0.01
 
 
 def test_native_contact_on_bump1_gives_the_envelope_peak_within_5_percent():
-    native = simulate_mujoco(obstacle_scenario(HMMWV, "bump1", run_up_m=1.0, run_out_m=2.0), "quarter-mujoco", "native")
-    analytic = simulate_quarter_car(obstacle_scenario(HMMWV, "bump1", profile="envelope", run_up_m=1.0, run_out_m=2.0))
-    assert native.normal_force_n.max() == pytest.approx(analytic.normal_force_n.max(), rel=0.05)
-    point = simulate_quarter_car(obstacle_scenario(HMMWV, "bump1", run_up_m=1.0, run_out_m=2.0))
+    native = simulate(obstacle_scenario(HMMWV, "bump1", run_up_m=1.0, run_out_m=2.0), "quarter-mujoco", "native")
+    analytic = simulate(obstacle_scenario(HMMWV, "bump1", profile="envelope", run_up_m=1.0, run_out_m=2.0))
+    assert native.front["normal_force_n"].max() == pytest.approx(analytic.front["normal_force_n"].max(), rel=0.05)
+    point = simulate(obstacle_scenario(HMMWV, "bump1", run_up_m=1.0, run_out_m=2.0))
     # The round wheel is far from the point follower: native contact widens the bump by itself.
-    assert abs(native.normal_force_n.max() - analytic.normal_force_n.max()) < abs(
-        native.normal_force_n.max() - point.normal_force_n.max()
+    assert abs(native.front["normal_force_n"].max() - analytic.front["normal_force_n"].max()) < abs(
+        native.front["normal_force_n"].max() - point.front["normal_force_n"].max()
     )
 
 
 def test_half_car_static_loads_follow_the_weight_distribution():
     half = HalfCar.from_front_corner(HMMWV)
     scenario = obstacle_scenario(HMMWV, "flat", run_up_m=1.0, run_out_m=1.0)
-    result = simulate_mujoco(scenario, "half-mujoco")
+    result = simulate(scenario, "half-mujoco")
     g = 9.80665
     for wheel, corner in (("front", half.front), ("rear", half.rear)):
         expected = (corner.sprung_mass_kg + corner.unsprung_mass_kg) * g
@@ -63,7 +60,7 @@ def test_rear_wheel_lighter_than_front_adds_no_sinkage_to_the_front_rut():
     half = HalfCar.from_front_corner(HMMWV)
     assert half.rear.static_ground_pressure_pa < half.front.static_ground_pressure_pa
     rut = RutMemory(-5.0, 8.0, spacing_m=0.002)
-    result = simulate_mujoco(scenario, "half-mujoco", rut=rut)
+    result = simulate(scenario, "half-mujoco", rut=rut)
     front, rear = result.wheels["front"], result.wheels["rear"]
     rear_x = result.x_m - half.wheelbase_m
     in_rut = (rear_x > 0.2) & (rear_x < 1.8)
@@ -80,9 +77,9 @@ def test_second_pass_in_old_ruts_sinks_no_deeper():
     snow = SnowCover(0.305, 0.25, memory="plastic")
     scenario = obstacle_scenario(HMMWV, "bump3", snow=snow, run_up_m=1.0, run_out_m=1.0)
     rut = RutMemory(-5.0, 10.0)
-    first = simulate_mujoco(scenario, "half-mujoco", rut=rut)
+    first = simulate(scenario, "half-mujoco", rut=rut)
     depth_after_first = rut.sinkage_nodes_m.copy()
-    second = simulate_mujoco(scenario, "half-mujoco", rut=rut)
+    second = simulate(scenario, "half-mujoco", rut=rut)
     assert second.wheels["front"]["sinkage_m"].max() <= first.wheels["front"]["sinkage_m"].max() * 1.001
     assert np.all(rut.sinkage_nodes_m >= depth_after_first)
     assert np.ptp(second.wheels["front"]["normal_force_n"]) != np.ptp(first.wheels["front"]["normal_force_n"])
@@ -90,8 +87,8 @@ def test_second_pass_in_old_ruts_sinks_no_deeper():
 
 def test_same_run_twice_is_bit_identical():
     scenario = obstacle_scenario(HMMWV, "bump2", snow=SnowCover(0.145, 0.25, memory="plastic"), run_out_m=1.0)
-    first = simulate_mujoco(scenario, "half-mujoco").columns()
-    second = simulate_mujoco(scenario, "half-mujoco").columns()
+    first = simulate(scenario, "half-mujoco").columns()
+    second = simulate(scenario, "half-mujoco").columns()
     for name in first:
         np.testing.assert_array_equal(first[name], second[name], err_msg=name)
 
@@ -108,7 +105,7 @@ def test_callback_is_removed_when_an_exception_flies():
 
 def test_native_contact_refuses_snow():
     with pytest.raises(ValueError, match="ground_contact"):
-        simulate_mujoco(obstacle_scenario(HMMWV, "bump1", snow=SNOW), "quarter-mujoco", "native")
+        simulate(obstacle_scenario(HMMWV, "bump1", snow=SNOW), "quarter-mujoco", "native")
 
 
 @pytest.mark.parametrize("model", ["quarter-mujoco", "half-mujoco"])
@@ -116,7 +113,7 @@ def test_compiled_callback_gives_the_python_trajectories_and_rut(model):
     snow = SnowCover(0.145, 0.25, memory="plastic")
     scenario = obstacle_scenario(HMMWV, "bump1", snow=snow, profile="envelope", run_up_m=1.0, run_out_m=1.0)
     ruts = {backend: RutMemory(-5.0, 10.0) for backend in ("python", "compiled")}
-    runs = {backend: simulate_mujoco(scenario, model, rut=ruts[backend], backend=backend) for backend in ruts}
+    runs = {backend: simulate(scenario, model, rut=ruts[backend], backend=backend) for backend in ruts}
     python, compiled = runs["python"].columns(), runs["compiled"].columns()
     for name in python:
         scale = max(np.max(np.abs(python[name])), 1e-9)
@@ -134,9 +131,9 @@ def test_compiled_runs_on_concurrent_threads_match_serial_runs():
         for depth in (0.0, 0.145)
         for memory in ("elastic", "plastic")
     ]
-    serial = [simulate_mujoco(s, "half-mujoco").columns() for s in scenarios]
+    serial = [simulate(s, "half-mujoco").columns() for s in scenarios]
     with ThreadPoolExecutor(max_workers=4) as pool:
-        threaded = list(pool.map(lambda s: simulate_mujoco(s, "half-mujoco").columns(), scenarios))
+        threaded = list(pool.map(lambda s: simulate(s, "half-mujoco").columns(), scenarios))
     for one, other in zip(serial, threaded, strict=True):
         for name in one:
             np.testing.assert_array_equal(one[name], other[name], err_msg=name)
@@ -154,7 +151,7 @@ def test_rut_field_passes_in_the_old_track_and_beside_it():
 
     def drive(y_m):
         track = field.track(y_m, width)
-        result = simulate_mujoco(scenario, "half-mujoco", rut=track)
+        result = simulate(scenario, "half-mujoco", rut=track)
         field.press(y_m, width, track)
         return result, track
 
@@ -162,7 +159,7 @@ def test_rut_field_passes_in_the_old_track_and_beside_it():
     beside, _ = drive(0.6)  # clear of the first track: fresh snow
     np.testing.assert_array_equal(beside.wheels["front"]["normal_force_n"], first.wheels["front"]["normal_force_n"])
     again, _ = drive(0.0)  # in the old track: the same as passing over its RutMemory
-    direct = simulate_mujoco(scenario, "half-mujoco", rut=first_track)
+    direct = simulate(scenario, "half-mujoco", rut=first_track)
     np.testing.assert_allclose(again.wheels["front"]["normal_force_n"], direct.wheels["front"]["normal_force_n"])
     assert not np.array_equal(again.wheels["front"]["normal_force_n"], first.wheels["front"]["normal_force_n"])
     covered = [s for s, y in zip(field.strips, field.strip_y_m, strict=True) if abs(y) <= width / 2]
@@ -172,24 +169,24 @@ def test_rut_field_passes_in_the_old_track_and_beside_it():
 def test_multithreaded_rollout_with_the_compiled_contact():
     from mujoco import rollout
 
-    from snowcontact.compiled import compiled_callback
-    from snowcontact.mujoco_sim import prepare_run
+    from snowcontact.multibody.native_law import native_callback
+    from snowcontact.multibody.simulation import prepare_run
 
     scenario = obstacle_scenario(HMMWV, "bump1", snow=SNOW, run_up_m=0.5, run_out_m=0.5)
     run = prepare_run(scenario, "half-mujoco")
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    initial = np.empty(mujoco.mj_stateSize(run.model, spec))
-    mujoco.mj_getState(run.model, run.data, initial, spec)
+    initial = np.empty(mujoco.mj_stateSize(run.mj_model, spec))
+    mujoco.mj_getState(run.mj_model, run.data, initial, spec)
     starts = np.tile(initial, (4, 1))
-    starts[:, 1 + run.model.joint("heave").qposadr[0]] += np.array([0.0, 0.01, 0.02, 0.03])  # four drops
-    datas = [mujoco.MjData(run.model) for _ in range(2)]
-    with compiled_callback(run.contact, run.model, datas):
-        threaded, _ = rollout.rollout(run.model, datas, starts, nstep=run.steps)
-    with compiled_callback(run.contact, run.model, run.data):
-        serial, _ = rollout.rollout(run.model, run.data, starts, nstep=run.steps)
+    starts[:, 1 + run.mj_model.joint("heave").qposadr[0]] += np.array([0.0, 0.01, 0.02, 0.03])  # four drops
+    datas = [mujoco.MjData(run.mj_model) for _ in range(2)]
+    with native_callback(run.contact, run.mj_model, datas):
+        threaded, _ = rollout.rollout(run.mj_model, datas, starts, nstep=run.steps)
+    with native_callback(run.contact, run.mj_model, run.data):
+        serial, _ = rollout.rollout(run.mj_model, run.data, starts, nstep=run.steps)
     np.testing.assert_array_equal(threaded, serial)
     assert not np.array_equal(threaded[0], threaded[3])
     # Without snow forces the body would fall through the ground: it stays up.
-    heave = 1 + run.model.joint("heave").qposadr[0]
+    heave = 1 + run.mj_model.joint("heave").qposadr[0]
     assert np.all(threaded[:, -1, heave] > -0.2)
     assert mujoco.get_mjcb_passive() is None

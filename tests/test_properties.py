@@ -14,8 +14,7 @@ from snowcontact import (
     SimulationDiverged,
     SnowCover,
     obstacle_scenario,
-    simulate_mujoco,
-    simulate_quarter_car,
+    simulate,
     vehicle,
 )
 from snowcontact.params import STANDARD_GRAVITY_MPS2
@@ -57,13 +56,13 @@ def test_analytic_runs_are_physical_or_refused(p):
         assert "\n" not in str(error) and error.name == "snow_density_gcc"
         return
     rut = RutMemory(0.0, scenario.distance_m) if p["memory"] == "plastic" else None
-    result = simulate_quarter_car(scenario, rut)
+    result = simulate(scenario, rut=rut)
     law = scenario.snow_law
-    _check_invariants(result.time_s, [result.normal_force_n], [result.sinkage_m], law.max_sinkage_m)
-    assert np.all(np.isfinite(result.body_accel_mps2))
+    _check_invariants(result.time_s, [result.front["normal_force_n"]], [result.front["sinkage_m"]], law.max_sinkage_m)
+    assert np.all(np.isfinite(result.body["body_accel_mps2"]))
     if rut is not None:
         before = rut.sinkage_nodes_m.copy()
-        simulate_quarter_car(scenario, rut)  # a second pass never makes a rut shallower
+        simulate(scenario, rut=rut)  # a second pass never makes a rut shallower
         assert np.all(rut.sinkage_nodes_m >= before)
 
 
@@ -84,7 +83,7 @@ def test_half_car_runs_are_physical_or_refused(p):
             snapshots.append(rut.sinkage_nodes_m.sum())
 
         rut.commit = recording_commit
-    result = simulate_mujoco(scenario, "half-mujoco", rut=rut)
+    result = simulate(scenario, "half-mujoco", rut=rut)
     wheels = result.wheels.values()
     _check_invariants(
         result.time_s,
@@ -106,15 +105,15 @@ def test_energy_balance_of_an_undamped_bare_run(obstacle, speed_kmh, profile):
     """Without the damper the only energy exchange is the work of the moving ground on the tyre."""
     corner = dataclasses.replace(vehicle("hmmwv"), damping_n_s_per_m=0.0)
     scenario = obstacle_scenario(corner, obstacle, speed_kmh, 0.5, 1.0, profile=profile, dt_s=2.5e-4)
-    r = simulate_quarter_car(scenario)
+    r = simulate(scenario)
     g, c = STANDARD_GRAVITY_MPS2, corner
-    velocity_s, velocity_u = np.gradient(r.body_z_m, r.time_s), np.gradient(r.wheel_z_m, r.time_s)
-    stretch = r.wheel_z_m - r.body_z_m + c.ride_height_m
-    overlap = r.normal_force_n / c.tire_stiffness_n_per_m
+    velocity_s, velocity_u = np.gradient(r.body["body_z_m"], r.time_s), np.gradient(r.front["wheel_z_m"], r.time_s)
+    stretch = r.front["wheel_z_m"] - r.body["body_z_m"] + c.ride_height_m
+    overlap = r.front["normal_force_n"] / c.tire_stiffness_n_per_m
     energy = (
         0.5 * c.sprung_mass_kg * velocity_s**2
         + 0.5 * c.unsprung_mass_kg * velocity_u**2
-        + g * (c.sprung_mass_kg * r.body_z_m + c.unsprung_mass_kg * r.wheel_z_m)
+        + g * (c.sprung_mass_kg * r.body["body_z_m"] + c.unsprung_mass_kg * r.front["wheel_z_m"])
         + 0.5 * c.spring_stiffness_n_per_m * stretch**2
         + c.sprung_mass_kg * g * stretch
         + 0.5 * c.tire_stiffness_n_per_m * overlap**2
@@ -125,7 +124,10 @@ def test_energy_balance_of_an_undamped_bare_run(obstacle, speed_kmh, profile):
             [0.0],
             np.cumsum(
                 0.5
-                * (r.normal_force_n[1:] * surface_rate[1:] + r.normal_force_n[:-1] * surface_rate[:-1])
+                * (
+                    r.front["normal_force_n"][1:] * surface_rate[1:]
+                    + r.front["normal_force_n"][:-1] * surface_rate[:-1]
+                )
                 * np.diff(r.time_s)
             ),
         ]
@@ -142,7 +144,7 @@ def test_a_diverging_run_stops_with_time_step_and_quantity():
     # Bypass the step check (frozen dataclass) so RK4 goes unstable: omega dt = 4 > 2.8.
     object.__setattr__(scenario, "dt_s", 0.05)
     with pytest.raises(SimulationDiverged, match=r"diverged at t = .* s \(step \d+\): quarter-car state"):
-        simulate_quarter_car(scenario)
+        simulate(scenario)
 
 
 def test_keyboard_interrupt_leaves_no_callback(monkeypatch):
@@ -160,5 +162,5 @@ def test_keyboard_interrupt_leaves_no_callback(monkeypatch):
     for backend in ("compiled", "python"):
         calls["n"] = 0
         with pytest.raises(KeyboardInterrupt):
-            simulate_mujoco(scenario, "half-mujoco", backend=backend)
+            simulate(scenario, "half-mujoco", backend=backend)
         assert mujoco.get_mjcb_passive() is None

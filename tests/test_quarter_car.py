@@ -11,19 +11,15 @@ from snowcontact import (
     RutMemory,
     SnowCover,
     obstacle_scenario,
-    simulate_quarter_car,
+    simulate,
     state_space,
     vehicle,
 )
+from snowcontact.result import nrmse
 from snowcontact.terrain import SampledGround
 
 HMMWV = vehicle("hmmwv")
 REPORT_SNOW = SnowCover(0.145, 0.25)
-
-
-def nrmse(value, reference):
-    """RMS difference over the reference's peak-to-peak range."""
-    return float(np.sqrt(np.mean((value - reference) ** 2)) / np.ptp(reference))
 
 
 @pytest.mark.parametrize("obstacle", ["bump1", "bump3"])
@@ -33,7 +29,7 @@ def test_bilateral_rigid_model_is_the_lti_state_space_of_eq1(obstacle):
     x_samples = base.speed_mps * base.dt_s * np.arange(base.step_count + 1)
     ground = SampledGround(0.0, base.speed_mps * base.dt_s, base.ground.elevation_m(x_samples))
     scenario = dataclasses.replace(base, ground=ground, tire_contact="bilateral")
-    result = simulate_quarter_car(scenario)
+    result = simulate(scenario)
 
     a, b = state_space(HMMWV)
     road = ground.elevation_m(result.x_m)
@@ -45,15 +41,15 @@ def test_bilateral_rigid_model_is_the_lti_state_space_of_eq1(obstacle):
     def relative_error(value, reference):
         return np.max(np.abs(value - reference)) / np.ptp(reference)
 
-    assert relative_error(result.normal_force_n, normal_force) < 1e-6
-    assert relative_error(result.body_accel_mps2, body_accel) < 1e-6
-    assert result.normal_force_n.min() < 0.0 or obstacle == "bump3"  # bilateral: the tyre pulls
+    assert relative_error(result.front["normal_force_n"], normal_force) < 1e-6
+    assert relative_error(result.body["body_accel_mps2"], body_accel) < 1e-6
+    assert result.front["normal_force_n"].min() < 0.0 or obstacle == "bump3"  # bilateral: the tyre pulls
 
 
 def test_near_zero_snow_converges_to_rigid_figs_10_11():
-    rigid = simulate_quarter_car(obstacle_scenario(HMMWV, "bump3"))
-    snow = simulate_quarter_car(obstacle_scenario(HMMWV, "bump3", snow=SnowCover(0.05, 0.02)))
-    assert nrmse(snow.normal_force_n, rigid.normal_force_n) < 0.02
+    rigid = simulate(obstacle_scenario(HMMWV, "bump3"))
+    snow = simulate(obstacle_scenario(HMMWV, "bump3", snow=SnowCover(0.05, 0.02)))
+    assert nrmse(snow.front["normal_force_n"], rigid.front["normal_force_n"]) < 0.02
 
 
 @pytest.mark.parametrize("snow", [SnowCover(), REPORT_SNOW, SnowCover(0.305, 0.25, memory="plastic")])
@@ -61,10 +57,10 @@ def test_near_zero_snow_converges_to_rigid_figs_10_11():
 def test_static_equilibrium_on_flat_ground_does_not_move(snow, name):
     corner = vehicle(name)
     scenario = obstacle_scenario(corner, "flat", speed_kmh=3.6, run_up_m=2.5, run_out_m=2.5, snow=snow)
-    result = simulate_quarter_car(scenario)
+    result = simulate(scenario)
     assert result.time_s[-1] == pytest.approx(5.0)
-    assert np.max(np.abs(result.body_accel_mps2)) < 1e-6
-    np.testing.assert_allclose(result.normal_force_n, corner.static_load_n, rtol=1e-9)
+    assert np.max(np.abs(result.body["body_accel_mps2"])) < 1e-6
+    np.testing.assert_allclose(result.front["normal_force_n"], corner.static_load_n, rtol=1e-9)
 
 
 @pytest.mark.parametrize("profile", ["point", "report", "envelope"])
@@ -72,40 +68,42 @@ def test_static_equilibrium_on_flat_ground_does_not_move(snow, name):
 @pytest.mark.parametrize("snow", [SnowCover(), REPORT_SNOW])
 def test_halving_dt_changes_the_force_peak_by_under_0p1_percent(profile, obstacle, snow):
     scenario = obstacle_scenario(HMMWV, obstacle, snow=snow, profile=profile, run_up_m=1.0, run_out_m=2.0)
-    coarse = simulate_quarter_car(scenario).normal_force_n.max()
-    fine = simulate_quarter_car(dataclasses.replace(scenario, dt_s=scenario.dt_s / 2)).normal_force_n.max()
+    coarse = simulate(scenario).front["normal_force_n"].max()
+    fine = simulate(dataclasses.replace(scenario, dt_s=scenario.dt_s / 2)).front["normal_force_n"].max()
     assert abs(coarse - fine) / fine < 1e-3
 
 
 def test_unilateral_tire_lifts_off_instead_of_pulling():
     scenario = obstacle_scenario(HMMWV, "bump1", speed_kmh=30.0)
-    unilateral = simulate_quarter_car(scenario)
-    bilateral = simulate_quarter_car(dataclasses.replace(scenario, tire_contact="bilateral"))
-    assert unilateral.normal_force_n.min() == 0.0
-    assert bilateral.normal_force_n.min() < 0.0
+    unilateral = simulate(scenario)
+    bilateral = simulate(dataclasses.replace(scenario, tire_contact="bilateral"))
+    assert unilateral.front["normal_force_n"].min() == 0.0
+    assert bilateral.front["normal_force_n"].min() < 0.0
 
 
 def test_snow_softens_the_bump_and_leaves_a_rut():
-    bare = simulate_quarter_car(obstacle_scenario(HMMWV, "bump1"))
-    snow = simulate_quarter_car(obstacle_scenario(HMMWV, "bump1", snow=REPORT_SNOW))
-    assert np.ptp(snow.normal_force_n) < np.ptp(bare.normal_force_n)
+    bare = simulate(obstacle_scenario(HMMWV, "bump1"))
+    snow = simulate(obstacle_scenario(HMMWV, "bump1", snow=REPORT_SNOW))
+    assert np.ptp(snow.front["normal_force_n"]) < np.ptp(bare.front["normal_force_n"])
     law = obstacle_scenario(HMMWV, "bump1", snow=REPORT_SNOW).snow_law
-    assert snow.sinkage_m.min() > 0.0 and snow.sinkage_m.max() <= law.max_sinkage_m
+    assert snow.front["sinkage_m"].min() > 0.0 and snow.front["sinkage_m"].max() <= law.max_sinkage_m
     # The tyre stands on compacted snow: surface = ground + depth - sinkage.
-    np.testing.assert_allclose(snow.surface_m, snow.ground_m + 0.145 - snow.sinkage_m, atol=1e-12)
+    np.testing.assert_allclose(
+        snow.front["surface_m"], snow.front["ground_m"] + 0.145 - snow.front["sinkage_m"], atol=1e-12
+    )
 
 
 def test_plastic_single_pass_equals_elastic_and_second_pass_rides_the_rut():
     elastic = obstacle_scenario(HMMWV, "bump3", snow=SnowCover(0.305, 0.25))
     plastic = dataclasses.replace(elastic, snow=SnowCover(0.305, 0.25, memory="plastic"))
     rut = RutMemory(0.0, plastic.distance_m, spacing_m=0.001)
-    first = simulate_quarter_car(plastic, rut)
-    reference = simulate_quarter_car(elastic)
-    assert nrmse(first.normal_force_n, reference.normal_force_n) < 1e-3
-    assert rut.sinkage_nodes_m.max() == pytest.approx(first.sinkage_m.max(), rel=1e-3)
-    second = simulate_quarter_car(plastic, rut)
+    first = simulate(plastic, rut=rut)
+    reference = simulate(elastic)
+    assert nrmse(first.front["normal_force_n"], reference.front["normal_force_n"]) < 1e-3
+    assert rut.sinkage_nodes_m.max() == pytest.approx(first.front["sinkage_m"].max(), rel=1e-3)
+    second = simulate(plastic, rut=rut)
     # Same vehicle in its own rut: the load never exceeds what made it by much.
-    assert second.sinkage_m.max() <= first.sinkage_m.max() * 1.001
+    assert second.front["sinkage_m"].max() <= first.front["sinkage_m"].max() * 1.001
     assert np.all(rut.sinkage_nodes_m >= 0.0)
 
 

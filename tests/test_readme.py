@@ -28,7 +28,7 @@ def _commands():
 def test_readme_command_parses(argv):
     if "--help" in argv:
         return
-    build_parser().parse_args(argv)
+    build_parser()[0].parse_args(argv)
 
 
 @pytest.mark.parametrize("code", [code for kind, code in BLOCKS if kind == "python"])

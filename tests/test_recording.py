@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import rerun.chunk as rc
 
-from snowcontact import SnowCover, obstacle_scenario, simulate_mujoco, simulate_quarter_car, vehicle
+from snowcontact import SnowCover, obstacle_scenario, simulate, vehicle
 from snowcontact.cli import main
-from snowcontact.recording import save_recording
+from snowcontact.recording import recording_id, save_recording
 
 
 def _read_series(path) -> dict[str, dict[str, np.ndarray]]:
@@ -28,7 +28,7 @@ def half_car_recording(tmp_path_factory):
     scenario = obstacle_scenario(
         vehicle("hmmwv"), "bump1", snow=SnowCover(0.145, 0.25, memory="plastic"), run_up_m=1.0, run_out_m=1.0
     )
-    runs = {"mujoco": simulate_mujoco(scenario, "half-mujoco"), "analytic": simulate_quarter_car(scenario)}
+    runs = {"mujoco": simulate(scenario, "half-mujoco"), "analytic": simulate(scenario)}
     path = tmp_path_factory.mktemp("rrd") / "half.rrd"
     save_recording(path, runs)
     return path, runs
@@ -41,10 +41,10 @@ def test_recording_holds_the_simulated_arrays_on_both_timelines(half_car_recordi
     checks = {
         "/wheels/front/normal_force_n/mujoco": (half.wheels["front"]["normal_force_n"], half),
         "/wheels/rear/normal_force_n/mujoco": (half.wheels["rear"]["normal_force_n"], half),
-        "/body/accel_seat_mps2/mujoco": (half.body_accel_seat_mps2, half),
-        "/body/accel_cg_mps2/mujoco": (half.body_accel_cg_mps2, half),
-        "/wheels/front/normal_force_n/analytic": (analytic.normal_force_n, analytic),
-        "/body/accel_mps2/analytic": (analytic.body_accel_mps2, analytic),
+        "/body/accel_seat_mps2/mujoco": (half.body["body_accel_seat_mps2"], half),
+        "/body/accel_cg_mps2/mujoco": (half.body["body_accel_cg_mps2"], half),
+        "/wheels/front/normal_force_n/analytic": (analytic.front["normal_force_n"], analytic),
+        "/body/accel_mps2/analytic": (analytic.body["body_accel_mps2"], analytic),
     }
     for entity, (expected, result) in checks.items():
         logged = series[entity]
@@ -99,3 +99,33 @@ def test_every_time_series_view_shows_logged_entities(half_car_recording):
         shown = [e for e in entities if any(e.lstrip("/").startswith(f.removesuffix("/**")) for f in filters)]
         assert shown, f"view {view.name!r} with filters {filters} shows nothing"
         assert all("*" not in f.removesuffix("/**") for f in filters), filters
+
+
+def test_recording_ids_follow_the_file_and_a_rerun_gives_the_same_recording(tmp_path, half_car_recording):
+    """`rerun a.rrd b.rrd` shows two recordings, not one merged; saving again gives the same recording.
+
+    Not the same bytes: rerun 0.41 stamps every chunk with a time-based id (TUID) inside
+    the SDK, so two saves differ in those ids only; ids, entities and values are compared.
+    """
+    _, runs = half_car_recording
+    first, other = tmp_path / "a.rrd", tmp_path / "b.rrd"
+    save_recording(first, runs)
+    save_recording(other, runs)
+    assert recording_id(first) != recording_id(other)
+    assert rc.RrdReader(first).recordings()[0].recording_id == recording_id(first)
+    assert rc.RrdReader(other).recordings()[0].recording_id == recording_id(other)
+    before = _read_series(first)
+    save_recording(first, runs)
+    after = _read_series(first)
+    assert rc.RrdReader(first).recordings()[0].recording_id == recording_id(first)
+    assert before.keys() == after.keys()
+    for entity in before:
+        for name in ("scalars", "distance_mm"):
+            np.testing.assert_array_equal(np.sort(before[entity][name]), np.sort(after[entity][name]))
+
+
+def test_blueprint_opens_along_distance_at_the_vehicle_speed(half_car_recording):
+    from snowcontact.recording import blueprint
+
+    panel = blueprint(True, speed_mps=2.0).time_panel
+    assert panel.timeline == "distance_mm" and panel.fps == 2000.0

@@ -5,8 +5,8 @@ import csv
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from snowcontact import studies
-from snowcontact.sweep import SweepOptions, build_grid, run_sweep
+from snowcontact import RunSpec, studies
+from snowcontact.sweep import build_grid, run_sweep
 from tests import test_properties as properties
 
 pytestmark = pytest.mark.slow
@@ -21,12 +21,11 @@ def test_full_reproduce_writes_every_study(tmp_path):
 
 
 def test_half_car_sweep_is_identical_on_one_and_two_workers(tmp_path):
-    options = SweepOptions(run_up_m=1.0, run_out_m=2.0, snow_memory="plastic")
-    cases = build_grid(
-        ["bump1", "bump3"], [6.0, 10.0, 14.0], [0.0, 0.145, 0.305], [0.25], ["hmmwv", "lgp"], ["half-mujoco"], options
-    )
-    one = run_sweep(cases, options, tmp_path / "one.csv", workers=1)
-    two = run_sweep(cases, options, tmp_path / "two.csv", workers=2)
+    base = RunSpec(model="half-mujoco", run_up_m=1.0, run_out_m=2.0, snow_memory="plastic")
+    grid = {"obstacle": ["bump1", "bump3"], "speed_kmh": [6.0, 10.0, 14.0], "snow_depth_m": [0.0, 0.145, 0.305]}
+    cases = build_grid(base, {**grid, "vehicle": ["hmmwv", "lgp"]})
+    one = run_sweep(cases, tmp_path / "one.csv", workers=1)
+    two = run_sweep(cases, tmp_path / "two.csv", workers=2)
     assert one == two
     assert (tmp_path / "one.csv").read_bytes() == (tmp_path / "two.csv").read_bytes()
 

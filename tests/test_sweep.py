@@ -5,15 +5,17 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 
 import pytest
 
-from snowcontact import ParameterError
+from snowcontact import ParameterError, RunSpec
+from snowcontact.cli import main
 from snowcontact.planner import speed_limit
 from snowcontact.ride import crossing_metrics
-from snowcontact.sweep import SweepCase, SweepOptions, build_grid, parse_numbers, run_sweep, simulate_case
+from snowcontact.sweep import build_grid, parse_numbers, run_sweep
 
-OPTIONS = SweepOptions(run_up_m=0.5, run_out_m=1.0)
+BASE = RunSpec(run_up_m=0.5, run_out_m=1.0)
 
 
 def test_ranges_include_both_ends_and_lists_mix():
@@ -27,31 +29,33 @@ def test_ranges_include_both_ends_and_lists_mix():
 
 def test_grid_is_validated_before_any_work():
     with pytest.raises(ParameterError, match="snow_density_gcc"):
-        build_grid(["bump1"], [8.0], [0.1], [1.5], ["hmmwv"], ["quarter"], OPTIONS)
+        build_grid(BASE, {"snow_depth_m": [0.1], "snow_density_gcc": [1.5]})
     with pytest.raises(ParameterError, match="obstacle"):
-        build_grid(["bump9"], [8.0], [0.0], [0.25], ["hmmwv"], ["quarter"], OPTIONS)
+        build_grid(BASE, {"obstacle": ["bump9"]})
+    with pytest.raises(ParameterError, match="dt_s"):
+        build_grid(BASE, {"dt_s": [1e-4, 2e-4]})
 
 
 def _grid():
-    return build_grid(["bump2", "0.05:0.4"], [6.0, 12.0], [0.0, 0.145], [0.25], ["hmmwv"], ["quarter"], OPTIONS)
+    return build_grid(BASE, {"obstacle": ["bump2", "0.05:0.4"], "speed_kmh": [6.0, 12.0], "snow_depth_m": [0.0, 0.145]})
 
 
 def test_one_two_workers_and_dask_give_the_same_rows(tmp_path):
     from distributed import LocalCluster
 
     cases = _grid()
-    serial = run_sweep(cases, OPTIONS, tmp_path / "serial.csv", workers=1)
-    parallel = run_sweep(cases, OPTIONS, tmp_path / "parallel.csv", workers=2)
+    serial = run_sweep(cases, tmp_path / "serial.csv", workers=1)
+    parallel = run_sweep(cases, tmp_path / "parallel.csv", workers=2)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        dask_rows = run_sweep(cases, OPTIONS, tmp_path / "dask.csv", scheduler=cluster.scheduler_address)
+        dask_rows = run_sweep(cases, tmp_path / "dask.csv", scheduler=cluster.scheduler_address)
     assert serial == parallel == dask_rows
-    assert [row["index"] for row in serial] == list(range(len(cases)))
+    assert [row["speed_kmh"] for row in serial[:4]] == [6.0, 6.0, 12.0, 12.0]
     text = (tmp_path / "serial.csv").read_bytes()
     assert text == (tmp_path / "parallel.csv").read_bytes() == (tmp_path / "dask.csv").read_bytes()
     assert not (tmp_path / "serial.csv.parts").exists()
     # One scenario rerun directly gives the same numbers.
-    direct = crossing_metrics(simulate_case(cases[3], OPTIONS))
-    assert serial[3]["peak_body_accel_mps2"] == direct.peak_body_accel_mps2
+    direct = crossing_metrics(cases[3].simulate())
+    assert serial[3]["peak_shock_accel_mps2"] == pytest.approx(direct.peak_shock_accel_mps2, rel=1e-12)
 
 
 SWEEP_ARGS = [
@@ -85,18 +89,43 @@ def test_sweep_killed_mid_run_resumes_to_exactly_the_uninterrupted_rows(tmp_path
 
 
 def test_speed_limit_is_monotone_in_the_limit_and_matches_direct_runs():
-    case = SweepCase(0, "bump1", 8.0, 0.0, 0.25, "hmmwv", "quarter")
-    limits = [speed_limit(case, OPTIONS, accel_limit_g=g, max_speed_kmh=30.0) for g in (1.2, 1.4, 1.6)]
+    spec = replace(BASE, speed_kmh=8.0)
+    limits = [speed_limit(spec, accel_limit_g=g, max_speed_kmh=30.0) for g in (1.2, 1.4, 1.6)]
     speeds = [limit.speed_limit_kmh for limit in limits]
     assert speeds == sorted(speeds)
     for g, limit in zip((1.2, 1.4, 1.6), limits, strict=True):
-        at_limit = crossing_metrics(
-            simulate_case(SweepCase(0, "bump1", limit.speed_limit_kmh, 0.0, 0.25, "hmmwv", "quarter"), OPTIONS)
-        )
-        assert at_limit.peak_body_accel_g < g
+        at_limit = crossing_metrics(replace(spec, speed_kmh=limit.speed_limit_kmh).simulate())
+        assert at_limit.peak_shock_g < g
         if limit.limited_by == "shock":
-            beyond = limit.speed_limit_kmh + 0.1
-            over = crossing_metrics(
-                simulate_case(SweepCase(0, "bump1", beyond, 0.0, 0.25, "hmmwv", "quarter"), OPTIONS)
-            )
-            assert over.peak_body_accel_g >= g
+            over = crossing_metrics(replace(spec, speed_kmh=limit.speed_limit_kmh + 0.1).simulate())
+            assert over.peak_shock_g >= g
+
+
+COMMON = ["--run-up-m", "1", "--run-out-m", "1.5", "--snow-depth-m", "0.145", "--snow-memory", "plastic"]
+
+
+@pytest.mark.parametrize("model", ["quarter", "half-mujoco"])
+def test_a_sweep_row_equals_the_run_of_the_same_case(tmp_path, capsys, model):
+    """The sweep and ``run`` share one option table: same defaults, same scenario, same metrics."""
+    out = tmp_path / "sweep.csv"
+    argv = ["--model", model, "--obstacle", "bump1", *COMMON]
+    assert main(["sweep", *argv, "--speed-kmh", "6,9", "--out", str(out), "--workers", "1"]) == 0
+    import csv
+
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) == 2 and rows[1]["run_up_m"] == "1.0" and rows[1]["snow_memory"] == "plastic"
+    run_csv = tmp_path / "run.csv"
+    assert main(["run", *argv, "--speed-kmh", "9", "--out", str(run_csv)]) == 0
+    summary = capsys.readouterr().out
+    spec = RunSpec(model=model, obstacle="bump1", speed_kmh=9.0, run_up_m=1.0, run_out_m=1.5, snow_depth_m=0.145,
+                   snow_memory="plastic")  # fmt: skip
+    metrics = crossing_metrics(spec.simulate()).as_dict()
+    for name, value in metrics.items():
+        assert float(rows[1][name]) == pytest.approx(value, rel=1e-12, abs=1e-12), name
+    assert f"NRMM shock (30 Hz low-pass) {metrics['peak_shock_accel_mps2'] / 9.80665:.3f} g" in summary
+    # The run's CSV is the same simulation: its peak force matches the row's force variation's top.
+    import numpy as np
+
+    table = np.genfromtxt(run_csv, delimiter=",", names=True)
+    force = table["normal_force_n"] if model == "quarter" else table["front_normal_force_n"]
+    assert float(np.ptp(force)) == pytest.approx(float(rows[1]["normal_force_variation_n"]), rel=1e-10)

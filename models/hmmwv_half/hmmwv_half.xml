@@ -54,4 +54,7 @@
     <framelinacc name="chassis_acc" objtype="body" objname="chassis"/>
     <framelinacc name="seat_acc" objtype="site" objname="seat"/>
   </sensor>
+  <keyframe>
+    <key name="home" qpos="0 0.0006377976671 0.0004001903985 9.599773729e-06 0 -1.03123812e-05 0"/>
+  </keyframe>
 </mujoco>

@@ -9,7 +9,6 @@
     <texture name="grid" type="2d" builtin="checker" rgb1="0.35 0.35 0.38" rgb2="0.3 0.3 0.33" width="300"
       height="300"/>
     <material name="grid" texture="grid" texrepeat="1 1" texuniform="true"/>
-
   </asset>
   <worldbody>
     <light name="sun" pos="0 0 10" dir="0 0 -1" directional="true"/>

@@ -38,4 +38,7 @@
     <framepos name="wheel_pos" objtype="body" objname="wheel"/>
     <framelinacc name="chassis_acc" objtype="body" objname="chassis"/>
   </sensor>
+  <keyframe>
+    <key name="home" qpos="0 -1.394890533e-05 -4.920091376e-12 0"/>
+  </keyframe>
 </mujoco>

@@ -1,6 +1,8 @@
 """MuJoCo glue: run a scenario on the generated quarter-car or half-car model.
 
-The only module that talks to MuJoCo at run time. Ground contact is either
+With ``mjcf`` (model generation) and ``native_law`` (the compiled contact), one of
+the three modules of ``snowcontact.multibody``, the only package that imports
+MuJoCo. Ground contact is either
 ``wong`` (MuJoCo contact disabled; a passive callback sets each wheel's vertical
 force from ``snow.tire_contact``) or ``native`` (MuJoCo's own contact of the
 round tyre collider on the ground and bump meshes, bare ground only).
@@ -10,7 +12,7 @@ never writes, its rut memory: MuJoCo calls it inside every ``mj_forward`` and at
 each RK4 stage. The run loop commits the rut once per step. ``passive_callback``
 installs it and always removes it, also when an exception flies. A compiled
 contact can replace ``WongContact`` as long as it offers ``callback``,
-``evaluate`` and ``commit``; ``snowcontact.compiled`` is that replacement.
+``evaluate`` and ``commit``; ``snowcontact.multibody.native_law`` is that replacement.
 """
 
 from __future__ import annotations
@@ -19,15 +21,16 @@ import contextlib
 import functools
 import math
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from snowcontact import mjcf
 from snowcontact.errors import ParameterError, SimulationDiverged, check_choice, check_physical
+from snowcontact.multibody import mjcf
 from snowcontact.params import HalfCar, VehicleCorner
-from snowcontact.quarter_car import QuarterCarResult, static_overlap_m
+from snowcontact.quarter_car import static_overlap_m
+from snowcontact.result import Result
 from snowcontact.scenario import Scenario
 from snowcontact.snow import RutMemory, tire_contact
 from snowcontact.terrain import CircularBump, FlatGround
@@ -37,20 +40,6 @@ GROUND_CONTACTS: tuple[str, ...] = ("wong", "native")
 BACKENDS: tuple[str, ...] = ("compiled", "python")
 SURFACE_SPACING_M = 5e-4
 """Grid of the wheel-following surface the callback interpolates (well below any feature)."""
-
-HALF_CAR_COLUMNS: tuple[str, ...] = (
-    "time_s",
-    "x_m",
-    *(
-        f"{w}_{c}"
-        for w in ("front", "rear")
-        for c in ("ground_m", "surface_m", "normal_force_n", "sinkage_m", "wheel_z_m")
-    ),
-    "body_z_m",
-    "pitch_rad",
-    "body_accel_cg_mps2",
-    "body_accel_seat_mps2",
-)
 
 
 @contextlib.contextmanager
@@ -135,8 +124,8 @@ class WongContact:
 
 
 @functools.lru_cache(maxsize=8)
-def _native_solref(kind: str, corner: VehicleCorner) -> str:
-    if kind == "quarter-mujoco":
+def _native_solref(model: str, corner: VehicleCorner) -> str:
+    if model == "quarter-mujoco":
         return mjcf.native_solref(lambda solref: mjcf.quarter_car_xml(corner, solref), corner)
     half = HalfCar.from_front_corner(corner)
     return mjcf.native_solref(lambda solref: mjcf.half_car_xml(half, solref), corner)
@@ -147,60 +136,24 @@ def _bump_stl(bump: CircularBump) -> bytes:
     return mjcf.mesh_bytes(mjcf.bump_mesh(bump))
 
 
-def build_model(scenario: Scenario, kind: str, ground_contact: str) -> mujoco.MjModel:
-    """Compile the vehicle of ``kind`` for this scenario's corner, on its ground."""
-    check_choice("model", kind, MUJOCO_MODELS)
+def build_model(scenario: Scenario, model: str, ground_contact: str) -> mujoco.MjModel:
+    """Compile the vehicle of model kind ``model`` for this scenario's corner, on its ground."""
+    check_choice("model", model, MUJOCO_MODELS)
     check_choice("ground_contact", ground_contact, GROUND_CONTACTS)
     corner = scenario.corner
-    solref = _native_solref(kind, corner)
-    if kind == "quarter-mujoco":
+    solref = _native_solref(model, corner)
+    if model == "quarter-mujoco":
         vehicle = mjcf.quarter_car_xml(corner, solref)
     else:
         vehicle = mjcf.half_car_xml(HalfCar.from_front_corner(corner), solref)
     bump = scenario.ground if isinstance(scenario.ground, CircularBump) else None
     meshes = {"bump.stl": _bump_stl(bump)} if bump is not None else {}
     scene = mjcf.scene_xml("vehicle.xml", bump, "bump.stl" if bump else None, scenario.snow.depth_m)
-    model = mjcf.compile_scene(vehicle, scene, meshes)
-    model.opt.timestep = scenario.dt_s
+    mj_model = mjcf.compile_scene(vehicle, scene, meshes)
+    mj_model.opt.timestep = scenario.dt_s
     if ground_contact == "wong":
-        model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-    return model
-
-
-@dataclass(frozen=True)
-class HalfCarResult:
-    """Time series of a half-car run, one sample per step, each shape (n,).
-
-    ``wheels[name]`` holds ``ground_m``, ``surface_m``, ``normal_force_n``,
-    ``sinkage_m`` and ``wheel_z_m`` for ``front`` and ``rear``; ``x_m`` is the
-    front wheel's distance along the track.
-    """
-
-    time_s: np.ndarray
-    x_m: np.ndarray
-    wheels: dict[str, dict[str, np.ndarray]]
-    body_z_m: np.ndarray
-    pitch_rad: np.ndarray
-    body_accel_cg_mps2: np.ndarray
-    body_accel_seat_mps2: np.ndarray
-    scenario: Scenario = field(repr=False)
-
-    @property
-    def seat_accel_mps2(self) -> np.ndarray:
-        return self.body_accel_seat_mps2
-
-    def columns(self) -> dict[str, np.ndarray]:
-        columns = {"time_s": self.time_s, "x_m": self.x_m}
-        for wheel in ("front", "rear"):
-            for name, values in self.wheels[wheel].items():
-                columns[f"{wheel}_{name}"] = values
-        columns.update(
-            body_z_m=self.body_z_m,
-            pitch_rad=self.pitch_rad,
-            body_accel_cg_mps2=self.body_accel_cg_mps2,
-            body_accel_seat_mps2=self.body_accel_seat_mps2,
-        )
-        return columns
+        mj_model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    return mj_model
 
 
 def _check_warnings(data: mujoco.MjData, step: int) -> None:
@@ -215,13 +168,13 @@ class PreparedRun:
     """A MuJoCo run set up at its initial static equilibrium, ready to step.
 
     Attributes:
-        model, data: the compiled scene and its state.
+        mj_model, data: the compiled scene and its state.
         contact: the snow contact of its wheels.
         wheel_prefixes: ``[""]`` or ``["front_", "rear_"]``.
         steps: steps to the end of the run.
     """
 
-    model: mujoco.MjModel
+    mj_model: mujoco.MjModel
     data: mujoco.MjData
     contact: WongContact
     wheel_prefixes: list[str]
@@ -276,7 +229,7 @@ def simulate_mujoco(
     ground_contact: str = "wong",
     rut: RutMemory | None = None,
     backend: str = "compiled",
-) -> QuarterCarResult | HalfCarResult:
+) -> Result:
     """Run a scenario on the MuJoCo quarter-car or half-car.
 
     The half-car's front wheel starts at x = 0 and runs ``wheelbase`` further than
@@ -284,7 +237,7 @@ def simulate_mujoco(
     the rear wheel follows on the same track and, with plastic snow, in the
     front wheel's rut. Pass ``rut`` to run again over old ruts (multi-pass).
     ``backend`` ``compiled`` (default) installs the native snow callback of
-    ``snowcontact.compiled``; ``python`` the Python one (same law, the reference).
+    ``snowcontact.multibody.native_law``; ``python`` the Python one (same law, the reference).
 
     Raises:
         ParameterError: native contact asked for on snow.
@@ -292,8 +245,7 @@ def simulate_mujoco(
     """
     check_choice("backend", backend, BACKENDS)
     run = prepare_run(scenario, model, ground_contact, rut)
-    mj_model, data, contact, prefixes, steps = run.model, run.data, run.contact, run.wheel_prefixes, run.steps
-    half = len(prefixes) == 2
+    mj_model, data, contact, prefixes, steps = run.mj_model, run.data, run.contact, run.wheel_prefixes, run.steps
     if ground_contact == "wong" and backend == "compiled" and contact.rut is None:
         time_s, qpos, sensors = _rollout(mj_model, data, contact, steps)
     else:
@@ -315,59 +267,56 @@ def simulate_mujoco(
         scenario.unilateral or ground_contact == "native",
     )
     heave = mj_model.joint("heave")
-    body_z = qpos[:, heave.qposadr[0]] + mj_model.body("chassis").pos[2]
+    body = {"body_z_m": qpos[:, heave.qposadr[0]] + mj_model.body("chassis").pos[2]}
+    if model == "half-mujoco":
+        body["pitch_rad"] = qpos[:, mj_model.joint("pitch").qposadr[0]]
+        body["body_accel_cg_mps2"] = accel_cg
+        body["body_accel_seat_mps2"] = sensors[:, mj_model.sensor("seat_acc").adr[0] + 2] - gravity
+    else:
+        body["body_accel_mps2"] = accel_cg
     ground = scenario.ground.elevation_m(wheel_x)
     surface = contact.surface_m(wheel_x) - sinkage
-    if not half:
-        return QuarterCarResult(
-            time_s=time_s,
-            x_m=wheel_x[:, 0],
-            ground_m=ground[:, 0],
-            surface_m=surface[:, 0],
-            normal_force_n=force[:, 0],
-            sinkage_m=sinkage[:, 0],
-            body_z_m=body_z,
-            wheel_z_m=wheel_z[:, 0],
-            body_accel_mps2=accel_cg,
-            scenario=scenario,
-        )
-    theta = qpos[:, mj_model.joint("pitch").qposadr[0]]
-    accel_seat = sensors[:, mj_model.sensor("seat_acc").adr[0] + 2] - gravity
     wheels = {
-        name: {
+        wheel_name(prefix): {
+            "x_m": wheel_x[:, i],
             "ground_m": ground[:, i],
             "surface_m": surface[:, i],
             "normal_force_n": force[:, i],
             "sinkage_m": sinkage[:, i],
             "wheel_z_m": wheel_z[:, i],
         }
-        for i, name in enumerate(("front", "rear"))
+        for i, prefix in enumerate(prefixes)
     }
-    return HalfCarResult(time_s, wheel_x[:, 0], wheels, body_z, theta, accel_cg, accel_seat, scenario)
+    return Result(model, time_s, wheel_x[:, 0], wheels, body, scenario)
 
 
-def _step_loop(model, data, contact, steps, ground_contact, backend):
+def wheel_name(prefix: str) -> str:
+    """The result's name of the wheel whose MJCF names start with ``prefix`` (``front`` for the quarter-car)."""
+    return prefix.removesuffix("_") or "front"
+
+
+def _step_loop(mj_model, data, contact, steps, ground_contact, backend):
     """Step by step, committing the rut after every step.
 
     Returns (time, qpos, rows of sensor data followed by each wheel's normal force and sinkage).
     """
     wheel_ids = contact.wheel_body_ids
-    n_wheels, n_sensors = len(wheel_ids), model.nsensordata
+    n_wheels, n_sensors = len(wheel_ids), mj_model.nsensordata
     time_s = np.empty(steps + 1)
-    qpos = np.empty((steps + 1, model.nq))
+    qpos = np.empty((steps + 1, mj_model.nq))
     sensors = np.empty((steps + 1, n_sensors + 2 * n_wheels))
     previous = None
     with contextlib.ExitStack() as stack:
         if ground_contact == "wong" and backend == "compiled":
-            from snowcontact.compiled import compiled_callback
+            from snowcontact.multibody.native_law import native_callback
 
-            stack.enter_context(compiled_callback(contact, model, data))
+            stack.enter_context(native_callback(contact, mj_model, data))
         elif ground_contact == "wong":
             stack.enter_context(passive_callback(contact.callback))
         for step in range(steps + 1):
-            mujoco.mj_forward(model, data)
+            mujoco.mj_forward(mj_model, data)
             if ground_contact == "native":
-                force, sinkage = _native_normal_forces(model, data, wheel_ids), np.zeros(n_wheels)
+                force, sinkage = _native_normal_forces(mj_model, data, wheel_ids), np.zeros(n_wheels)
             else:
                 x, z = contact.wheel_positions(data)
                 force, sinkage = contact.evaluate(x, z)
@@ -382,11 +331,11 @@ def _step_loop(model, data, contact, steps, ground_contact, backend):
                 raise SimulationDiverged(data.time, step, "MuJoCo qacc", float(np.max(np.abs(data.qacc))))
             _check_warnings(data, step)
             if step < steps:
-                mujoco.mj_step(model, data)
+                mujoco.mj_step(mj_model, data)
     return time_s, qpos, sensors
 
 
-def _rollout(model, data, contact, steps):
+def _rollout(mj_model, data, contact, steps):
     """All steps in one native mujoco.rollout with the compiled callback (elastic snow: nothing to commit).
 
     Sensor values of a step are those of the state it starts from, so ``steps + 1``
@@ -394,22 +343,22 @@ def _rollout(model, data, contact, steps):
     """
     from mujoco import rollout
 
-    from snowcontact.compiled import compiled_callback
+    from snowcontact.multibody.native_law import native_callback
 
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    initial = np.empty(mujoco.mj_stateSize(model, spec))
-    mujoco.mj_getState(model, data, initial, spec)
-    with compiled_callback(contact, model, data):
-        states, sensors = rollout.rollout(model, data, initial[None], nstep=steps + 1)
+    initial = np.empty(mujoco.mj_stateSize(mj_model, spec))
+    mujoco.mj_getState(mj_model, data, initial, spec)
+    with native_callback(contact, mj_model, data):
+        states, sensors = rollout.rollout(mj_model, data, initial[None], nstep=steps + 1)
     trajectory = np.concatenate([initial[None], states[0, :steps]])
     sensors = sensors[0]
     positions = [
-        sensors[:, model.sensor(f"{p}wheel_pos").adr[0] + np.array([0, 2])] for p in mjcf.wheel_prefixes(model)
+        sensors[:, mj_model.sensor(f"{p}wheel_pos").adr[0] + np.array([0, 2])] for p in mjcf.wheel_prefixes(mj_model)
     ]
     wheel_x = np.column_stack([p[:, 0] for p in positions])
     wheel_z = np.column_stack([p[:, 1] for p in positions])
     force, sinkage = contact.evaluate(wheel_x, wheel_z)
-    return trajectory[:, 0], trajectory[:, 1 : 1 + model.nq], np.concatenate([sensors, force, sinkage], axis=1)
+    return trajectory[:, 0], trajectory[:, 1 : 1 + mj_model.nq], np.concatenate([sensors, force, sinkage], axis=1)
 
 
 def _check_finite(time_s: np.ndarray, sensors: np.ndarray) -> None:
@@ -419,27 +368,27 @@ def _check_finite(time_s: np.ndarray, sensors: np.ndarray) -> None:
         raise SimulationDiverged(float(time_s[step]), step, "MuJoCo sensor data", float("nan"))
 
 
-def _native_normal_forces(model: mujoco.MjModel, data: mujoco.MjData, wheel_ids: np.ndarray) -> np.ndarray:
+def _native_normal_forces(mj_model: mujoco.MjModel, data: mujoco.MjData, wheel_ids: np.ndarray) -> np.ndarray:
     """Each wheel's contact force along the contact normals, N (native contact)."""
     forces = np.zeros(len(wheel_ids))
     wrench = np.zeros(6)
     for index in range(data.ncon):
         geoms = data.contact[index].geom
-        bodies = (model.geom_bodyid[geoms[0]], model.geom_bodyid[geoms[1]])
+        bodies = (mj_model.geom_bodyid[geoms[0]], mj_model.geom_bodyid[geoms[1]])
         for wheel, wheel_id in enumerate(wheel_ids):
             if wheel_id in bodies:
-                mujoco.mj_contactForce(model, data, index, wrench)
+                mujoco.mj_contactForce(mj_model, data, index, wrench)
                 forces[wheel] += wrench[0]
     return forces
 
 
-def _set_initial_state(model, data, scenario, contact, corners, wheel_offsets, front_x0) -> None:
+def _set_initial_state(mj_model, data, scenario, contact, corners, wheel_offsets, front_x0) -> None:
     """Static equilibrium at the start (report eq. 3), rolling at the scenario speed."""
     speed = scenario.speed_mps
-    data.qpos[model.joint("travel").qposadr[0]] = -front_x0
-    data.qvel[model.joint("travel").dofadr[0]] = speed
-    for prefix, corner in zip(mjcf.wheel_prefixes(model), corners, strict=True):
-        spin = model.joint(f"{prefix}spin").dofadr[0]
+    data.qpos[mj_model.joint("travel").qposadr[0]] = -front_x0
+    data.qvel[mj_model.joint("travel").dofadr[0]] = speed
+    for prefix, corner in zip(mjcf.wheel_prefixes(mj_model), corners, strict=True):
+        spin = mj_model.joint(f"{prefix}spin").dofadr[0]
         data.qvel[spin] = speed / (corner.tire_radius_m - corner.static_tire_deflection_m)
     law = scenario.snow_law
     centre_z = []
@@ -448,9 +397,9 @@ def _set_initial_state(model, data, scenario, contact, corners, wheel_offsets, f
         overlap = static_overlap_m(law, corner, float(contact.rut_m(x)[0]))
         centre_z.append(float(contact.surface_m(x)[0]) + corner.tire_radius_m - overlap)
     ride_height = corners[0].ride_height_m
-    body_z0 = model.body("chassis").pos[2]
+    body_z0 = mj_model.body("chassis").pos[2]
     if len(corners) == 1:
-        data.qpos[model.joint("heave").qposadr[0]] = centre_z[0] + ride_height - body_z0
+        data.qpos[mj_model.joint("heave").qposadr[0]] = centre_z[0] + ride_height - body_z0
         return
     # Both suspensions at their static length: heave and pitch from the two wheel heights.
     front_x = front_x0
@@ -458,5 +407,5 @@ def _set_initial_state(model, data, scenario, contact, corners, wheel_offsets, f
     sin_pitch = (centre_z[1] - centre_z[0]) / wheelbase
     pitch = math.asin(sin_pitch)
     cg_z = centre_z[0] + front_x * sin_pitch + ride_height * math.cos(pitch)
-    data.qpos[model.joint("heave").qposadr[0]] = cg_z - body_z0
-    data.qpos[model.joint("pitch").qposadr[0]] = pitch
+    data.qpos[mj_model.joint("heave").qposadr[0]] = cg_z - body_z0
+    data.qpos[mj_model.joint("pitch").qposadr[0]] = pitch

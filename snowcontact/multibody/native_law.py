@@ -1,14 +1,15 @@
-"""The snow-contact callback compiled to native code (numba cfunc).
+"""The Wong snow-contact law in native code: an ``mjcb_passive`` MuJoCo calls without the GIL.
 
-The same contact law as ``WongContact.callback`` (mujoco_sim), installed through
-its ctypes pointer so MuJoCo calls it without the GIL: it runs at native speed
-and threads (``mujoco.rollout``) do not serialise on it. It reads everything it
-needs from a slot of a per-process context table that ``compiled_callback`` fills
-for one ``mjData`` (so several simulations may run at once on different
-threads, each finding its own slot by its ``mjData`` address), and from the
-``mjData`` it is called with, through the byte offsets
-of the ``xpos``, ``xaxis``, ``xanchor`` and ``qfrc_passive`` pointers, which
-differ between MuJoCo versions and are found at run time. It writes only
+The same contact law as ``WongContact.callback`` (``multibody.simulation``),
+compiled with numba and installed through its ctypes pointer, so it runs at
+native speed and threads (``mujoco.rollout``) do not serialise on it. It reads
+everything it needs from a slot of a per-process context table that
+``native_callback`` fills for one ``mjData``: several simulations may run at once
+on different threads, each finding its slot by its ``mjData`` address. A slot
+holds the addresses of that ``mjData``'s ``xpos``, ``xaxis``, ``xanchor`` and
+``qfrc_passive`` buffers, which MuJoCo allocates once per ``mjData`` and keeps for
+its lifetime (model-notes section 12), so the callback reads nothing of the
+``mjData`` struct itself and nothing outside MuJoCo's arrays. It writes only
 ``qfrc_passive``: no side effects beyond MuJoCo's own buffer.
 
 The generalised force of a vertical tyre force F at the wheel centre p is
@@ -32,12 +33,13 @@ MAX_WHEELS = 4
 MAX_CHAIN = 8
 MAX_SLOTS = 64
 """Simulations that may use the compiled contact at the same time in one process."""
-MAX_STRUCT_WORDS = 60_000
-"""How far into mjData the pointer fields are searched for (8-byte words)."""
 
-# Context layout of one slot: integers and floats. I_DATA holds the address of the slot's mjData (0: free).
+# Context layout of one slot: integers and floats. I_DATA holds the address of the slot's mjData (0: free);
+# I_XPOS ... I_QFRC the addresses of its buffers.
 I_DATA, I_WHEELS, I_XPOS, I_XAXIS, I_XANCHOR, I_QFRC, I_SURFACE_X, I_SURFACE_Z, I_SURFACE_N = range(9)
-I_RUT, I_RUT_N, I_UNILATERAL, I_MAX_OFFSET, I_WHEEL0 = 9, 10, 11, 12, 13
+I_RUT, I_RUT_N, I_UNILATERAL, I_WHEEL0 = 9, 10, 11, 12
+JOINT_SLIDE = int(mujoco.mjtJoint.mjJNT_SLIDE)
+JOINT_HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
 WHEEL_STRIDE = 2 + 3 * MAX_CHAIN  # body id, chain length, (dof, joint, type) per chain entry
 F_RUT_START, F_RUT_SPACING, F_MAX_SINKAGE, F_KAPPA, F_LOG_KAPPA_ZW, F_TIRE_K, F_RADIUS = range(7)
 
@@ -48,34 +50,6 @@ _CONTEXT_FLOAT = np.zeros((MAX_SLOTS, SLOT_FLOATS))
 _lock = threading.Lock()
 _slots_in_use: dict[int, object] = {}
 """slot -> the arrays its pointers refer to (kept alive while in use)."""
-
-
-@functools.lru_cache(maxsize=1)
-def _mjdata_pointer_offsets() -> dict[str, int]:
-    """Word offsets of pointer fields in mjData, found by matching buffer addresses.
-
-    Zero-sized arrays share the address of the next array, so two probe models
-    are intersected and the last of equal candidates is the field itself (a
-    zero-sized array allocated before it takes its address).
-    """
-    probe = """<mujoco><size nuserdata="3"/><worldbody>
-      <body name="m" mocap="true"><geom size="0.1" contype="0" conaffinity="0"/></body>
-      <body name="a"><joint name="j" type="hinge"/><geom size="0.1" mass="1"/>
-        <body name="b" pos="0 0 1"><joint name="k" type="slide"/><geom size="0.1" mass="1"/></body></body>
-      </worldbody><actuator><motor joint="j"/></actuator><sensor><jointpos joint="j"/></sensor></mujoco>"""
-    second = "<mujoco><worldbody><body><freejoint/><geom size='0.1'/></body></worldbody></mujoco>"
-    names = ("xpos", "xaxis", "xanchor", "qfrc_passive")
-    found: dict[str, set[int]] = {}
-    for xml in (probe, second):
-        model = mujoco.MjModel.from_xml_string(xml)
-        data = mujoco.MjData(model)
-        words = np.ctypeslib.as_array((ctypes.c_uint64 * MAX_STRUCT_WORDS).from_address(data._address))
-        for name in names:
-            hits = set(np.nonzero(words == getattr(data, name).ctypes.data)[0].tolist())
-            found[name] = found.get(name, hits) & hits
-    if not all(found.values()):
-        raise RuntimeError(f"cannot locate mjData fields in this MuJoCo {mujoco.__version__}: {found}")
-    return {name: max(hits) for name, hits in found.items()}
 
 
 @functools.lru_cache(maxsize=1)
@@ -123,11 +97,10 @@ def passive_cfunc():
             return
         ci = carray(int_pointer(int_address + 8 * int_count * slot), int_count)
         cf = carray(float_pointer(float_address + 8 * float_count * slot), float_count)
-        words = carray(int_pointer(address_of(data)), ci[I_MAX_OFFSET] + 1)
-        xpos = float_pointer(words[ci[I_XPOS]])
-        xaxis = float_pointer(words[ci[I_XAXIS]])
-        xanchor = float_pointer(words[ci[I_XANCHOR]])
-        qfrc = float_pointer(words[ci[I_QFRC]])
+        xpos = float_pointer(ci[I_XPOS])
+        xaxis = float_pointer(ci[I_XAXIS])
+        xanchor = float_pointer(ci[I_XANCHOR])
+        qfrc = float_pointer(ci[I_QFRC])
         surface_n = ci[I_SURFACE_N]
         surface_x = carray(float_pointer(ci[I_SURFACE_X]), surface_n)
         surface_z = carray(float_pointer(ci[I_SURFACE_Z]), surface_n)
@@ -177,7 +150,7 @@ def passive_cfunc():
             for k in range(ci[base + 1]):
                 dof, joint, kind = ci[base + 2 + 3 * k], ci[base + 3 + 3 * k], ci[base + 4 + 3 * k]
                 ax, ay, az = xaxis[3 * joint], xaxis[3 * joint + 1], xaxis[3 * joint + 2]
-                if kind == 2:  # slide
+                if kind == JOINT_SLIDE:
                     qfrc[dof] += force * az
                 else:  # hinge: (a x (p - anchor))_z
                     rx = x - xanchor[3 * joint]
@@ -187,24 +160,24 @@ def passive_cfunc():
     return passive
 
 
-def _wheel_chain(model: mujoco.MjModel, body_id: int) -> list[tuple[int, int, int]]:
+def _wheel_chain(mj_model: mujoco.MjModel, body_id: int) -> list[tuple[int, int, int]]:
     """(dof, joint, type) of every slide or hinge joint from the world to this body."""
     chain = []
     while body_id > 0:
-        start, count = model.body_jntadr[body_id], model.body_jntnum[body_id]
+        start, count = mj_model.body_jntadr[body_id], mj_model.body_jntnum[body_id]
         for joint in range(start, start + count):
-            kind = int(model.jnt_type[joint])
-            if kind not in (int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE)):
+            kind = int(mj_model.jnt_type[joint])
+            if kind not in (JOINT_SLIDE, JOINT_HINGE):
                 raise ValueError(f"compiled contact supports slide and hinge joints only, not joint {joint}")
-            chain.append((int(model.jnt_dofadr[joint]), joint, kind))
-        body_id = model.body_parentid[body_id]
+            chain.append((int(mj_model.jnt_dofadr[joint]), joint, kind))
+        body_id = mj_model.body_parentid[body_id]
     if len(chain) > MAX_CHAIN:
         raise ValueError(f"wheel chain of {len(chain)} joints exceeds {MAX_CHAIN}")
     return chain[::-1]
 
 
 @contextlib.contextmanager
-def compiled_callback(contact, model: mujoco.MjModel, data: mujoco.MjData | Sequence[mujoco.MjData]) -> Iterator[None]:
+def native_callback(contact, mj_model: mujoco.MjModel, data: mujoco.MjData | Sequence[mujoco.MjData]) -> Iterator[None]:
     """Give each ``data`` a context slot filled from a ``WongContact``; make sure the callback is installed.
 
     Pass the per-thread datas of a ``mujoco.rollout`` to run it on several
@@ -215,7 +188,6 @@ def compiled_callback(contact, model: mujoco.MjModel, data: mujoco.MjData | Sequ
     datas = [data] if isinstance(data, mujoco.MjData) else list(data)
     if len(contact.wheel_body_ids) > MAX_WHEELS:
         raise ValueError(f"at most {MAX_WHEELS} wheels")
-    offsets = _mjdata_pointer_offsets()
     function = passive_cfunc()
     with _lock:
         free = [slot for slot in range(MAX_SLOTS) if slot not in _slots_in_use]
@@ -225,8 +197,8 @@ def compiled_callback(contact, model: mujoco.MjModel, data: mujoco.MjData | Sequ
             raise RuntimeError("another mjcb_passive callback is installed; remove it first")
         slots = free[: len(datas)]
         for slot, one in zip(slots, datas, strict=True):
-            _slots_in_use[slot] = (contact.surface_x_m, contact.virgin_surface_m, contact.rut)
-            _fill_slot(slot, contact, model, offsets)
+            _slots_in_use[slot] = (contact.surface_x_m, contact.virgin_surface_m, contact.rut, one)
+            _fill_slot(slot, contact, mj_model, one)
             _CONTEXT_INT[slot, I_DATA] = one._address  # last: the slot is live from here
         if len(_slots_in_use) == len(slots):
             mujoco.set_mjcb_passive(function.ctypes)
@@ -241,15 +213,14 @@ def compiled_callback(contact, model: mujoco.MjModel, data: mujoco.MjData | Sequ
                 mujoco.set_mjcb_passive(None)
 
 
-def _fill_slot(slot: int, contact, model: mujoco.MjModel, offsets: dict[str, int]) -> None:
+def _fill_slot(slot: int, contact, mj_model: mujoco.MjModel, data: mujoco.MjData) -> None:
     law = contact.law
     ci, cf = _CONTEXT_INT[slot], _CONTEXT_FLOAT[slot]
     ci[:] = 0
     cf[:] = 0.0
     ci[I_WHEELS] = len(contact.wheel_body_ids)
-    ci[I_XPOS], ci[I_XAXIS] = offsets["xpos"], offsets["xaxis"]
-    ci[I_XANCHOR], ci[I_QFRC] = offsets["xanchor"], offsets["qfrc_passive"]
-    ci[I_MAX_OFFSET] = max(offsets.values())
+    ci[I_XPOS], ci[I_XAXIS] = data.xpos.ctypes.data, data.xaxis.ctypes.data
+    ci[I_XANCHOR], ci[I_QFRC] = data.xanchor.ctypes.data, data.qfrc_passive.ctypes.data
     ci[I_SURFACE_X], ci[I_SURFACE_Z] = contact.surface_x_m.ctypes.data, contact.virgin_surface_m.ctypes.data
     ci[I_SURFACE_N] = contact.surface_x_m.size
     if contact.rut is not None:
@@ -263,7 +234,7 @@ def _fill_slot(slot: int, contact, model: mujoco.MjModel, offsets: dict[str, int
     cf[F_TIRE_K], cf[F_RADIUS] = law.tire_stiffness_n_per_m, contact.tire_radius_m
     for wheel, body_id in enumerate(contact.wheel_body_ids):
         base = I_WHEEL0 + wheel * WHEEL_STRIDE
-        chain = _wheel_chain(model, int(body_id))
+        chain = _wheel_chain(mj_model, int(body_id))
         ci[base], ci[base + 1] = body_id, len(chain)
         for k, entry in enumerate(chain):
             ci[base + 2 + 3 * k : base + 5 + 3 * k] = entry

@@ -7,7 +7,8 @@ a fresh generation. Runs build the same XML in memory for their own vehicle and
 scenario (``vehicle_xml``, ``scene_xml``).
 
 Layout (MuJoCo Menagerie): ``models/hmmwv_quarter`` and ``models/hmmwv_half``,
-each with the vehicle XML, ``scene_*.xml`` that include it, ``assets/`` meshes.
+each with the vehicle XML (with a ``home`` keyframe), ``scene.xml`` and
+``scene_*.xml`` that include it, ``assets/`` meshes, ``README.md`` and ``LICENSE``.
 """
 
 from __future__ import annotations
@@ -22,9 +23,9 @@ import trimesh
 
 from snowcontact.params import STANDARD_GRAVITY_MPS2, VEHICLES, HalfCar, VehicleCorner
 from snowcontact.scenario import DEFAULT_DT_S
-from snowcontact.terrain import OBSTACLES, CircularBump
+from snowcontact.terrain import OBSTACLES, CircularBump, bump_mesh
 
-MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
 TRAVEL_ARMATURE_KG = 1e9
 """Armature on the forward slide: keeps the speed constant (model-notes section 10)."""
 CARRIER_MASS_FRACTION = 0.3
@@ -41,31 +42,31 @@ CHASSIS_HALF_SIZE_M = {"quarter": (0.5, 0.3, 0.15), "half": (2.35, 0.3, 0.2)}
 """Visual body box, m (no physics)."""
 SNOW_VISUAL_DEPTH_M = 0.145
 """Depth of the snow slab drawn in ``scene_snow.xml`` (the report's test depth)."""
+HOME_QACC_TOLERANCE = 1e-8
+"""Largest |qacc| (m/s^2, rad/s^2) left at the ``home`` keyframe by ``home_keyframe_qpos``."""
+MODEL_LICENSE = """MIT License
 
+Copyright (c) 2026 the snowcontact authors
 
-def bump_mesh(bump: CircularBump, arc_segments: int = 48) -> trimesh.Trimesh:
-    """A circular-chord prism centred on the bump centre, base at z = 0, across y."""
-    half_angle = math.asin((bump.chord_m / 2) / bump.radius_m)
-    angles = np.linspace(-half_angle, half_angle, arc_segments + 1)
-    section_x = bump.radius_m * np.sin(angles)
-    section_z = np.maximum(bump.radius_m * np.cos(angles) - (bump.radius_m - bump.height_m), 0.0)
-    count = section_x.size
-    half_length = bump.length_m / 2
-    vertices = np.concatenate(
-        [
-            np.column_stack([section_x, np.full(count, -half_length), section_z]),
-            np.column_stack([section_x, np.full(count, half_length), section_z]),
-        ]
-    )
-    faces = []
-    for i in range(count):  # sides, including the base from the last point to the first
-        j = (i + 1) % count
-        faces += [[i, j, count + j], [i, count + j, count + i]]
-    for i in range(1, count - 1):  # end caps, fans from the first point
-        faces += [[0, i + 1, i], [count, count + i, count + i + 1]]
-    mesh = trimesh.Trimesh(vertices, np.array(faces), process=True)
-    mesh.fix_normals()
-    return mesh
+Permission is hereby granted, free of charge, to any person obtaining a copy
+of this software and associated documentation files (the "Software"), to deal
+in the Software without restriction, including without limitation the rights
+to use, copy, modify, merge, publish, distribute, sublicense, and/or sell
+copies of the Software, and to permit persons to whom the Software is
+furnished to do so, subject to the following conditions:
+
+The above copyright notice and this permission notice shall be included in all
+copies or substantial portions of the Software.
+
+THE SOFTWARE IS PROVIDED "AS IS", WITHOUT WARRANTY OF ANY KIND, EXPRESS OR
+IMPLIED, INCLUDING BUT NOT LIMITED TO THE WARRANTIES OF MERCHANTABILITY,
+FITNESS FOR A PARTICULAR PURPOSE AND NONINFRINGEMENT. IN NO EVENT SHALL THE
+AUTHORS OR COPYRIGHT HOLDERS BE LIABLE FOR ANY CLAIM, DAMAGES OR OTHER
+LIABILITY, WHETHER IN AN ACTION OF CONTRACT, TORT OR OTHERWISE, ARISING FROM,
+OUT OF OR IN CONNECTION WITH THE SOFTWARE OR THE USE OR OTHER DEALINGS IN THE
+SOFTWARE.
+"""
+"""The ``LICENSE`` of every model folder (the files are generated data, so a short permissive licence)."""
 
 
 def mesh_bytes(mesh: trimesh.Trimesh) -> bytes:
@@ -124,12 +125,16 @@ def vehicle_xml(
     pitch_inertia_kg_m2: float | None,
     native_solref: str,
     seat_x_m: float | None = None,
+    home_qpos: list[float] | None = None,
 ) -> str:
     """The vehicle MJCF: carriage on a forward slide, body heave (and pitch), wheels.
 
-    Body origin at its centre of gravity, at the static height over flat bare ground
-    so that qpos0 is the rest pose. The suspension springref preloads each spring
-    with its corner's sprung weight.
+    Body origin at its centre of gravity, at the front corner's static height over
+    flat bare ground, so that qpos0 is the rest pose of the quarter-car (the
+    half-car's lighter rear tyre deflects less, so its body pitches a little at
+    rest). The suspension springref preloads each spring with its corner's sprung
+    weight. ``home_qpos`` (all nq entries, from ``home_keyframe_qpos``) adds the ``home``
+    keyframe; runs build the vehicle without one and set their own initial state.
     """
     corner = wheels[0].corner
     body_z = corner.tire_radius_m - corner.static_tire_deflection_m + corner.ride_height_m
@@ -151,6 +156,11 @@ def vehicle_xml(
     if seat_x_m is not None:
         sensor_lines.append('    <framelinacc name="seat_acc" objtype="site" objname="seat"/>')
     sensors = "\n".join(sensor_lines)
+    keyframe = ""
+    if home_qpos is not None:
+        # + 0.0 writes 0, not -0
+        qpos = " ".join(_f(q + 0.0) for q in home_qpos)
+        keyframe = f'  <keyframe>\n    <key name="home" qpos="{qpos}"/>\n  </keyframe>\n'
     return f"""<!-- Generated by `snowcontact generate-models` from snowcontact.params: do not edit. -->
 <mujoco model="{name}">
   <compiler angle="radian" autolimits="true"/>
@@ -179,20 +189,23 @@ def vehicle_xml(
   <sensor>
 {sensors}
   </sensor>
-</mujoco>
+{keyframe}</mujoco>
 """
 
 
-def quarter_car_xml(corner: VehicleCorner, native_solref: str) -> str:
-    return vehicle_xml("hmmwv_quarter", [WheelSpec("", 0.0, corner)], corner.sprung_mass_kg, None, native_solref)
+def quarter_car_xml(corner: VehicleCorner, native_solref: str, home_qpos: list[float] | None = None) -> str:
+    wheels = [WheelSpec("", 0.0, corner)]
+    return vehicle_xml("hmmwv_quarter", wheels, corner.sprung_mass_kg, None, native_solref, home_qpos=home_qpos)
 
 
-def half_car_xml(half: HalfCar, native_solref: str) -> str:
+def half_car_xml(half: HalfCar, native_solref: str, home_qpos: list[float] | None = None) -> str:
     front_x = half.cg_behind_front_axle_m
     rear_x = front_x - half.wheelbase_m
     wheels = [WheelSpec("front_", front_x, half.front), WheelSpec("rear_", rear_x, half.rear)]
     seat_x = front_x - half.seat_behind_front_axle_m
-    return vehicle_xml("hmmwv_half", wheels, half.sprung_mass_kg, half.pitch_inertia_kg_m2, native_solref, seat_x)
+    return vehicle_xml(
+        "hmmwv_half", wheels, half.sprung_mass_kg, half.pitch_inertia_kg_m2, native_solref, seat_x, home_qpos
+    )
 
 
 def scene_xml(
@@ -215,7 +228,9 @@ def scene_xml(
             f' pos="{_f(track_length_m / 2 - 5)} 0 {_f(snow_depth_m / 2)}" contype="0" conaffinity="0"'
             ' rgba="0.95 0.97 1 0.35"/>'
         )
-    asset_block = "\n".join(assets)
+    # Empty sections leave no blank lines behind.
+    asset_block = "".join(f"\n{line}" for line in assets)
+    geom_block = "".join(f"\n{line}" for line in geoms)
     return f"""<!-- Generated by `snowcontact generate-models`: do not edit. -->
 <mujoco model="{Path(vehicle_file).stem} scene">
   <include file="{vehicle_file}"/>
@@ -226,13 +241,11 @@ def scene_xml(
   <asset>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.35 0.35 0.38" rgb2="0.3 0.3 0.33" width="300"
       height="300"/>
-    <material name="grid" texture="grid" texrepeat="1 1" texuniform="true"/>
-{asset_block}
+    <material name="grid" texture="grid" texrepeat="1 1" texuniform="true"/>{asset_block}
   </asset>
   <worldbody>
     <light name="sun" pos="0 0 10" dir="0 0 -1" directional="true"/>
-    <geom name="ground" type="plane" size="0 0 0.05" material="grid" conaffinity="1"/>
-{chr(10).join(geoms)}
+    <geom name="ground" type="plane" size="0 0 0.05" material="grid" conaffinity="1"/>{geom_block}
   </worldbody>
 </mujoco>
 """
@@ -258,6 +271,51 @@ def static_deflections_m(vehicle: str) -> list[float]:
         mujoco.mj_step(model, data)
     radius = model.geom(f"{wheels[0]}tire_collider").size[0]
     return [radius - data.body(f"{p}wheel").xpos[2] for p in wheels]
+
+
+def home_keyframe_qpos(vehicle: str, max_iterations: int = 20, step_m: float = 1e-7) -> list[float]:
+    """The vehicle's static equilibrium at rest on flat bare ground under native contact: all nq entries.
+
+    Newton's method on qacc = 0 over the heave, pitch and suspension dofs of the
+    compiled scene, from qpos0, with a finite-difference Jacobian. Solved rather
+    than taken from the tyre spring because ``native_solref`` only approaches the
+    report's deflection (it settles the model under the warm-started solver), and
+    the half-car's rear tyre deflects less than the front one that sets the body
+    height. Travel and spin keep qpos0: at rest no force acts along them.
+
+    Raises:
+        RuntimeError: no equilibrium to ``HOME_QACC_TOLERANCE`` within ``max_iterations``.
+    """
+    import mujoco
+
+    model = compile_scene(vehicle, scene_xml("vehicle.xml"))
+    # A fresh warmstart of qacc = 0 can pass the solver's convergence test as it is, which would hide
+    # the very residual being driven to zero.
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_WARMSTART
+    data = mujoco.MjData(model)
+    names = ["heave", "pitch", *(f"{p}suspension" for p in wheel_prefixes(model))]
+    joints = [model.joint(n) for n in names if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n) >= 0]
+    qpos_adr = np.array([j.qposadr[0] for j in joints])
+    dof_adr = np.array([j.dofadr[0] for j in joints])
+    qpos = model.qpos0.copy()
+
+    def residual(q: np.ndarray) -> np.ndarray:
+        data.qpos[:] = q
+        data.qvel[:] = 0.0
+        mujoco.mj_forward(model, data)
+        return data.qacc[dof_adr].copy()
+
+    for _ in range(max_iterations):
+        qacc = residual(qpos)
+        if np.max(np.abs(qacc)) < HOME_QACC_TOLERANCE:
+            return qpos.tolist()
+        jacobian = np.empty((len(joints), len(joints)))
+        for column, adr in enumerate(qpos_adr):
+            shifted = qpos.copy()
+            shifted[adr] += step_m
+            jacobian[:, column] = (residual(shifted) - qacc) / step_m
+        qpos[qpos_adr] -= np.linalg.solve(jacobian, qacc)
+    raise RuntimeError(f"no static equilibrium within {max_iterations} Newton iterations (|qacc| {np.abs(qacc).max()})")
 
 
 def wheel_prefixes(model) -> list[str]:
@@ -320,21 +378,57 @@ def _parameter_rows(name: str, corner: VehicleCorner, half: HalfCar | None) -> l
     return rows
 
 
-def _model_readme(name: str, corner: VehicleCorner, half: HalfCar | None, solref: str, scenes: list[str]) -> str:
+def _scene_description(scene: str) -> str:
+    if scene == "scene.xml":
+        return "flat bare ground"
+    if scene == "scene_snow.xml":
+        return (
+            f"flat ground under a {SNOW_VISUAL_DEPTH_M * 100:g} cm snow slab, drawn only (no collision):"
+            " snow forces come from snowcontact's `wong` mode"
+        )
+    bump = scene.removeprefix("scene_").removesuffix(".xml")
+    return f"bare ground with report table-1 bump `{bump}` (`assets/{bump}.stl`), leading edge at x = 2 m"
+
+
+def _model_readme(
+    name: str, corner: VehicleCorner, half: HalfCar | None, solref: str, scenes: list[str], home: list[float]
+) -> str:
     table = "\n".join(f"| {a} | {b} | {c} |" for a, b, c in _parameter_rows(name, corner, half))
-    scene_list = "\n".join(f"- `{s}`" for s in scenes)
+    scene_list = "\n".join(f"- `{s}`: {_scene_description(s)}" for s in scenes)
+    # Keyframe entries follow the joint order of the vehicle XML: travel, heave, then pitch on the half-car.
+    offset = f"heave {home[1] * 1000:+.3g} mm" + (f", pitch {home[2] * 1000:+.3g} mrad" if half else "")
+    why = (
+        "the lighter rear tyre deflects less than the front one, which sets the body height"
+        if half
+        else "the solref calibration reaches the report's tyre deflection only approximately"
+    )
     return f"""<!-- Generated by `snowcontact generate-models`: do not edit. -->
 # {MODEL_README_HEADER[name]}
+
+Requires MuJoCo 4.0 or later.
 
 Generated from `snowcontact/params.py` (one source of truth with the analytic
 model); `tests/test_models.py` fails when this folder differs from a fresh
 generation. Source: Bodie et al., *Snow-Covered Obstacles' Effect on Vehicle
 Mobility*, ERDC 2020, and `model-notes.md` for the numbers the report leaves open.
 
+## Files
+
+- `{name}.xml`: the vehicle (bodies, joints, tyre colliders, sensors, `home` keyframe)
+{scene_list}
+- `assets/`: the bump meshes (`bump*.stl`), used by the bump scenes
+- `LICENSE`: MIT licence of this folder
+- `README.md`: this file; `CHANGELOG.md`: changes to the model
+
+Every scene includes `{name}.xml`. Open one with
+`python -m mujoco.viewer --mjcf=models/{name}/scene.xml`.
+
+## Model
+
 The body rides on a forward slide (`travel`, huge armature: constant speed), heaves
 (`heave`{", and pitches about its CG (`pitch`)" if half else ""}); each unsprung
-mass moves on a suspension slide whose spring is preloaded by `springref` so that
-qpos0 is the rest pose on flat bare ground; each wheel spins on a hinge.
+mass moves on a suspension slide whose spring is preloaded by `springref` with
+its corner's sprung weight; each wheel spins on a hinge.
 
 Ground contact: the `tire_collider` sphere (radius = tyre radius) collides with
 the ground and bump meshes for `native` contact, with solref `{solref}`
@@ -342,9 +436,12 @@ calibrated so the static tyre deflection equals (m_s + m_u) g / k_u. In `wong`
 mode snowcontact disables MuJoCo contact and sets each wheel's normal force from
 the snow law in a passive callback.
 
-Scenes (open with `python -m mujoco.viewer --mjcf=models/{name}/<scene>`):
-
-{scene_list}
+Keyframe `home`: the static equilibrium on flat bare ground under native
+contact, at rest (zero velocity), solved on the compiled model so that qacc = 0;
+load it with `mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)`.
+It differs from qpos0 by {offset},
+as {why}.
+snowcontact's runs set their own initial state, rolling at the scenario speed.
 
 Bumps: circular-chord prisms of report table 1, 365.8 cm long, built with trimesh
 (`assets/bump*.stl`).
@@ -362,13 +459,15 @@ def generated_files() -> dict[str, bytes]:
     files: dict[str, bytes] = {}
     meshes = {f"{n}.stl": mesh_bytes(bump_mesh(p.placed(0.0))) for n, p in OBSTACLES.items()}
     builders = {
-        "hmmwv_quarter": (lambda solref: quarter_car_xml(corner, solref), None),
-        "hmmwv_half": (lambda solref: half_car_xml(half, solref), half),
+        "hmmwv_quarter": (lambda solref, home=None: quarter_car_xml(corner, solref, home), None),
+        "hmmwv_half": (lambda solref, home=None: half_car_xml(half, solref, home), half),
     }
     for name, (make_xml, half_car) in builders.items():
         solref = native_solref(make_xml, corner)
-        files[f"{name}/{name}.xml"] = make_xml(solref).encode()
-        scenes = []
+        home = home_keyframe_qpos(make_xml(solref))
+        files[f"{name}/{name}.xml"] = make_xml(solref, home).encode()
+        files[f"{name}/scene.xml"] = scene_xml(f"{name}.xml").encode()
+        scenes = ["scene.xml"]
         for bump_name, preset in OBSTACLES.items():
             scene = f"scene_{bump_name}.xml"
             files[f"{name}/{scene}"] = scene_xml(f"{name}.xml", preset.placed(2.0), f"{bump_name}.stl").encode()
@@ -376,7 +475,8 @@ def generated_files() -> dict[str, bytes]:
             scenes.append(scene)
         files[f"{name}/scene_snow.xml"] = scene_xml(f"{name}.xml", snow_depth_m=SNOW_VISUAL_DEPTH_M).encode()
         scenes.append("scene_snow.xml")
-        files[f"{name}/README.md"] = _model_readme(name, corner, half_car, solref, scenes).encode()
+        files[f"{name}/README.md"] = _model_readme(name, corner, half_car, solref, scenes, home).encode()
+        files[f"{name}/LICENSE"] = MODEL_LICENSE.encode()
     return files
 
 

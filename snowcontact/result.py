@@ -1,0 +1,95 @@
+"""The result of one run, whatever model made it: one shape for the recorder, CSV writer and metrics.
+
+A run has one sample per step. Its wheels are keyed by name (``front`` for the
+quarter-car's one wheel; ``front`` and ``rear`` for the half-car), each with the
+quantities of ``WHEEL_COLUMNS``; the body has the quantities its model defines,
+from ``BODY_COLUMNS``. ``columns()`` lays them out for a CSV: ``time_s, x_m``,
+then each wheel's columns (prefixed ``<wheel>_`` when there are several
+wheels), then the body's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from snowcontact.scenario import Scenario
+
+WHEEL_COLUMNS: dict[str, str] = {
+    "ground_m": "ground height under the wheel centre, m",
+    "surface_m": "height the tyre stands on: wheel-following profile plus snow minus sinkage, m",
+    "normal_force_n": "tyre normal force, N",
+    "sinkage_m": "rut depth under the wheel below the virgin snow surface, m",
+    "wheel_z_m": "wheel centre height, m",
+}
+"""Per-wheel output columns, in CSV order, with their meaning and unit."""
+BODY_COLUMNS: dict[str, str] = {
+    "body_z_m": "body reference height, m",
+    "pitch_rad": "body pitch, nose down positive about +y, rad",
+    "body_accel_mps2": "body vertical acceleration (the quarter-car's seat), m/s^2",
+    "body_accel_cg_mps2": "vertical acceleration at the body's centre of gravity, m/s^2",
+    "body_accel_seat_mps2": "vertical acceleration at the driver seat, m/s^2",
+}
+"""Body output columns, in CSV order, with their meaning and unit; a model logs those it has."""
+SEAT_ACCEL_COLUMNS: tuple[str, ...] = ("body_accel_seat_mps2", "body_accel_mps2")
+"""Where the seat acceleration is, in order of preference (the quarter-car's body is its seat)."""
+
+
+@dataclass(frozen=True)
+class Result:
+    """Time series of one run, each array of shape (steps + 1,).
+
+    Attributes:
+        model: the model kind that made it (``quarter``, ``quarter-mujoco``, ...).
+        time_s: time, s.
+        x_m: distance travelled by the front wheel, m.
+        wheels: ``wheels[name][quantity]`` for the ``WHEEL_COLUMNS`` quantities,
+            plus ``x_m``, that wheel's position along the track, m.
+        body: ``body[quantity]`` for the ``BODY_COLUMNS`` quantities of this model.
+        scenario: the inputs.
+    """
+
+    model: str
+    time_s: np.ndarray
+    x_m: np.ndarray
+    wheels: dict[str, dict[str, np.ndarray]]
+    body: dict[str, np.ndarray]
+    scenario: Scenario = field(repr=False)
+
+    def __post_init__(self) -> None:
+        for wheel, series in self.wheels.items():
+            missing = {*WHEEL_COLUMNS, "x_m"} - set(series)
+            if missing:
+                raise ValueError(f"wheel {wheel} lacks {sorted(missing)}")
+        unknown = set(self.body) - set(BODY_COLUMNS)
+        if unknown:
+            raise ValueError(f"unknown body series {sorted(unknown)}")
+
+    @property
+    def front(self) -> dict[str, np.ndarray]:
+        """The front wheel's series (the quarter-car's only wheel)."""
+        return self.wheels["front"]
+
+    @property
+    def seat_accel_mps2(self) -> np.ndarray:
+        """Vertical acceleration at the driver seat (the body, for the quarter-car), m/s^2."""
+        return next(self.body[name] for name in SEAT_ACCEL_COLUMNS if name in self.body)
+
+    def column_prefix(self, wheel: str) -> str:
+        return "" if len(self.wheels) == 1 else f"{wheel}_"
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The CSV columns in order (module docstring)."""
+        columns = {"time_s": self.time_s, "x_m": self.x_m}
+        for wheel, series in self.wheels.items():
+            columns.update({self.column_prefix(wheel) + name: series[name] for name in WHEEL_COLUMNS})
+        columns.update({name: self.body[name] for name in BODY_COLUMNS if name in self.body})
+        return columns
+
+
+def nrmse(values: np.ndarray, reference: np.ndarray) -> float:
+    """Root-mean-square difference over the reference's range (peak to peak), on their common length."""
+    count = min(values.size, reference.size)
+    difference = values[:count] - reference[:count]
+    return float(np.sqrt(np.mean(difference**2)) / np.ptp(reference[:count]))

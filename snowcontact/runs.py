@@ -1,0 +1,224 @@
+"""One way through the code: ``simulate`` for every model, and ``RunSpec``, the one option table.
+
+``simulate(scenario, model=...)`` runs the analytic quarter-car or a MuJoCo model
+and returns a ``Result`` of the same shape whichever made it. ``RunSpec`` is a
+run as a user states it (names, units, defaults, help texts in its fields'
+metadata): the command line builds ``run``, ``sweep`` and ``speed-limit`` from
+it, so the three share names, defaults, help and validation, and a sweep row is
+the ``run`` of the same spec.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from snowcontact.errors import ParameterError, check_choice
+from snowcontact.multibody.simulation import BACKENDS, GROUND_CONTACTS, MUJOCO_MODELS, simulate_mujoco
+from snowcontact.params import FINAL_DENSITY_READINGS, SNOW_MEMORIES, VEHICLES, SnowCover, vehicle
+from snowcontact.quarter_car import simulate_quarter_car
+from snowcontact.result import Result
+from snowcontact.ride import ABSORBED_POWER_LIMIT_W, SHOCK_LIMIT_G, crossing_metrics
+from snowcontact.scenario import (
+    DEFAULT_DT_S,
+    TIRE_CONTACTS,
+    Scenario,
+    chirp_scenario,
+    obstacle_scenario,
+    road_scenario,
+)
+from snowcontact.snow import RutMemory
+from snowcontact.terrain import OBSTACLES, PROFILE_MODES, CircularBump
+
+ModelKind = Literal["quarter", "quarter-mujoco", "half-mujoco"]
+MODELS: tuple[str, ...] = ("quarter", *MUJOCO_MODELS)
+ISO_ROAD_CLASSES: tuple[str, ...] = tuple("ABCDEFGH")
+REPORT_TEST_DENSITY_GCC = 0.25
+"""The test day's density is not in the report; its simulation density is used (model-notes 5)."""
+
+
+def simulate(
+    scenario: Scenario,
+    model: ModelKind = "quarter",
+    ground_contact: str = "wong",
+    rut: RutMemory | None = None,
+    backend: str = "compiled",
+) -> Result:
+    """Run a scenario on a model: ``quarter`` (analytic), ``quarter-mujoco`` or ``half-mujoco``.
+
+    Args:
+        ground_contact: MuJoCo models: ``wong`` (the snow law) or ``native``
+            (MuJoCo's own contact, bare ground); the analytic model is ``wong``.
+        rut: plastic rut memory to read and press (multi-pass runs); None makes a
+            fresh one for plastic snow.
+        backend: MuJoCo models: ``compiled`` (native callback) or ``python`` (the reference).
+    """
+    check_choice("model", model, MODELS)
+    check_choice("ground_contact", ground_contact, GROUND_CONTACTS)
+    check_choice("backend", backend, BACKENDS)
+    if model == "quarter":
+        if ground_contact != "wong":
+            raise ParameterError("ground_contact", ground_contact, "wong for model quarter")
+        return simulate_quarter_car(scenario, rut)
+    return simulate_mujoco(scenario, model, ground_contact, rut, backend)
+
+
+def parse_obstacle(name: str) -> CircularBump | str:
+    """``flat``, a table-1 bump name, or ``height_m:chord_m`` (e.g. ``0.05:0.3``)."""
+    if name in OBSTACLES or name == "flat":
+        return name
+    forms = "flat, " + ", ".join(OBSTACLES) + " or height_m:chord_m (e.g. 0.05:0.3)"
+    try:
+        height_m, chord_m = (float(part) for part in name.split(":"))
+    except ValueError:
+        raise ParameterError("obstacle", name, forms) from None
+    try:
+        return CircularBump(height_m, chord_m)
+    except ParameterError as error:
+        raise ParameterError("obstacle", name, f"{forms}, with {error.name} {error.valid}") from None
+
+
+def option(default, help: str, metavar: str | None = None, choices=None, sweep: bool = False):
+    """A ``RunSpec`` field with its command-line help; ``sweep``: a list of values in ``sweep``."""
+    return field(default=default, metadata={"help": help, "metavar": metavar, "choices": choices, "sweep": sweep})
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run as a user states it; each field is one option of ``run``, ``sweep`` and ``speed-limit``.
+
+    Fields marked ``sweep`` take lists in ``sweep`` and ``speed-limit``. ``scenario()``
+    validates and builds the run; ``simulate()`` runs it.
+    """
+
+    model: str = option("quarter", "vehicle model", choices=MODELS, sweep=True)
+    vehicle: str = option("hmmwv", "vehicle preset", choices=tuple(VEHICLES), sweep=True)
+    ground_pressure_kpa: float | None = option(
+        None, "static ground pressure, kPa (default: the preset's, 55 for hmmwv, 13.8 for lgp)", "P"
+    )
+    obstacle: str | None = option(
+        None, "obstacle: flat, bump1-3 (report table 1) or height_m:chord_m (default bump1)", "NAME", sweep=True
+    )
+    speed_kmh: float | None = option(
+        None,
+        "forward speed, km/h (default: the report's test speed of the bump, 8 for bumps 1-2, 16 for bump 3; "
+        "8 for flat, chirp and roads)",
+        "V",
+        sweep=True,
+    )
+    run_up_m: float = option(5.0, "distance from the start to the bump's leading edge, m", "L")
+    run_out_m: float = option(5.0, "distance after the bump's trailing edge, m", "L")
+    snow_depth_m: float = option(0.0, "snow depth, m; 0 = bare ground", "H", sweep=True)
+    snow_density_gcc: float = option(
+        REPORT_TEST_DENSITY_GCC, "initial snow density, g/cm^3 (the report's simulation density)", "RHO", sweep=True
+    )
+    final_density: str = option(
+        "literal",
+        "reading of the report's effective final density: literal rho_f (1 + b_s/b), alternative rho_f (1 + b/b_s)",
+        choices=FINAL_DENSITY_READINGS,
+    )
+    snow_memory: str = option(
+        "elastic", "elastic: the report's memoryless law; plastic: ruts stay", choices=SNOW_MEMORIES
+    )
+    profile: str = option(
+        "point",
+        "wheel-following profile: point (the ground itself), report (the report's modified chord, eqs. 11-14), "
+        "envelope (exact locus of the rolling tyre)",
+        choices=PROFILE_MODES,
+    )
+    tire_contact: str = option(
+        "unilateral", "unilateral: the tyre cannot pull; bilateral: the report's linear spring", choices=TIRE_CONTACTS
+    )
+    ground_contact: str = option(
+        "wong",
+        "MuJoCo models: wong (snow-law callback) or native (MuJoCo contact, bare ground only)",
+        choices=GROUND_CONTACTS,
+    )
+    dt_s: float = option(DEFAULT_DT_S, "integration step, s", "DT")
+    chirp: bool = option(False, "replace the obstacle by the report's chirp ground input in time")
+    chirp_f0_hz: float = option(0.0, "chirp start frequency, Hz", "F")
+    chirp_f1_hz: float = option(15.0, "chirp end frequency, Hz", "F")
+    chirp_duration_s: float = option(60.0, "chirp duration, s", "T")
+    chirp_amplitude_m: float = option(0.0254, "chirp amplitude, m", "A")
+    iso_road: str | None = option(
+        None, "replace the obstacle by a random ISO 8608 road of class A-H (seeded)", "CLASS", ISO_ROAD_CLASSES
+    )
+    road_length_m: float = option(100.0, "ISO road length, m", "L")
+    road_seed: int = option(0, "ISO road random seed", "N")
+
+    def __post_init__(self) -> None:
+        for spec_field in dataclasses.fields(self):
+            choices, value = spec_field.metadata["choices"], getattr(self, spec_field.name)
+            if choices is not None and value is not None:
+                check_choice(spec_field.name, value, choices)
+        if self.chirp and self.obstacle is not None:
+            raise ParameterError("obstacle", self.obstacle, "no obstacle with --chirp (the chirp is the ground input)")
+        if self.iso_road is not None and (self.chirp or self.obstacle is not None):
+            raise ParameterError("iso_road", self.iso_road, "alone: not with --chirp or --obstacle")
+
+    @property
+    def ground_label(self) -> str:
+        """The ground in words, for summaries."""
+        if self.iso_road is not None:
+            return f"ISO 8608 class {self.iso_road} road ({self.road_length_m:g} m, seed {self.road_seed})"
+        return "chirp ground input" if self.chirp else self.obstacle or "bump1"
+
+    def scenario(self) -> Scenario:
+        """The validated scenario of this run."""
+        corner = vehicle(self.vehicle, self.ground_pressure_kpa)
+        snow = SnowCover(self.snow_depth_m, self.snow_density_gcc, self.final_density, self.snow_memory)
+        options = dict(snow=snow, profile=self.profile, tire_contact=self.tire_contact, dt_s=self.dt_s)
+        if self.iso_road is not None:
+            return road_scenario(corner, self.iso_road, self.road_length_m, self.road_seed, self.speed_kmh, **options)
+        if self.chirp:
+            return chirp_scenario(
+                corner,
+                self.chirp_amplitude_m,
+                self.chirp_f0_hz,
+                self.chirp_f1_hz,
+                self.chirp_duration_s,
+                self.speed_kmh,
+                **options,
+            )
+        obstacle = parse_obstacle(self.obstacle or "bump1")
+        return obstacle_scenario(corner, obstacle, self.speed_kmh, self.run_up_m, self.run_out_m, **options)
+
+    def simulate(self, rut: RutMemory | None = None) -> Result:
+        return simulate(self.scenario(), self.model, self.ground_contact, rut)
+
+
+SWEEP_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(RunSpec) if f.metadata["sweep"])
+"""The fields that take lists in ``sweep`` and ``speed-limit``, in grid order."""
+
+
+def run_summary(spec: RunSpec, result: Result) -> str:
+    """One paragraph on a run: what ran, each wheel's forces and rut, the ride measures at the seat."""
+    scenario = result.scenario
+    snow = scenario.snow
+    cover = "bare ground"
+    if not snow.is_bare:
+        cover = f"{snow.depth_m:g} m of {snow.density_gcc:g} g/cm^3 snow ({snow.memory}, {snow.final_density} reading)"
+    contact = f", {spec.ground_contact} contact" if result.model in MUJOCO_MODELS else ""
+    parts = []
+    for wheel, series in result.wheels.items():
+        label = f"{wheel} " if len(result.wheels) > 1 else ""
+        force = series["normal_force_n"]
+        lift_off = ", the tyre pulled on the ground" if force.min() < 0.0 else ""
+        lift_off = lift_off or (", the wheel left the ground" if force.min() == 0.0 else "")
+        parts.append(
+            f"{label}normal force variation {np.ptp(force):.1f} N "
+            f"(min {force.min():.1f} N{lift_off}), {label}max rut depth {series['sinkage_m'].max() * 100:.2f} cm"
+        )
+    ride = crossing_metrics(result)
+    return (
+        f"{result.model} {spec.vehicle} ({scenario.corner.static_ground_pressure_pa / 1e3:.4g} kPa) over "
+        f"{spec.ground_label} at {scenario.speed_kmh:g} km/h on {cover}, {scenario.profile} profile, "
+        f"{scenario.tire_contact} tyre{contact}: " + "; ".join(parts) + "; at the seat: "
+        f"peak acceleration {ride.peak_seat_accel_mps2:.3f} m/s^2 (unfiltered), "
+        f"NRMM shock (30 Hz low-pass) {ride.peak_shock_g:.3f} g (limit {SHOCK_LIMIT_G:g} g), "
+        f"absorbed power {ride.absorbed_power_w:.2f} W (limit {ABSORBED_POWER_LIMIT_W:g} W), "
+        f"ISO 2631-1 Wk r.m.s. {ride.weighted_rms_accel_mps2:.3f} m/s^2."
+    )
