@@ -13,7 +13,7 @@ from snowcontact.result import Result
 from snowcontact.ride import CrossingMetrics, crossing_metrics
 from snowcontact.runs import MODELS, RunSpec, simulate
 from snowcontact.scenario import Scenario, chirp_scenario, obstacle_scenario, road_scenario
-from snowcontact.snow import RutField, RutMemory, WongSnowLaw, tire_contact
+from snowcontact.snow import RutField, RutMemory, WongSnowLaw, contact_law
 from snowcontact.terrain import (
     OBSTACLES,
     ChirpGround,
@@ -43,13 +43,13 @@ __all__ = [
     "VehicleCorner",
     "WongSnowLaw",
     "chirp_scenario",
+    "contact_law",
     "crossing_metrics",
     "iso_8608_road",
     "obstacle_scenario",
     "road_scenario",
     "simulate",
     "state_space",
-    "tire_contact",
     "vehicle",
     "wheel_following",
 ]

@@ -39,8 +39,11 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _base_type(hint) -> type:
-    """float for ``float | None``, and so on."""
-    return next(arg for arg in typing.get_args(hint) if arg is not type(None)) if typing.get_args(hint) else hint
+    """float for ``float | None``, str for a ``Literal`` of names, and so on."""
+    if typing.get_origin(hint) is typing.Literal:
+        return str
+    arguments = [arg for arg in typing.get_args(hint) if arg is not type(None)]
+    return _base_type(arguments[0]) if arguments else hint
 
 
 def _flag(name: str) -> str:

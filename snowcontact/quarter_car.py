@@ -1,7 +1,7 @@
 """The analytic quarter-car of report section 3, rigid or on snow.
 
 Two masses: body m_s on the suspension spring k_s and damper c_s, wheel m_u on
-the tyre spring. The tyre force comes from ``snow.tire_contact`` (rigid ground is
+the tyre spring. The tyre force comes from ``snow.contact_law`` (rigid ground is
 snow of depth 0). Integration is classical fixed-step RK4: the ground is known
 in advance at every stage (constant speed), the rut memory is committed once per
 completed step, and the same scheme is what MuJoCo's RK4 does.
@@ -17,7 +17,7 @@ from snowcontact.errors import MAX_PLAUSIBLE_ACCEL_MPS2, ParameterError, Simulat
 from snowcontact.params import STANDARD_GRAVITY_MPS2, SnowCover, VehicleCorner
 from snowcontact.result import Result
 from snowcontact.scenario import Scenario
-from snowcontact.snow import RutMemory, WongSnowLaw, equilibrium_depth_m, spring_force_n, tire_contact
+from snowcontact.snow import RutMemory, WongSnowLaw, contact_law, equilibrium_depth_m, spring_force_n
 
 
 def state_space(corner: VehicleCorner) -> tuple[np.ndarray, np.ndarray]:
@@ -79,7 +79,7 @@ class _QuarterCarDynamics:
         law, unilateral = scenario.snow_law, scenario.unilateral
 
         def contact(overlap, rut):
-            force, sinkage = tire_contact(law, overlap, rut, unilateral)
+            force, sinkage = contact_law(law, overlap, rut, unilateral)
             return float(force), float(sinkage)  # Python floats keep the scalar loop fast
 
         return cls([scenario.corner], contact)

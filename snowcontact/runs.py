@@ -17,8 +17,22 @@ from typing import Literal
 import numpy as np
 
 from snowcontact.errors import ParameterError, check_choice
-from snowcontact.multibody.simulation import BACKENDS, GROUND_CONTACTS, MUJOCO_MODELS, simulate_mujoco
-from snowcontact.params import FINAL_DENSITY_READINGS, SNOW_MEMORIES, VEHICLES, SnowCover, vehicle
+from snowcontact.multibody.simulation import (
+    BACKENDS,
+    GROUND_CONTACTS,
+    MUJOCO_MODELS,
+    GroundContact,
+    simulate_mujoco,
+)
+from snowcontact.params import (
+    FINAL_DENSITY_READINGS,
+    SNOW_MEMORIES,
+    VEHICLES,
+    FinalDensityReading,
+    SnowCover,
+    SnowMemory,
+    vehicle,
+)
 from snowcontact.quarter_car import simulate_quarter_car
 from snowcontact.result import Result
 from snowcontact.ride import ABSORBED_POWER_LIMIT_W, SHOCK_LIMIT_G, crossing_metrics
@@ -26,12 +40,13 @@ from snowcontact.scenario import (
     DEFAULT_DT_S,
     TIRE_CONTACTS,
     Scenario,
+    TireContact,
     chirp_scenario,
     obstacle_scenario,
     road_scenario,
 )
 from snowcontact.snow import RutMemory
-from snowcontact.terrain import OBSTACLES, PROFILE_MODES, CircularBump
+from snowcontact.terrain import OBSTACLES, PROFILE_MODES, CircularBump, ProfileMode
 
 ModelKind = Literal["quarter", "quarter-mujoco", "half-mujoco"]
 MODELS: tuple[str, ...] = ("quarter", *MUJOCO_MODELS)
@@ -43,7 +58,7 @@ REPORT_TEST_DENSITY_GCC = 0.25
 def simulate(
     scenario: Scenario,
     model: ModelKind = "quarter",
-    ground_contact: str = "wong",
+    ground_contact: GroundContact = "wong",
     rut: RutMemory | None = None,
     backend: str = "compiled",
 ) -> Result:
@@ -94,7 +109,7 @@ class RunSpec:
     validates and builds the run; ``simulate()`` runs it.
     """
 
-    model: str = option("quarter", "vehicle model", choices=MODELS, sweep=True)
+    model: ModelKind = option("quarter", "vehicle model", choices=MODELS, sweep=True)
     vehicle: str = option("hmmwv", "vehicle preset", choices=tuple(VEHICLES), sweep=True)
     ground_pressure_kpa: float | None = option(
         None, "static ground pressure, kPa (default: the preset's, 55 for hmmwv, 13.8 for lgp)", "P"
@@ -115,24 +130,24 @@ class RunSpec:
     snow_density_gcc: float = option(
         REPORT_TEST_DENSITY_GCC, "initial snow density, g/cm^3 (the report's simulation density)", "RHO", sweep=True
     )
-    final_density: str = option(
+    final_density: FinalDensityReading = option(
         "literal",
         "reading of the report's effective final density: literal rho_f (1 + b_s/b), alternative rho_f (1 + b/b_s)",
         choices=FINAL_DENSITY_READINGS,
     )
-    snow_memory: str = option(
+    snow_memory: SnowMemory = option(
         "elastic", "elastic: the report's memoryless law; plastic: ruts stay", choices=SNOW_MEMORIES
     )
-    profile: str = option(
+    profile: ProfileMode = option(
         "point",
         "wheel-following profile: point (the ground itself), report (the report's modified chord, eqs. 11-14), "
         "envelope (exact locus of the rolling tyre)",
         choices=PROFILE_MODES,
     )
-    tire_contact: str = option(
+    tire_contact: TireContact = option(
         "unilateral", "unilateral: the tyre cannot pull; bilateral: the report's linear spring", choices=TIRE_CONTACTS
     )
-    ground_contact: str = option(
+    ground_contact: GroundContact = option(
         "wong",
         "MuJoCo models: wong (snow-law callback) or native (MuJoCo contact, bare ground only)",
         choices=GROUND_CONTACTS,

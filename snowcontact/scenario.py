@@ -6,6 +6,7 @@ import dataclasses
 import functools
 import math
 from dataclasses import dataclass, field
+from typing import Literal, get_args
 
 from snowcontact.errors import ParameterError, check_choice, check_non_negative, check_positive
 from snowcontact.params import SnowCover, VehicleCorner
@@ -16,11 +17,13 @@ from snowcontact.terrain import (
     CircularBump,
     FlatGround,
     Ground,
+    ProfileMode,
     iso_8608_road,
     wheel_following,
 )
 
-TIRE_CONTACTS: tuple[str, ...] = ("unilateral", "bilateral")
+TireContact = Literal["unilateral", "bilateral"]
+TIRE_CONTACTS: tuple[str, ...] = get_args(TireContact)
 DEFAULT_DT_S = 5e-4
 STEPS_PER_WHEEL_HOP_PERIOD = 20
 """Fewest explicit steps per period of the stiffest mode accepted (accuracy bound)."""
@@ -64,8 +67,8 @@ class Scenario:
     distance_m: float
     speed_kmh: float
     snow: SnowCover = field(default_factory=SnowCover)
-    profile: str = "point"
-    tire_contact: str = "unilateral"
+    profile: ProfileMode = "point"
+    tire_contact: TireContact = "unilateral"
     dt_s: float = DEFAULT_DT_S
 
     def __post_init__(self) -> None:

@@ -120,7 +120,7 @@ def spring_force_n(overlap_m, sinkage_m, tire_stiffness_n_per_m, unilateral):
     return tire_stiffness_n_per_m * compression_m
 
 
-def tire_contact(
+def contact_law(
     law: WongSnowLaw, overlap_m, rut_sinkage_m=0.0, unilateral: bool = True
 ) -> tuple[np.ndarray, np.ndarray]:
     """The contact law: a pure function of the tyre's overlap and the rut under it.

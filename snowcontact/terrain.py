@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Literal, Protocol, get_args
 
 import numpy as np
 import trimesh
@@ -23,7 +23,8 @@ from snowcontact.errors import (
     check_positive,
 )
 
-PROFILE_MODES: tuple[str, ...] = ("point", "report", "envelope")
+ProfileMode = Literal["point", "report", "envelope"]
+PROFILE_MODES: tuple[str, ...] = get_args(ProfileMode)
 
 BUMP_LENGTH_M = 3.658
 """Length of every table-1 bump across the lane, m (report table 1)."""

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
-from snowcontact import ParameterError, RutMemory, SnowCover, WongSnowLaw, tire_contact, vehicle
+from snowcontact import ParameterError, RutMemory, SnowCover, WongSnowLaw, contact_law, vehicle
 from snowcontact.params import FINAL_DENSITY_GCC, FINAL_DENSITY_WIDTH_M, VehicleCorner
 
 HMMWV = vehicle("hmmwv")
@@ -82,7 +82,7 @@ def test_agrees_with_bracketing_root_finder(law, fraction):
 @given(law=laws)
 def test_sinkage_and_force_are_monotone_in_load(law):
     overlap = np.linspace(0.0, 2 * law.max_sinkage_m + 20 / law.kappa_per_m, 2001)
-    force, sinkage = tire_contact(law, overlap)
+    force, sinkage = contact_law(law, overlap)
     assert np.all(np.diff(sinkage) >= 0.0)
     assert np.all(np.diff(force) >= 0.0)
 
@@ -98,7 +98,7 @@ def test_hand_derived_golden_values():
     # At ground pressure P = P_w, eq. 4 gives d = z_w (1 - 1/e) = 0.0724470 m and
     # the tyre is compressed by P_w A_c / k_u = 12090 * 0.1294389 / 339000 = 4.61630 mm.
     overlap = 0.0724470 + 0.00461630
-    force, sinkage = tire_contact(law, overlap)
+    force, sinkage = contact_law(law, overlap)
     assert float(sinkage) == pytest.approx(0.0724470, abs=2e-7)
     assert float(force) == pytest.approx(12090.0 * 0.1294389, rel=1e-4)
 
@@ -113,10 +113,10 @@ def test_alternative_final_density_reading():
 def test_zero_snow_is_the_rigid_tire_spring():
     law = WongSnowLaw.for_corner(SnowCover(0.0, 0.25), HMMWV)
     overlap = np.linspace(-0.05, 0.1, 31)
-    force, sinkage = tire_contact(law, overlap)
+    force, sinkage = contact_law(law, overlap)
     np.testing.assert_array_equal(sinkage, 0.0)
     np.testing.assert_allclose(force, HMMWV.tire_stiffness_n_per_m * np.maximum(overlap, 0.0))
-    bilateral, _ = tire_contact(law, overlap, unilateral=False)
+    bilateral, _ = contact_law(law, overlap, unilateral=False)
     np.testing.assert_allclose(bilateral, HMMWV.tire_stiffness_n_per_m * overlap)
 
 
@@ -124,7 +124,7 @@ def test_static_sinkage_matches_eq4():
     law = WongSnowLaw.for_corner(SnowCover(0.305, 0.25), HMMWV)
     pressure = HMMWV.static_ground_pressure_pa
     overlap = float(law.overlap_at_pressure_m(pressure))
-    force, sinkage = tire_contact(law, overlap)
+    force, sinkage = contact_law(law, overlap)
     assert float(force) == pytest.approx(HMMWV.static_load_n, rel=1e-9)
     assert float(sinkage) == pytest.approx(law.max_sinkage_m * (1 - math.exp(-pressure / law.strength_pa)))
 
@@ -132,20 +132,20 @@ def test_static_sinkage_matches_eq4():
 def test_plastic_reload_below_the_rut_load_adds_no_sinkage():
     law = WongSnowLaw.for_corner(SnowCover(0.3, 0.25), vehicle("lgp"))
     heavy = 0.08
-    _, rut = tire_contact(law, heavy)
+    _, rut = contact_law(law, heavy)
     light = 0.5 * heavy
-    force, sinkage = tire_contact(law, light, rut)
+    force, sinkage = contact_law(law, light, rut)
     assert float(sinkage) == float(rut)
     # The compacted snow is rigid: the tyre spring carries the overlap beyond the rut.
     assert float(force) == pytest.approx(law.tire_stiffness_n_per_m * max(light - float(rut), 0.0))
-    assert float(force) < float(tire_contact(law, light)[0])
+    assert float(force) < float(contact_law(law, light)[0])
 
 
 def test_plastic_reload_above_the_rut_load_follows_the_virgin_curve():
     law = WongSnowLaw.for_corner(SnowCover(0.3, 0.25), vehicle("lgp"))
-    _, rut = tire_contact(law, 0.03)
-    force, sinkage = tire_contact(law, 0.09, rut)
-    virgin_force, virgin_sinkage = tire_contact(law, 0.09)
+    _, rut = contact_law(law, 0.03)
+    force, sinkage = contact_law(law, 0.09, rut)
+    virgin_force, virgin_sinkage = contact_law(law, 0.09)
     assert float(sinkage) == float(virgin_sinkage) > float(rut)
     assert float(force) == float(virgin_force)
 

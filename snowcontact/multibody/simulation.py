@@ -4,7 +4,7 @@ With ``mjcf`` (model generation) and ``native_law`` (the compiled contact), one 
 the three modules of ``snowcontact.multibody``, the only package that imports
 MuJoCo. Ground contact is either
 ``wong`` (MuJoCo contact disabled; a passive callback sets each wheel's vertical
-force from ``snow.tire_contact``) or ``native`` (MuJoCo's own contact of the
+force from ``snow.contact_law``) or ``native`` (MuJoCo's own contact of the
 round tyre collider on the ground and bump meshes, bare ground only).
 
 The callback is a method of a per-simulation ``WongContact`` that reads, but
@@ -22,6 +22,7 @@ import functools
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 import mujoco
 import numpy as np
@@ -32,11 +33,12 @@ from snowcontact.params import HalfCar, VehicleCorner
 from snowcontact.quarter_car import static_overlap_m
 from snowcontact.result import Result
 from snowcontact.scenario import Scenario
-from snowcontact.snow import RutMemory, tire_contact
+from snowcontact.snow import RutMemory, contact_law
 from snowcontact.terrain import CircularBump, FlatGround
 
 MUJOCO_MODELS: tuple[str, ...] = ("quarter-mujoco", "half-mujoco")
-GROUND_CONTACTS: tuple[str, ...] = ("wong", "native")
+GroundContact = Literal["wong", "native"]
+GROUND_CONTACTS: tuple[str, ...] = get_args(GroundContact)
 BACKENDS: tuple[str, ...] = ("compiled", "python")
 SURFACE_SPACING_M = 5e-4
 """Grid of the wheel-following surface the callback interpolates (well below any feature)."""
@@ -100,7 +102,7 @@ class WongContact:
     def evaluate(self, wheel_x_m: np.ndarray, wheel_z_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(normal force N, sinkage m) per wheel for wheel centres at (x, z): pure."""
         overlap = self.surface_m(wheel_x_m) - (wheel_z_m - self.tire_radius_m)
-        return tire_contact(self.law, overlap, self.rut_m(wheel_x_m), self.unilateral)
+        return contact_law(self.law, overlap, self.rut_m(wheel_x_m), self.unilateral)
 
     def wheel_positions(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         centres = data.xpos[self.wheel_body_ids]
