@@ -129,3 +129,16 @@ def test_a_sweep_row_equals_the_run_of_the_same_case(tmp_path, capsys, model):
     table = np.genfromtxt(run_csv, delimiter=",", names=True)
     force = table["normal_force_n"] if model == "quarter" else table["front_normal_force_n"]
     assert float(np.ptp(force)) == pytest.approx(float(rows[1]["normal_force_variation_n"]), rel=1e-10)
+
+
+def test_half_mujoco_sweep_on_dask_worker_processes_equals_the_local_sweep(tmp_path):
+    """The native contact in a Dask worker process: it once read past mjData and crashed workers."""
+    from distributed import LocalCluster
+
+    base = replace(BASE, model="half-mujoco", snow_depth_m=0.145, snow_memory="plastic")
+    specs = build_grid(base, {"obstacle": ["bump1", "bump3"], "speed_kmh": [8.0, 12.0]})
+    local = run_sweep(specs, tmp_path / "local.csv", workers=1)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        remote = run_sweep(specs, tmp_path / "dask.csv", scheduler=cluster.scheduler_address)
+    assert remote == local
+    assert (tmp_path / "local.csv").read_bytes() == (tmp_path / "dask.csv").read_bytes()
