@@ -161,7 +161,8 @@ def bench_rollout_threads(states: int) -> dict:
 def bench_batch(scenarios: int) -> dict:
     speeds = np.linspace(4.0, 20.0, scenarios)
     batch = [
-        obstacle_scenario(vehicle("hmmwv"), "bump1", float(v), 1.0, 2.0, snow=SnowCover(0.145, 0.25)) for v in speeds
+        obstacle_scenario(vehicle("hmmwv"), "bump1", float(v), 1.0, 2.0, snow=SnowCover(0.145, 0.25, memory="elastic"))
+        for v in speeds
     ]
     step_count = sum(s.step_count for s in batch)
     batch_s = _best_of(lambda: simulate_quarter_car_batch(batch), 1)
@@ -178,7 +179,7 @@ def bench_batch(scenarios: int) -> dict:
 
 def bench_sweep(scenarios: int) -> dict:
     speeds = list(np.linspace(4.0, 24.0, max(scenarios // 4, 1)))
-    base = RunSpec(model="half-mujoco", run_up_m=1.0, run_out_m=2.0)
+    base = RunSpec(model="half-mujoco", run_up_m=1.0, run_out_m=2.0, snow_memory="elastic")
     cases = build_grid(base, {"obstacle": ["bump1", "bump3"], "speed_kmh": speeds, "snow_depth_m": [0.0, 0.145]})
     timings = {}
     with tempfile.TemporaryDirectory() as folder:

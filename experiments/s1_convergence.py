@@ -21,13 +21,14 @@ from snowcontact.studies import Measure, experiment_main, save_figure, save_run
 
 STUDY = "S1"
 STUDY_DIR = "s1_convergence"
-NEAR_ZERO_SNOW = SnowCover(0.05, 0.02)
+NEAR_ZERO_SNOW = SnowCover.as_in_report(0.05, 0.02)
 
 
 def simulate_study(quick: bool) -> dict:
     run_out = 2.0 if quick else 5.0
-    rigid = obstacle_scenario(vehicle("hmmwv"), "bump3", run_up_m=1.0, run_out_m=run_out)
-    snow = obstacle_scenario(vehicle("hmmwv"), "bump3", snow=NEAR_ZERO_SNOW, run_up_m=1.0, run_out_m=run_out)
+    common = dict(profile="point", run_up_m=1.0, run_out_m=run_out)  # the report's quarter-car
+    rigid = obstacle_scenario(vehicle("hmmwv"), "bump3", **common)
+    snow = obstacle_scenario(vehicle("hmmwv"), "bump3", snow=NEAR_ZERO_SNOW, **common)
     return {"rigid": simulate(rigid), "snow": simulate(snow)}
 
 

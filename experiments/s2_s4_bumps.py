@@ -24,10 +24,11 @@ from snowcontact.studies import Measure, experiment_main, plot_rut_profile, save
 
 STUDY = "S2-S4"
 STUDY_DIR = "s2_s4_bumps"
-SNOW = SnowCover(0.145, 0.25)
+SNOW = SnowCover.as_in_report(0.145, 0.25)
 PROFILE = "report"
 ASSUMPTION = (
-    "HMMWV 55 kPa, test speed, report profile, 14.5 cm of 0.25 g/cm^3 snow (test-day density not in the report)"
+    "HMMWV 55 kPa, test speed, report profile, 14.5 cm of 0.25 g/cm^3 snow (test-day density not in the "
+    "report), the report's readings: literal final density, elastic snow"
 )
 MEASURED_BUMP1 = {"normal_force": 45.0, "body_accel": 43.0}
 """Report section 2: measured reductions with snow on bump 1 (%)."""
@@ -41,7 +42,7 @@ def simulate_study(quick: bool) -> dict[str, dict]:
             cover: simulate(
                 obstacle_scenario(vehicle("hmmwv"), bump, snow=snow, profile=PROFILE, run_up_m=1.0, run_out_m=run_out)
             )
-            for cover, snow in (("bare", SnowCover()), ("snow", SNOW))
+            for cover, snow in (("bare", SnowCover.as_in_report()), ("snow", SNOW))
         }
     return runs
 

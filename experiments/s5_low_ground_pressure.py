@@ -22,18 +22,23 @@ from snowcontact.studies import Measure, experiment_main, plot_rut_profile, save
 
 STUDY = "S5"
 STUDY_DIR = "s5_low_ground_pressure"
-SNOW = SnowCover(0.305, 0.25)
+SNOW = SnowCover.as_in_report(0.305, 0.25)
 SPEED_KMH = 16.0
-ASSUMPTION = "lgp 13.8 kPa, bump 3, 16 km/h (speed not stated), point profile, literal final density"
+ASSUMPTION = (
+    "lgp 13.8 kPa, bump 3, 16 km/h (speed not stated), point profile, the report's readings: literal final "
+    "density, elastic snow"
+)
 
 
 def simulate_study(quick: bool) -> dict:
     run_out = 2.0 if quick else 5.0
     return {
         cover: simulate(
-            obstacle_scenario(vehicle("lgp"), "bump3", SPEED_KMH, run_up_m=1.0, run_out_m=run_out, snow=snow)
+            obstacle_scenario(
+                vehicle("lgp"), "bump3", SPEED_KMH, run_up_m=1.0, run_out_m=run_out, snow=snow, profile="point"
+            )
         )
-        for cover, snow in (("bare", SnowCover()), ("snow", SNOW))
+        for cover, snow in (("bare", SnowCover.as_in_report()), ("snow", SNOW))
     }
 
 

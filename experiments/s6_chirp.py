@@ -25,17 +25,20 @@ from snowcontact.studies import PSD_BAND_HZ, Measure, band_mask, experiment_main
 
 STUDY = "S6"
 STUDY_DIR = "s6_chirp"
-SNOW = SnowCover(0.305, 0.25)
+SNOW = SnowCover.as_in_report(0.305, 0.25)
 FULL = {"duration_s": 60.0, "resolution_hz": 0.05}
 QUICK = {"duration_s": 20.0, "resolution_hz": 0.25}
-ASSUMPTION = "HMMWV 55 kPa, chirp 0-15 Hz, 2.54 cm, point profile, elastic snow, Hann windows"
+ASSUMPTION = (
+    "HMMWV 55 kPa, chirp 0-15 Hz, 2.54 cm, point profile, the report's readings (literal final density, "
+    "elastic snow), Hann windows"
+)
 
 
 def simulate_study(quick: bool) -> dict:
     duration = (QUICK if quick else FULL)["duration_s"]
     return {
         cover: simulate(chirp_scenario(vehicle("hmmwv"), duration_s=duration, snow=snow))
-        for cover, snow in (("bare", SnowCover()), ("snow", SNOW))
+        for cover, snow in (("bare", SnowCover.as_in_report()), ("snow", SNOW))
     }
 
 

@@ -27,7 +27,10 @@ STUDY = "S7"
 STUDY_DIR = "s7_quarter_vs_half"
 SNOW = SnowCover(0.145, 0.25, memory="plastic")
 PROFILE = "envelope"
-ASSUMPTION = "HMMWV 55 kPa, test speed, envelope profile, half-car data of model-notes section 8"
+ASSUMPTION = (
+    "HMMWV 55 kPa, test speed, envelope profile, plastic snow, CRREL final density, half-car data of model-notes "
+    "section 8"
+)
 
 
 def simulate_study(quick: bool) -> dict[tuple[str, str], dict]:

@@ -26,7 +26,9 @@ from snowcontact.studies import Measure, experiment_main, save_figure, save_run
 STUDY = "S8"
 STUDY_DIR = "s8_rut_memory"
 SPEED_KMH = 16.0
-ASSUMPTION = "lgp 13.8 kPa half-car, bump 3 at 16 km/h, 30.5 cm of 0.25 g/cm^3 snow, envelope profile"
+ASSUMPTION = (
+    "lgp 13.8 kPa half-car, bump 3 at 16 km/h, 30.5 cm of 0.25 g/cm^3 snow, CRREL final density, envelope profile"
+)
 
 
 def simulate_study(quick: bool) -> dict:

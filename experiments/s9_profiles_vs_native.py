@@ -36,7 +36,9 @@ def simulate_study(quick: bool) -> dict[str, dict]:
             for profile in PROFILES
         }
         runs[bump]["native"] = simulate(
-            obstacle_scenario(vehicle("hmmwv"), bump, run_out_m=2.0), "quarter-mujoco", ground_contact="native"
+            obstacle_scenario(vehicle("hmmwv"), bump, run_out_m=2.0, profile="point"),
+            "quarter-mujoco",
+            ground_contact="native",
         )
     return runs
 

@@ -6,6 +6,11 @@ Sources:
     [N] ``model-notes.md`` of this project: readings of the report's gaps.
     [T] 37x12.5R16.5 HMMWV tyre: unloaded radius 0.4699 m as in public HMMWV
         multibody models (assumption, the report gives none).
+    [C] Richmond, "Terrain and vehicle dynamics of the CRREL shallow snow model",
+        CRREL Report 95-7 (as restated in model-notes section 3): final density of
+        snow compacted by a tyre, by contact pressure; tests spanned 10-37 cm of
+        snow at 0.11-0.25 g/cm^3. Shoop, ERDC/CRREL TR-01-16, gives the same range
+        (0.5-0.65 g/cm^3) for tyre-compacted snow.
 """
 
 from __future__ import annotations
@@ -13,7 +18,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, get_args
 
 from snowcontact.errors import ParameterError, check_choice, check_non_negative, check_positive
 
@@ -28,13 +33,15 @@ FINAL_DENSITY_GCC = 0.416604
 FINAL_DENSITY_WIDTH_M = 0.614817
 """b_s: final-density width constant, m [R]."""
 
-MAX_SNOW_DEPTH_M = 2.0
-"""Deepest snow accepted (assumption: beyond it the body ploughs the snow, which no model here has)."""
+CRREL_FINAL_DENSITY_GCC: tuple[tuple[float, float], ...] = ((0.0, 0.50), (210e3, 0.55), (350e3, 0.60), (700e3, 0.65))
+"""[C]: (contact pressure above which it applies, Pa; final density of compacted snow, g/cm^3)."""
+ICE_DENSITY_GCC = 0.917
+"""Density of ice, the bound no compacted snow exceeds."""
 
-FinalDensityReading = Literal["literal", "alternative"]
-FINAL_DENSITY_READINGS: tuple[str, ...] = ("literal", "alternative")
-SnowMemory = Literal["elastic", "plastic"]
-SNOW_MEMORIES: tuple[str, ...] = ("elastic", "plastic")
+FinalDensityReading = Literal["crrel", "literal", "alternative"]
+FINAL_DENSITY_READINGS: tuple[str, ...] = get_args(FinalDensityReading)
+SnowMemory = Literal["plastic", "elastic"]
+SNOW_MEMORIES: tuple[str, ...] = get_args(SnowMemory)
 
 
 @dataclass(frozen=True)
@@ -171,28 +178,37 @@ def vehicle(name: str, ground_pressure_kpa: float | None = None) -> VehicleCorne
 
 @dataclass(frozen=True)
 class SnowCover:
-    """A uniform snow cover over the ground, bumps included ([N] section 3).
+    """A snow cover over the ground, bumps included ([N] section 3).
+
+    The defaults are the physical readings; ``SnowCover.as_in_report`` gives the
+    report's, which reproduce it.
 
     Attributes:
         depth_m: snow depth h, m; 0 is bare ground.
         density_gcc: initial snow density rho_0, g/cm^3 (the unit of [R] and of
             users; ``density_kg_m3`` gives SI).
-        final_density: which reading of [R] eq. 6's garbled effective final
-            density: ``literal`` rho_f (1 + b_s/b) (default) or ``alternative``
-            rho_f (1 + b/b_s) ([N] section 3).
-        memory: ``elastic`` (the report's memoryless law) or ``plastic``
-            (compacted snow keeps its rut, [N] section 4).
+        final_density: the density the snow compacts to under the tyre:
+            ``crrel`` (default) the CRREL value for the tyre's contact pressure,
+            0.50-0.65 g/cm^3 [C]; or a reading of [R] eq. 6's garbled effective
+            final density, ``literal`` rho_f (1 + b_s/b) (1.19 g/cm^3 for the
+            HMMWV: above ice, the report's reading) or ``alternative`` rho_f (1 +
+            b/b_s) ([N] section 3).
+        memory: ``plastic`` (default: compacted snow keeps its rut, [N] section 4)
+            or ``elastic`` (the report's memoryless law).
     """
 
     depth_m: float = 0.0
     density_gcc: float = 0.25
-    final_density: FinalDensityReading = "literal"
-    memory: SnowMemory = "elastic"
+    final_density: FinalDensityReading = "crrel"
+    memory: SnowMemory = "plastic"
+
+    @classmethod
+    def as_in_report(cls, depth_m: float = 0.0, density_gcc: float = 0.25) -> SnowCover:
+        """The report's readings: literal final density, elastic snow (what reproduces it)."""
+        return cls(depth_m, density_gcc, final_density="literal", memory="elastic")
 
     def __post_init__(self) -> None:
         check_non_negative("snow_depth_m", self.depth_m)
-        if self.depth_m > MAX_SNOW_DEPTH_M:
-            raise ParameterError("snow_depth_m", self.depth_m, f"[0, {MAX_SNOW_DEPTH_M:g}] m")
         check_positive("snow_density_gcc", self.density_gcc)
         check_choice("final_density", self.final_density, FINAL_DENSITY_READINGS)
         check_choice("snow_memory", self.memory, SNOW_MEMORIES)
@@ -205,8 +221,13 @@ class SnowCover:
     def is_bare(self) -> bool:
         return self.depth_m == 0.0
 
-    def effective_final_density_gcc(self, tire_width_m: float) -> float:
-        """rho_eff of [R] eq. 6 for a tyre of this width, g/cm^3."""
+    def effective_final_density_gcc(self, tire_width_m: float, ground_pressure_pa: float) -> float:
+        """The density the snow compacts to under a tyre of this width and static ground pressure, g/cm^3.
+
+        ``crrel``: [C]'s value for the pressure; ``literal``, ``alternative``: [R] eq. 6's rho_eff.
+        """
+        if self.final_density == "crrel":
+            return next(rho for above_pa, rho in reversed(CRREL_FINAL_DENSITY_GCC) if ground_pressure_pa > above_pa)
         ratio = FINAL_DENSITY_WIDTH_M / tire_width_m
         if self.final_density == "alternative":
             ratio = 1.0 / ratio

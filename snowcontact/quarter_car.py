@@ -271,7 +271,7 @@ def describe_corner(corner: VehicleCorner, snow: SnowCover) -> list[tuple[str, s
         (
             "snow",
             f"{snow.depth_m:g} m at {snow.density_gcc:g} g/cm^3, {snow.final_density} final density "
-            f"{snow.effective_final_density_gcc(corner.tire_width_m):.4g} g/cm^3",
+            f"{snow.effective_final_density_gcc(corner.tire_width_m, pressure_pa):.4g} g/cm^3",
         ),
         ("snow strength P_w = C_r rho_0", f"{law.strength_pa / 1e3:.3f} kPa"),
         ("max sinkage z_w", f"{law.max_sinkage_m * 100:.2f} cm"),

@@ -131,17 +131,20 @@ class RunSpec:
         REPORT_TEST_DENSITY_GCC, "initial snow density, g/cm^3 (the report's simulation density)", "RHO", sweep=True
     )
     final_density: FinalDensityReading = option(
-        "literal",
-        "reading of the report's effective final density: literal rho_f (1 + b_s/b), alternative rho_f (1 + b/b_s)",
+        "crrel",
+        "density the snow compacts to: crrel (CRREL 95-7: 0.50-0.65 g/cm^3 by contact pressure), or the report's "
+        "eq. 6 read literally, rho_f (1 + b_s/b) = 1.19 g/cm^3 (above ice, the report's), or alternative "
+        "rho_f (1 + b/b_s)",
         choices=FINAL_DENSITY_READINGS,
     )
     snow_memory: SnowMemory = option(
-        "elastic", "elastic: the report's memoryless law; plastic: ruts stay", choices=SNOW_MEMORIES
+        "plastic", "plastic: compacted snow keeps its rut; elastic: the report's memoryless law", choices=SNOW_MEMORIES
     )
-    profile: ProfileMode = option(
-        "point",
-        "wheel-following profile: point (the ground itself), report (the report's modified chord, eqs. 11-14), "
-        "envelope (exact locus of the rolling tyre)",
+    profile: ProfileMode | None = option(
+        None,
+        "wheel-following profile: envelope (exact locus of the rolling tyre, closest to native MuJoCo contact, "
+        "study S9), point (the ground itself, the report's quarter-car), report (the report's modified chord, "
+        "eqs. 11-14) (default envelope; point for the chirp, a ground input in time)",
         choices=PROFILE_MODES,
     )
     tire_contact: TireContact = option(
@@ -185,7 +188,11 @@ class RunSpec:
         """The validated scenario of this run."""
         corner = vehicle(self.vehicle, self.ground_pressure_kpa)
         snow = SnowCover(self.snow_depth_m, self.snow_density_gcc, self.final_density, self.snow_memory)
-        options = dict(snow=snow, profile=self.profile, tire_contact=self.tire_contact, dt_s=self.dt_s)
+        options = dict(snow=snow, tire_contact=self.tire_contact, dt_s=self.dt_s)
+        if self.profile is not None:
+            options["profile"] = self.profile
+        elif self.ground_contact == "native":
+            options["profile"] = "point"  # the mesh itself shapes native contact
         if self.iso_road is not None:
             return road_scenario(corner, self.iso_road, self.road_length_m, self.road_seed, self.speed_kmh, **options)
         if self.chirp:

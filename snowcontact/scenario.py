@@ -56,7 +56,10 @@ class Scenario:
         distance_m: length of the run, m.
         speed_kmh: constant forward speed, km/h.
         snow: snow cover (depth 0 is bare ground).
-        profile: wheel-following mode, ``point``, ``report`` or ``envelope``.
+        profile: wheel-following mode: ``envelope`` (default: the exact locus of
+            the rolling tyre, closest to MuJoCo's native contact in study S9),
+            ``point`` (the ground itself, the report's quarter-car) or ``report``
+            (the report's modified chord, eqs. 11-14).
         tire_contact: ``unilateral`` (tyre cannot pull, default) or ``bilateral``
             (the report's linear spring).
         dt_s: integration step, s.
@@ -67,7 +70,7 @@ class Scenario:
     distance_m: float
     speed_kmh: float
     snow: SnowCover = field(default_factory=SnowCover)
-    profile: ProfileMode = "point"
+    profile: ProfileMode = "envelope"
     tire_contact: TireContact = "unilateral"
     dt_s: float = DEFAULT_DT_S
 
@@ -195,7 +198,11 @@ def chirp_scenario(
     speed_kmh: float | None = None,
     **options,
 ) -> Scenario:
-    """The report's chirp study (section 5): a ground input in time over ``duration_s``."""
+    """The report's chirp study (section 5): a ground input in time over ``duration_s``.
+
+    A ground input in time has no shape for a tyre to envelope: the profile is ``point``.
+    """
+    options.setdefault("profile", "point")
     speed_kmh = DEFAULT_SPEED_KMH if speed_kmh is None else check_positive("speed_kmh", speed_kmh)
     ground = ChirpGround(amplitude_m, f0_hz, f1_hz, duration_s, speed_kmh / 3.6)
     dt_s = options.get("dt_s", DEFAULT_DT_S)

@@ -47,7 +47,7 @@ class WongSnowLaw:
     @classmethod
     def for_corner(cls, snow: SnowCover, corner: VehicleCorner) -> WongSnowLaw:
         """Build the law, rejecting a density at or above the effective final density."""
-        final_gcc = snow.effective_final_density_gcc(corner.tire_width_m)
+        final_gcc = snow.effective_final_density_gcc(corner.tire_width_m, corner.static_ground_pressure_pa)
         check_below(
             "snow_density_gcc",
             snow.density_gcc,

@@ -22,7 +22,9 @@ def test_report_table_method_is_within_its_step_of_the_exact_solve():
 
 def test_batch_equals_one_scenario_at_a_time():
     scenarios = [
-        obstacle_scenario(vehicle(name), bump, speed, 1.0, 2.0, snow=SnowCover(depth, 0.25), profile=profile)
+        obstacle_scenario(
+            vehicle(name), bump, speed, 1.0, 2.0, snow=SnowCover(depth, 0.25, memory="elastic"), profile=profile
+        )
         for name in ("hmmwv", "lgp")
         for bump in ("bump1", "bump3")
         for speed in (6.0, 14.0)

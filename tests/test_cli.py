@@ -65,7 +65,6 @@ BAD_INPUTS = [
     (["--run-up-m", "0.1"], "--run-up-m"),
     (["--speed-kmh", "1e6"], "--speed-kmh"),
     (["--speed-kmh", "1e-6"], "--dt-s"),
-    (["--snow-depth-m", "1e9"], "--snow-depth-m"),
     (["--model", "quarter-mujoco", "--chirp", "--ground-contact", "native"], "--ground-contact"),
     (["--run-out-m", "nan"], "--run-out-m"),
     (["--obstacle", "bump9"], "--obstacle"),

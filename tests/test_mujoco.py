@@ -32,10 +32,11 @@ def test_quarter_mujoco_report_and_envelope_profiles_match_too():
 
 
 def test_native_contact_on_bump1_gives_the_envelope_peak_within_5_percent():
-    native = simulate(obstacle_scenario(HMMWV, "bump1", run_up_m=1.0, run_out_m=2.0), "quarter-mujoco", "native")
+    bump1 = obstacle_scenario(HMMWV, "bump1", profile="point", run_up_m=1.0, run_out_m=2.0)
+    native = simulate(bump1, "quarter-mujoco", "native")
     analytic = simulate(obstacle_scenario(HMMWV, "bump1", profile="envelope", run_up_m=1.0, run_out_m=2.0))
     assert native.front["normal_force_n"].max() == pytest.approx(analytic.front["normal_force_n"].max(), rel=0.05)
-    point = simulate(obstacle_scenario(HMMWV, "bump1", run_up_m=1.0, run_out_m=2.0))
+    point = simulate(bump1)
     # The round wheel is far from the point follower: native contact widens the bump by itself.
     assert abs(native.front["normal_force_n"].max() - analytic.front["normal_force_n"].max()) < abs(
         native.front["normal_force_n"].max() - point.front["normal_force_n"].max()

@@ -19,12 +19,12 @@ from snowcontact.result import nrmse
 from snowcontact.terrain import SampledGround
 
 HMMWV = vehicle("hmmwv")
-REPORT_SNOW = SnowCover(0.145, 0.25)
+REPORT_SNOW = SnowCover.as_in_report(0.145, 0.25)
 
 
 @pytest.mark.parametrize("obstacle", ["bump1", "bump3"])
 def test_bilateral_rigid_model_is_the_lti_state_space_of_eq1(obstacle):
-    base = obstacle_scenario(HMMWV, obstacle)
+    base = obstacle_scenario(HMMWV, obstacle, profile="point")
     # lsim holds the input linear between samples: give the model the same ground.
     x_samples = base.speed_mps * base.dt_s * np.arange(base.step_count + 1)
     ground = SampledGround(0.0, base.speed_mps * base.dt_s, base.ground.elevation_m(x_samples))
@@ -47,8 +47,8 @@ def test_bilateral_rigid_model_is_the_lti_state_space_of_eq1(obstacle):
 
 
 def test_near_zero_snow_converges_to_rigid_figs_10_11():
-    rigid = simulate(obstacle_scenario(HMMWV, "bump3"))
-    snow = simulate(obstacle_scenario(HMMWV, "bump3", snow=SnowCover(0.05, 0.02)))
+    rigid = simulate(obstacle_scenario(HMMWV, "bump3", profile="point"))
+    snow = simulate(obstacle_scenario(HMMWV, "bump3", snow=SnowCover.as_in_report(0.05, 0.02), profile="point"))
     assert nrmse(snow.front["normal_force_n"], rigid.front["normal_force_n"]) < 0.02
 
 
@@ -82,8 +82,8 @@ def test_unilateral_tire_lifts_off_instead_of_pulling():
 
 
 def test_snow_softens_the_bump_and_leaves_a_rut():
-    bare = simulate(obstacle_scenario(HMMWV, "bump1"))
-    snow = simulate(obstacle_scenario(HMMWV, "bump1", snow=REPORT_SNOW))
+    bare = simulate(obstacle_scenario(HMMWV, "bump1", profile="point"))
+    snow = simulate(obstacle_scenario(HMMWV, "bump1", snow=REPORT_SNOW, profile="point"))
     assert np.ptp(snow.front["normal_force_n"]) < np.ptp(bare.front["normal_force_n"])
     law = obstacle_scenario(HMMWV, "bump1", snow=REPORT_SNOW).snow_law
     assert snow.front["sinkage_m"].min() > 0.0 and snow.front["sinkage_m"].max() <= law.max_sinkage_m
@@ -94,7 +94,7 @@ def test_snow_softens_the_bump_and_leaves_a_rut():
 
 
 def test_plastic_single_pass_equals_elastic_and_second_pass_rides_the_rut():
-    elastic = obstacle_scenario(HMMWV, "bump3", snow=SnowCover(0.305, 0.25))
+    elastic = obstacle_scenario(HMMWV, "bump3", snow=SnowCover(0.305, 0.25, memory="elastic"))
     plastic = dataclasses.replace(elastic, snow=SnowCover(0.305, 0.25, memory="plastic"))
     rut = RutMemory(0.0, plastic.distance_m, spacing_m=0.001)
     first = simulate(plastic, rut=rut)

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 from snowcontact import ParameterError, RutMemory, SnowCover, WongSnowLaw, contact_law, vehicle
-from snowcontact.params import FINAL_DENSITY_GCC, FINAL_DENSITY_WIDTH_M, VehicleCorner
+from snowcontact.params import FINAL_DENSITY_GCC, FINAL_DENSITY_WIDTH_M, ICE_DENSITY_GCC, VehicleCorner
 
 HMMWV = vehicle("hmmwv")
 
@@ -22,7 +22,10 @@ laws = st.builds(
     lambda depth, density_fraction, width, stiffness, area, reading: WongSnowLaw.for_corner(
         SnowCover(
             depth,
-            density_fraction * SnowCover(final_density=reading).effective_final_density_gcc(width),
+            density_fraction
+            * SnowCover(final_density=reading).effective_final_density_gcc(
+                width, _corner(stiffness, area, width).static_ground_pressure_pa
+            ),
             reading,
         ),
         _corner(stiffness, area, width),
@@ -32,7 +35,7 @@ laws = st.builds(
     width=st.floats(0.05, 1.5),
     stiffness=st.floats(1e4, 1e7),
     area=st.floats(1e-3, 2.0),
-    reading=st.sampled_from(["literal", "alternative"]),
+    reading=st.sampled_from(["crrel", "literal", "alternative"]),
 )
 
 
@@ -90,8 +93,8 @@ def test_sinkage_and_force_are_monotone_in_load(law):
 def test_hand_derived_golden_values():
     # rho_eff = 0.416604 (1 + 0.614817 / 0.33) = 1.192771 g/cm^3
     # z_w = 0.145 (1 - 0.25 / 1.192771) = 0.1146086 m, P_w = 48.36e3 * 0.25 = 12090 Pa
-    snow = SnowCover(0.145, 0.25)
-    assert snow.effective_final_density_gcc(0.33) == pytest.approx(1.192771, rel=1e-6)
+    snow = SnowCover.as_in_report(0.145, 0.25)
+    assert snow.effective_final_density_gcc(0.33, 55e3) == pytest.approx(1.192771, rel=1e-6)
     law = WongSnowLaw.for_corner(snow, HMMWV)
     assert law.max_sinkage_m == pytest.approx(0.1146086, rel=1e-6)
     assert law.strength_pa == pytest.approx(12090.0)
@@ -103,10 +106,22 @@ def test_hand_derived_golden_values():
     assert float(force) == pytest.approx(12090.0 * 0.1294389, rel=1e-4)
 
 
+def test_crrel_final_density_follows_contact_pressure_and_stays_below_ice():
+    # Richmond (CRREL 95-7): 0.50 g/cm^3 up to 210 kPa, 0.55 to 350, 0.60 to 700, 0.65 above.
+    snow = SnowCover(0.145, 0.25)
+    assert snow.final_density == "crrel" and snow.memory == "plastic"
+    pressures_kpa = (1.0, 55.0, 210.0, 210.1, 350.0, 351.0, 700.0, 700.1, 1000.0)
+    values = [snow.effective_final_density_gcc(0.33, p * 1e3) for p in pressures_kpa]
+    assert values == [0.50, 0.50, 0.50, 0.55, 0.55, 0.60, 0.60, 0.65, 0.65]
+    assert max(values) < ICE_DENSITY_GCC
+    # HMMWV at 55 kPa: z_w = 0.145 (1 - 0.25 / 0.50) = 0.0725 m.
+    assert WongSnowLaw.for_corner(snow, HMMWV).max_sinkage_m == pytest.approx(0.0725, rel=1e-12)
+
+
 def test_alternative_final_density_reading():
     snow = SnowCover(0.145, 0.25, final_density="alternative")
     expected = FINAL_DENSITY_GCC * (1 + 0.33 / FINAL_DENSITY_WIDTH_M)  # 0.640 g/cm^3
-    assert snow.effective_final_density_gcc(0.33) == pytest.approx(expected)
+    assert snow.effective_final_density_gcc(0.33, 55e3) == pytest.approx(expected)
     assert expected == pytest.approx(0.6402, abs=1e-4)
 
 
