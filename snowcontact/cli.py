@@ -22,8 +22,9 @@ from snowcontact.params import SnowCover, vehicle
 from snowcontact.planner import DEFAULT_MAX_SPEED_KMH, DEFAULT_MIN_SPEED_KMH
 from snowcontact.quarter_car import describe_corner
 from snowcontact.result import nrmse
-from snowcontact.ride import SHOCK_LIMIT_G
+from snowcontact.ride import ABSORBED_POWER_LIMIT_W, SHOCK_LIMIT_G, crossing_metrics
 from snowcontact.runs import SWEEP_FIELDS, RunSpec, run_summary, simulate
+from snowcontact.validity import validity_warnings
 
 RUN_OUTPUTS = (".csv", ".parquet")
 TABLE_OUTPUTS = (".csv", ".parquet")
@@ -163,6 +164,13 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, _Command]]:
     limit.add("config", str, help_text="read options from a TOML file (option = value); the command line wins")
     limit.add_spec([name for name in (f.name for f in dataclasses.fields(RunSpec)) if name != "speed_kmh"])
     limit.add("accel_limit_g", float, SHOCK_LIMIT_G, "seat shock limit after the 30 Hz low-pass, g (NRMM)", "G")
+    limit.add(
+        "absorbed_power_limit_w",
+        float,
+        ABSORBED_POWER_LIMIT_W,
+        "absorbed power limit at the seat on roads, W (NRMM)",
+        "W",
+    )
     limit.add("require_contact", bool, help_text="also require that the wheels keep contact")
     limit.add("min_speed_kmh", float, DEFAULT_MIN_SPEED_KMH, "lowest speed searched, km/h", "V")
     limit.add("max_speed_kmh", float, DEFAULT_MAX_SPEED_KMH, "highest speed searched, km/h", "V")
@@ -218,7 +226,10 @@ def _run(args: argparse.Namespace) -> None:
             save_recording(args.rrd, runs)
         if args.spawn:
             spawn_recording(runs)
-    print(run_summary(spec, result))
+    warnings = validity_warnings(result, crossing_metrics(result))
+    for warning in warnings:
+        print(f"snowcontact: warning: {warning}", file=sys.stderr)
+    print(run_summary(spec, result, warnings))
     if args.compare_analytic:
         analytic = runs["analytic"].front["normal_force_n"]
         error = nrmse(result.front["normal_force_n"], analytic)
@@ -271,17 +282,27 @@ def _speed_limit(args: argparse.Namespace) -> None:
     if args.max_speed_kmh <= args.min_speed_kmh:
         raise ParameterError("max_speed_kmh", args.max_speed_kmh, f"> --min-speed-kmh = {args.min_speed_kmh:g}")
     args.speed_kmh = str(args.min_speed_kmh)
-    rows = []
-    for spec in tqdm(_grid(args), desc="cases", unit="case"):
-        limit = speed_limit(spec, args.accel_limit_g, args.require_contact, args.min_speed_kmh, args.max_speed_kmh)
-        rows.append(limit.row(spec))
+    specs = _grid(args)
+    limits = [
+        speed_limit(
+            spec,
+            args.accel_limit_g,
+            args.require_contact,
+            args.min_speed_kmh,
+            args.max_speed_kmh,
+            absorbed_power_limit_w=args.absorbed_power_limit_w,
+        )
+        for spec in tqdm(specs, desc="cases", unit="case")
+    ]
+    rows = [limit.row(spec) for spec, limit in zip(specs, limits, strict=True)]
     contact = " with the wheels on the ground" if args.require_contact else ""
-    print(f"speed limits for a seat shock under {args.accel_limit_g:g} g{contact}:")
-    for row in rows:
+    print(f"speed limits for a seat shock under {args.accel_limit_g:g} g{contact}, body off the snow:")
+    for spec, limit in zip(specs, limits, strict=True):
+        speed = f"{limit.speed_limit_kmh:6.2f} km/h" if limit.acceptable else "  none"
         print(
-            f"  {row['obstacle']:>10} {row['vehicle']:>6} {row['model']:>14} snow {row['snow_depth_m']:.3f} m "
-            f"{row['snow_density_gcc']:.3f} g/cm^3: {row['speed_limit_kmh']:6.2f} km/h "
-            f"({row['limited_by']}; NRMM shock {row['at_limit_peak_shock_accel_mps2'] / 9.80665:.2f} g)"
+            f"  {spec.ground_label:>10} {spec.vehicle:>6} {spec.model:>14} snow {spec.snow_depth_m:.3f} m "
+            f"{spec.snow_density_gcc:.3f} g/cm^3: {speed} (limited by {limit.limited_by}; "
+            f"NRMM shock {limit.metrics.peak_shock_g:.2f} g)"
         )
     if args.out is not None:
         write_rows(Path(args.out), rows)

@@ -37,6 +37,10 @@ CRREL_FINAL_DENSITY_GCC: tuple[tuple[float, float], ...] = ((0.0, 0.50), (210e3,
 """[C]: (contact pressure above which it applies, Pa; final density of compacted snow, g/cm^3)."""
 ICE_DENSITY_GCC = 0.917
 """Density of ice, the bound no compacted snow exceeds."""
+HMMWV_GROUND_CLEARANCE_M = 0.406
+"""16 in, the M998 HMMWV's ground clearance as commonly published (model-notes section 12). The
+low-ground-pressure preset keeps it (assumption: the report gives it the HMMWV's body and
+vibration properties)."""
 
 FinalDensityReading = Literal["crrel", "literal", "alternative"]
 FINAL_DENSITY_READINGS: tuple[str, ...] = get_args(FinalDensityReading)
@@ -59,6 +63,8 @@ class VehicleCorner:
         contact_area_m2: constant tyre-snow contact area A_c, m^2 ([R] eq. 7).
         ride_height_m: body reference point above the wheel centre at static
             equilibrium, m (assumption: it only offsets ``body_z_m``).
+        ground_clearance_m: lowest point of the body (the belly) above flat bare
+            ground at static equilibrium, m.
     """
 
     sprung_mass_kg: float
@@ -70,6 +76,7 @@ class VehicleCorner:
     tire_width_m: float
     contact_area_m2: float
     ride_height_m: float = 0.5
+    ground_clearance_m: float = HMMWV_GROUND_CLEARANCE_M
 
     def __post_init__(self) -> None:
         check_positive("sprung_mass_kg", self.sprung_mass_kg)
@@ -81,6 +88,13 @@ class VehicleCorner:
         check_positive("tire_width_m", self.tire_width_m)
         check_positive("contact_area_m2", self.contact_area_m2)
         check_positive("ride_height_m", self.ride_height_m)
+        check_positive("ground_clearance_m", self.ground_clearance_m)
+        if self.ground_clearance_m >= self.tire_radius_m + self.ride_height_m:
+            raise ParameterError(
+                "ground_clearance_m",
+                self.ground_clearance_m,
+                f"< tyre radius + ride height {self.tire_radius_m + self.ride_height_m:g} m",
+            )
 
     @property
     def static_load_n(self) -> float:

@@ -1,8 +1,10 @@
-"""Speed limits for path planners: how fast may a vehicle cross an obstacle?
+"""Speed limits for path planners: how fast may a vehicle cross an obstacle or drive a road?
 
-For one obstacle and snow cover, the speed limit is the highest speed below
-which every speed keeps the NRMM seat shock (peak seat acceleration after the
-30 Hz low-pass) under the limit and, if asked, the wheel on the ground. It is
+For one obstacle (or road) and snow cover, the speed limit is the highest speed
+below which every speed keeps the body off the snow (not high-centred), the NRMM
+seat shock (peak seat acceleration after the 30 Hz low-pass) under its limit,
+on a road the absorbed power under its limit, and, if asked, the wheels on the
+ground. A high-centred vehicle has no acceptable speed. It is
 found by a scan (the response is not monotone in speed: resonances) followed by
 bisection to the requested resolution. Defined by the first crossing, it never
 decreases when the acceleration limit is raised.
@@ -16,7 +18,7 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 from snowcontact.errors import ParameterError, check_positive
-from snowcontact.ride import SHOCK_LIMIT_G, CrossingMetrics, crossing_metrics
+from snowcontact.ride import ABSORBED_POWER_LIMIT_W, SHOCK_LIMIT_G, CrossingMetrics, crossing_metrics
 from snowcontact.runs import RunSpec
 
 SCAN_STEP_KMH = 2.0
@@ -32,8 +34,10 @@ class SpeedLimit:
     Attributes:
         speed_limit_kmh: highest acceptable speed found, km/h (``min_speed_kmh``
             if even that fails, then ``acceptable`` is False).
-        limited_by: ``shock``, ``lift_off``, ``none`` (acceptable up to the
-            maximum speed searched) or ``unacceptable at the minimum speed``.
+        limited_by: the criterion that limits it: ``high_centred``, ``shock``,
+            ``absorbed_power``, ``lift_off``, or ``none`` (acceptable up to the
+            maximum speed searched).
+        acceptable: False when even ``min_speed_kmh`` fails ``limited_by``.
         metrics: metrics of the run at the limit.
     """
 
@@ -54,9 +58,15 @@ class SpeedLimit:
         }
 
 
-def _failure(metrics: CrossingMetrics, accel_limit_g: float, require_contact: bool) -> str | None:
+def _failure(
+    metrics: CrossingMetrics, accel_limit_g: float, absorbed_power_limit_w: float, require_contact: bool
+) -> str | None:
+    if metrics.high_centred:
+        return "high_centred"
     if metrics.peak_shock_g >= accel_limit_g:
         return "shock"
+    if metrics.absorbed_power_w is not None and metrics.absorbed_power_w >= absorbed_power_limit_w:
+        return "absorbed_power"
     if require_contact and metrics.min_normal_force_n <= 0.0:
         return "lift_off"
     return None
@@ -69,9 +79,11 @@ def speed_limit(
     min_speed_kmh: float = DEFAULT_MIN_SPEED_KMH,
     max_speed_kmh: float = DEFAULT_MAX_SPEED_KMH,
     resolution_kmh: float = RESOLUTION_KMH,
+    absorbed_power_limit_w: float = ABSORBED_POWER_LIMIT_W,
 ) -> SpeedLimit:
-    """Highest speed (within ``resolution_kmh``) keeping the crossing acceptable."""
+    """Highest speed (within ``resolution_kmh``) keeping the run acceptable."""
     check_positive("accel_limit_g", accel_limit_g)
+    check_positive("absorbed_power_limit_w", absorbed_power_limit_w)
     check_positive("min_speed_kmh", min_speed_kmh)
     check_positive("max_speed_kmh", max_speed_kmh)
     check_positive("resolution_kmh", resolution_kmh)
@@ -84,11 +96,11 @@ def speed_limit(
         speed_kmh = round(speed_kmh, 6)
         if speed_kmh not in cache:
             cache[speed_kmh] = crossing_metrics(replace(spec, speed_kmh=speed_kmh).simulate())
-        return _failure(cache[speed_kmh], accel_limit_g, require_contact), cache[speed_kmh]
+        return _failure(cache[speed_kmh], accel_limit_g, absorbed_power_limit_w, require_contact), cache[speed_kmh]
 
     failure, metrics = evaluate(min_speed_kmh)
     if failure is not None:
-        return SpeedLimit(min_speed_kmh, f"{failure} at the minimum speed", False, metrics)
+        return SpeedLimit(min_speed_kmh, failure, False, metrics)
     scan = np.arange(min_speed_kmh + SCAN_STEP_KMH, max_speed_kmh + 1e-9, SCAN_STEP_KMH).tolist()
     if not scan or scan[-1] < max_speed_kmh:
         scan.append(max_speed_kmh)

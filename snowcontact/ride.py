@@ -21,7 +21,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy import signal
 
-from snowcontact.params import STANDARD_GRAVITY_MPS2
+from snowcontact.params import STANDARD_GRAVITY_MPS2, HalfCar
 from snowcontact.result import Result
 
 SHOCK_FILTER_POLES = 4
@@ -54,12 +54,15 @@ def wk_weighting() -> tuple[np.ndarray, np.ndarray]:
     return numerator, denominator
 
 
-def wk_weighted_rms_mps2(time_s: np.ndarray, accel_mps2: np.ndarray) -> float:
-    """ISO 2631-1 frequency-weighted r.m.s. vertical acceleration (Wk), m/s^2."""
+def wk_weighted_rms_mps2(time_s: np.ndarray, accel_mps2: np.ndarray, rated: np.ndarray | slice = slice(None)) -> float:
+    """ISO 2631-1 frequency-weighted r.m.s. vertical acceleration (Wk) over the ``rated`` samples, m/s^2.
+
+    The filter runs over the whole record, so its state at the rated part is the run's own.
+    """
     numerator, denominator = wk_weighting()
     zeros, poles, gain = signal.tf2zpk(numerator, denominator)
     sos = signal.zpk2sos(*signal.bilinear_zpk(zeros, poles, gain, fs=_sample_rate_hz(time_s)))
-    return float(np.sqrt(np.mean(signal.sosfilt(sos, accel_mps2) ** 2)))
+    return float(np.sqrt(np.mean(signal.sosfilt(sos, accel_mps2)[rated] ** 2)))
 
 
 def _sample_rate_hz(time_s: np.ndarray) -> float:
@@ -76,16 +79,38 @@ def peak_shock_mps2(time_s: np.ndarray, accel_mps2: np.ndarray) -> float:
     return float(np.max(np.abs(shock_accel_mps2(time_s, accel_mps2))))
 
 
-def absorbed_power_w(time_s: np.ndarray, accel_mps2: np.ndarray) -> float:
-    """Mean vertical absorbed power over the run, W."""
+def absorbed_power_w(time_s: np.ndarray, accel_mps2: np.ndarray, rated: np.ndarray | slice = slice(None)) -> float:
+    """Mean vertical absorbed power over the ``rated`` samples (filtered over the whole record), W."""
     b, a = signal.bilinear(ABSORBED_POWER_NUMERATOR, ABSORBED_POWER_DENOMINATOR, fs=_sample_rate_hz(time_s))
     weighted = signal.lfilter(b, a, accel_mps2 * FEET_PER_METRE)
-    return float(np.mean(weighted**2))
+    return float(np.mean(weighted[rated] ** 2))
+
+
+def belly_clearance_m(result: Result) -> np.ndarray:
+    """Height of the belly above the snow (or the ground, where higher) under it, m, shape (n,).
+
+    The belly is the body's lowest point, ``ground_clearance_m`` above flat bare
+    ground at static equilibrium; it is taken under the body's middle (the wheel
+    of the quarter-car, mid-wheelbase of the half-car, where a body grounds first
+    on a crest). Between the tracks the snow is virgin, so on flat snow the belly
+    meets it once the tyres have sunk by more than the clearance.
+    """
+    scenario = result.scenario
+    corner = scenario.corner
+    static_body_z_m = corner.tire_radius_m - corner.static_tire_deflection_m + corner.ride_height_m
+    belly_z = result.body["body_z_m"] - (static_body_z_m - corner.ground_clearance_m)
+    x_middle = np.mean([wheel["x_m"] for wheel in result.wheels.values()], axis=0)
+    if "pitch_rad" in result.body:
+        # body_z_m is the CG's height; a point a metres ahead of it is a sin(pitch) lower (nose down positive).
+        half = HalfCar.from_front_corner(corner)
+        ahead_of_cg_m = half.cg_behind_front_axle_m - half.wheelbase_m / 2
+        belly_z = belly_z - ahead_of_cg_m * np.sin(result.body["pitch_rad"])
+    return belly_z - (scenario.ground.elevation_m(x_middle) + scenario.snow.depth_m)
 
 
 @dataclass(frozen=True)
 class CrossingMetrics:
-    """What a planner needs of one obstacle crossing.
+    """What a planner needs of one run.
 
     Attributes:
         normal_force_variation_n: max - min of the (front) normal force, N.
@@ -94,25 +119,33 @@ class CrossingMetrics:
             (body acceleration for the quarter-car), m/s^2.
         peak_shock_accel_mps2: NRMM shock: peak |seat acceleration| after the
             4-pole 30 Hz Butterworth low-pass, m/s^2.
-        absorbed_power_w: mean absorbed power at the seat, W.
-        weighted_rms_accel_mps2: ISO 2631-1 Wk-weighted r.m.s. seat acceleration, m/s^2.
+        absorbed_power_w: mean absorbed power at the seat over the steady part
+            of the run (``Scenario.steady_from_m``), W; None for a transient run
+            (an obstacle crossing is rated by its shock).
+        weighted_rms_accel_mps2: ISO 2631-1 Wk-weighted r.m.s. seat acceleration
+            over the steady part, m/s^2; None for a transient run.
         max_sinkage_m: deepest rut under any wheel, m.
+        min_belly_clearance_m: least height of the belly above the snow or
+            ground under it, m (``belly_clearance_m``).
+        high_centred: the belly reached the snow or the obstacle.
     """
 
     normal_force_variation_n: float
     min_normal_force_n: float
     peak_seat_accel_mps2: float
     peak_shock_accel_mps2: float
-    absorbed_power_w: float
-    weighted_rms_accel_mps2: float
+    absorbed_power_w: float | None
+    weighted_rms_accel_mps2: float | None
     max_sinkage_m: float
+    min_belly_clearance_m: float
+    high_centred: bool
 
     @property
     def peak_shock_g(self) -> float:
         """The NRMM shock in g, the unit of its 2.5 g limit."""
         return self.peak_shock_accel_mps2 / STANDARD_GRAVITY_MPS2
 
-    def as_dict(self) -> dict[str, float]:
+    def as_dict(self) -> dict[str, float | bool | None]:
         return asdict(self)
 
 
@@ -121,12 +154,21 @@ def crossing_metrics(result: Result) -> CrossingMetrics:
     forces = [w["normal_force_n"] for w in result.wheels.values()]
     sinkages = [w["sinkage_m"] for w in result.wheels.values()]
     seat = result.seat_accel_mps2
+    steady_from_m = result.scenario.steady_from_m
+    power_w = rms_mps2 = None
+    if steady_from_m is not None:
+        rated = result.x_m >= steady_from_m
+        power_w = absorbed_power_w(result.time_s, seat, rated)
+        rms_mps2 = wk_weighted_rms_mps2(result.time_s, seat, rated)
+    clearance_m = float(np.min(belly_clearance_m(result)))
     return CrossingMetrics(
         normal_force_variation_n=float(np.ptp(forces[0])),
         min_normal_force_n=float(min(np.min(f) for f in forces)),
         peak_seat_accel_mps2=float(np.max(np.abs(seat))),
         peak_shock_accel_mps2=peak_shock_mps2(result.time_s, seat),
-        absorbed_power_w=absorbed_power_w(result.time_s, seat),
-        weighted_rms_accel_mps2=wk_weighted_rms_mps2(result.time_s, seat),
+        absorbed_power_w=power_w,
+        weighted_rms_accel_mps2=rms_mps2,
         max_sinkage_m=float(max(np.max(s) for s in sinkages)),
+        min_belly_clearance_m=clearance_m,
+        high_centred=clearance_m <= 0.0,
     )

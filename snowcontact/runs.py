@@ -124,7 +124,7 @@ class RunSpec:
         "V",
         sweep=True,
     )
-    run_up_m: float = option(5.0, "distance from the start to the bump's leading edge, m", "L")
+    run_up_m: float = option(5.0, "flat distance from the start to the bump's leading edge or the road, m", "L")
     run_out_m: float = option(5.0, "distance after the bump's trailing edge, m", "L")
     snow_depth_m: float = option(0.0, "snow depth, m; 0 = bare ground", "H", sweep=True)
     snow_density_gcc: float = option(
@@ -194,7 +194,9 @@ class RunSpec:
         elif self.ground_contact == "native":
             options["profile"] = "point"  # the mesh itself shapes native contact
         if self.iso_road is not None:
-            return road_scenario(corner, self.iso_road, self.road_length_m, self.road_seed, self.speed_kmh, **options)
+            return road_scenario(
+                corner, self.iso_road, self.road_length_m, self.road_seed, self.speed_kmh, self.run_up_m, **options
+            )
         if self.chirp:
             return chirp_scenario(
                 corner,
@@ -216,8 +218,12 @@ SWEEP_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(RunSpec
 """The fields that take lists in ``sweep`` and ``speed-limit``, in grid order."""
 
 
-def run_summary(spec: RunSpec, result: Result) -> str:
-    """One paragraph on a run: what ran, each wheel's forces and rut, the ride measures at the seat."""
+def run_summary(spec: RunSpec, result: Result, warnings: list[str] | None = None) -> str:
+    """What ran, each wheel's forces and rut, the ride measures that mean something for it, and its warnings.
+
+    An obstacle crossing is rated by the NRMM shock; a road's steady part by absorbed
+    power and ISO 2631-1 r.m.s. too.
+    """
     scenario = result.scenario
     snow = scenario.snow
     cover = "bare ground"
@@ -235,12 +241,22 @@ def run_summary(spec: RunSpec, result: Result) -> str:
             f"(min {force.min():.1f} N{lift_off}), {label}max rut depth {series['sinkage_m'].max() * 100:.2f} cm"
         )
     ride = crossing_metrics(result)
-    return (
+    vibration = ""
+    if ride.absorbed_power_w is not None:
+        vibration = (
+            f", over the road: absorbed power {ride.absorbed_power_w:.2f} W (limit {ABSORBED_POWER_LIMIT_W:g} W), "
+            f"ISO 2631-1 Wk r.m.s. {ride.weighted_rms_accel_mps2:.3f} m/s^2"
+        )
+    belly = (
+        f"HIGH-CENTRED: the belly reaches the snow or obstacle (clearance down to {ride.min_belly_clearance_m:.3f} m)"
+        if ride.high_centred
+        else f"belly clearance at least {ride.min_belly_clearance_m:.3f} m"
+    )
+    text = (
         f"{result.model} {spec.vehicle} ({scenario.corner.static_ground_pressure_pa / 1e3:.4g} kPa) over "
         f"{spec.ground_label} at {scenario.speed_kmh:g} km/h on {cover}, {scenario.profile} profile, "
-        f"{scenario.tire_contact} tyre{contact}: " + "; ".join(parts) + "; at the seat: "
+        f"{scenario.tire_contact} tyre{contact}: " + "; ".join(parts) + f"; {belly}; at the seat: "
         f"peak acceleration {ride.peak_seat_accel_mps2:.3f} m/s^2 (unfiltered), "
-        f"NRMM shock (30 Hz low-pass) {ride.peak_shock_g:.3f} g (limit {SHOCK_LIMIT_G:g} g), "
-        f"absorbed power {ride.absorbed_power_w:.2f} W (limit {ABSORBED_POWER_LIMIT_W:g} W), "
-        f"ISO 2631-1 Wk r.m.s. {ride.weighted_rms_accel_mps2:.3f} m/s^2."
+        f"NRMM shock (30 Hz low-pass) {ride.peak_shock_g:.3f} g (limit {SHOCK_LIMIT_G:g} g){vibration}."
     )
+    return "\n".join([text, *(f"warning: {w}" for w in warnings or [])])

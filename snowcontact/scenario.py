@@ -63,6 +63,10 @@ class Scenario:
         tire_contact: ``unilateral`` (tyre cannot pull, default) or ``bilateral``
             (the report's linear spring).
         dt_s: integration step, s.
+        steady_from_m: where the steady part of the run begins, m: ride measures
+            of vibration (absorbed power, ISO 2631 r.m.s.) are rated from there
+            on. None for a transient such as an obstacle crossing, which is rated
+            by its shock alone.
     """
 
     corner: VehicleCorner
@@ -73,6 +77,7 @@ class Scenario:
     profile: ProfileMode = "envelope"
     tire_contact: TireContact = "unilateral"
     dt_s: float = DEFAULT_DT_S
+    steady_from_m: float | None = None
 
     def __post_init__(self) -> None:
         check_positive("distance_m", self.distance_m)
@@ -175,18 +180,28 @@ def road_scenario(
     length_m: float = 100.0,
     seed: int = 0,
     speed_kmh: float | None = None,
+    run_up_m: float = 5.0,
     **options,
 ) -> Scenario:
     """A run over a random ISO 8608 road of the given class, reproducible by its seed.
 
-    The road starts level at x = 0 (the vehicle starts from static equilibrium there).
+    The vehicle starts from static equilibrium on ``run_up_m`` of flat ground; the
+    road begins there, level, and is the same road whatever the run-up. Its ride
+    measures are rated over the road alone (``steady_from_m``).
     """
     check_positive("road_length_m", length_m)
+    check_non_negative("run_up_m", run_up_m)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ParameterError("road_seed", seed, "an integer >= 0")
     speed_kmh = DEFAULT_SPEED_KMH if speed_kmh is None else check_positive("speed_kmh", speed_kmh)
-    ground = iso_8608_road(road_class, length_m + 1.0, seed)
-    return Scenario(corner=corner, ground=ground, distance_m=length_m, speed_kmh=speed_kmh, **options)
+    distance_m = run_up_m + length_m
+    steps = distance_m / (speed_kmh / 3.6) / options.get("dt_s", DEFAULT_DT_S)
+    if steps > MAX_STEPS:  # checked before the road is sampled: its samples cost memory too
+        raise ParameterError("road_length_m", length_m, f"a run of at most {MAX_STEPS:.0e} steps at this speed and dt")
+    ground = iso_8608_road(road_class, length_m + 1.0, seed, start_m=run_up_m)
+    return Scenario(
+        corner=corner, ground=ground, distance_m=distance_m, speed_kmh=speed_kmh, steady_from_m=run_up_m, **options
+    )
 
 
 def chirp_scenario(

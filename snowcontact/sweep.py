@@ -29,6 +29,7 @@ from snowcontact.output import write_rows as write_csv_rows
 from snowcontact.quarter_car import simulate_quarter_car_batch
 from snowcontact.ride import crossing_metrics
 from snowcontact.runs import SWEEP_FIELDS, RunSpec
+from snowcontact.validity import validity_warnings
 
 MAX_RANGE_VALUES = 100_000
 CHUNK_SIZE = 8
@@ -73,8 +74,9 @@ def spec_key(spec: RunSpec) -> str:
 
 
 def row_of(spec: RunSpec, result) -> dict:
-    """Every setting of the run, then its crossing metrics: one flat table row."""
-    return {**asdict(spec), **crossing_metrics(result).as_dict()}
+    """Every setting of the run, its metrics, and its validity warnings ("; "-joined, empty if none)."""
+    metrics = crossing_metrics(result)
+    return {**asdict(spec), **metrics.as_dict(), "warnings": "; ".join(validity_warnings(result, metrics))}
 
 
 def run_case(spec: RunSpec) -> dict:

@@ -144,6 +144,10 @@ class ChirpGround:
         wave = chirp(time_s, self.f0_hz, self.duration_s, self.f1_hz, method="linear", phi=-90)
         return np.where((time_s >= 0) & (time_s <= self.duration_s), self.amplitude_m * wave, 0.0)
 
+    def frequency_hz(self, time_s: float) -> float:
+        """Instantaneous frequency at time t, f0 + (f1 - f0) t / T, Hz."""
+        return self.f0_hz + (self.f1_hz - self.f0_hz) * min(max(time_s, 0.0), self.duration_s) / self.duration_s
+
 
 @dataclass(frozen=True)
 class SampledGround:

@@ -120,8 +120,12 @@ def test_a_sweep_row_equals_the_run_of_the_same_case(tmp_path, capsys, model):
     spec = RunSpec(model=model, obstacle="bump1", speed_kmh=9.0, run_up_m=1.0, run_out_m=1.5, snow_depth_m=0.145,
                    snow_memory="plastic")  # fmt: skip
     metrics = crossing_metrics(spec.simulate()).as_dict()
+    assert metrics["absorbed_power_w"] is None and rows[1]["absorbed_power_w"] == ""  # a crossing: rated by shock
     for name, value in metrics.items():
-        assert float(rows[1][name]) == pytest.approx(value, rel=1e-12, abs=1e-12), name
+        if isinstance(value, bool):
+            assert rows[1][name] == str(value), name
+        elif value is not None:
+            assert float(rows[1][name]) == pytest.approx(value, rel=1e-12, abs=1e-12), name
     assert f"NRMM shock (30 Hz low-pass) {metrics['peak_shock_accel_mps2'] / 9.80665:.3f} g" in summary
     # The run's CSV is the same simulation: its peak force matches the row's force variation's top.
     import numpy as np

@@ -1,0 +1,87 @@
+"""Where a run leaves what the model stands for: one warning line each, the run still completes.
+
+Sources: [R] the report (section 2: test speeds; section 5: the ground pressures
+it applies the snow law at), [C] Richmond, CRREL Report 95-7 (the shallow-snow
+tests the law descends from), as restated in ``model-notes.md`` section 3.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from snowcontact.result import Result
+from snowcontact.ride import CrossingMetrics
+from snowcontact.terrain import ChirpGround
+
+TESTED_SPEEDS_KMH = (8.0, 16.0)
+"""[R] section 2: the HMMWV crossed bumps 1-2 at 8 km/h and bump 3 at 16 km/h."""
+TESTED_SNOW_DEPTH_M = (0.10, 0.37)
+"""[C]: snow depths of the tests."""
+TESTED_SNOW_DENSITY_GCC = (0.11, 0.25)
+"""[C]: initial snow densities of the tests."""
+REPORT_GROUND_PRESSURE_KPA = (13.8, 55.0)
+"""[R]: the static ground pressures the report applies its snow law at (the regression's own range is not given)."""
+
+
+def validity_warnings(result: Result, metrics: CrossingMetrics) -> list[str]:
+    """One sentence per way this run leaves the model's validity (empty when it stays inside)."""
+    scenario = result.scenario
+    snow, corner = scenario.snow, scenario.corner
+    found = []
+    forces = np.column_stack([wheel["normal_force_n"] for wheel in result.wheels.values()])
+    if forces.min() < 0.0:
+        step = int(np.argmax(forces.min(axis=1) < 0.0))
+        found.append(
+            f"the tyre pulled on the ground (normal force down to {forces.min():.0f} N, first at "
+            f"t = {result.time_s[step]:.3f} s{_chirp_note(scenario.ground, result.time_s[step])}): a real tyre "
+            "cannot, the report's bilateral linear tyre is outside its validity here (--tire-contact unilateral)"
+        )
+    elif forces.min() == 0.0:
+        step = int(np.argmax(forces.min(axis=1) == 0.0))
+        found.append(
+            f"the wheel left the ground at t = {result.time_s[step]:.3f} s"
+            f"{_chirp_note(scenario.ground, result.time_s[step])}: the linear point tyre models contact, not the "
+            "landing impact, so forces and accelerations after it are indicative"
+        )
+    if metrics.high_centred:
+        found.append(
+            f"high-centred: the belly reaches the snow or the obstacle (clearance down to "
+            f"{metrics.min_belly_clearance_m:.3f} m); belly drag is not modelled, the vehicle may be stuck"
+        )
+    if not snow.is_bare:
+        if snow.depth_m > corner.ground_clearance_m:
+            found.append(
+                f"snow depth {snow.depth_m:g} m is deeper than the ground clearance {corner.ground_clearance_m:g} m: "
+                "the body runs in the snow cover once the tyres sink"
+            )
+        low, high = TESTED_SNOW_DEPTH_M
+        if not low <= snow.depth_m <= high:
+            found.append(
+                f"snow depth {snow.depth_m:g} m is outside the {low * 100:g}-{high * 100:g} cm the CRREL shallow-snow "
+                "law was tested on (Richmond, CRREL 95-7)"
+            )
+        low, high = TESTED_SNOW_DENSITY_GCC
+        if not low <= snow.density_gcc <= high:
+            found.append(
+                f"snow density {snow.density_gcc:g} g/cm^3 is outside the {low:g}-{high:g} g/cm^3 the CRREL "
+                "shallow-snow law was tested on (Richmond, CRREL 95-7)"
+            )
+        low, high = REPORT_GROUND_PRESSURE_KPA
+        pressure_kpa = corner.static_ground_pressure_pa / 1e3
+        if not low <= round(pressure_kpa, 6) <= high:
+            found.append(
+                f"static ground pressure {pressure_kpa:.4g} kPa is outside the {low:g}-{high:g} kPa the report "
+                "applies its snow law at"
+            )
+    if scenario.speed_kmh > TESTED_SPEEDS_KMH[1]:
+        found.append(
+            f"speed {scenario.speed_kmh:g} km/h is above the report's test speeds "
+            f"({TESTED_SPEEDS_KMH[0]:g} and {TESTED_SPEEDS_KMH[1]:g} km/h)"
+        )
+    return found
+
+
+def _chirp_note(ground, time_s: float) -> str:
+    if not isinstance(ground, ChirpGround):
+        return ""
+    return f", the chirp at {ground.frequency_hz(time_s):.2f} Hz"

@@ -1,0 +1,112 @@
+"""The model's limits said out loud: high-centring, ride measures where they mean something, validity warnings."""
+
+import csv
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from snowcontact import RunSpec, SnowCover, obstacle_scenario, road_scenario, simulate, vehicle
+from snowcontact.cli import main
+from snowcontact.planner import speed_limit
+from snowcontact.ride import belly_clearance_m, crossing_metrics
+from snowcontact.validity import validity_warnings
+
+HMMWV = vehicle("hmmwv")
+SHORT = {"run_up_m": 1.0, "run_out_m": 1.0}
+
+
+def test_belly_clearance_on_flat_snow_is_the_clearance_minus_the_sinkage():
+    # Hand: the tyre stands on the rut bottom, ground + h - d; the belly is c above it,
+    # the virgin snow between the tracks is at ground + h: clearance c - d.
+    scenario = obstacle_scenario(HMMWV, "flat", snow=SnowCover(0.305, 0.25), **SHORT)
+    result = simulate(scenario)
+    d = result.front["sinkage_m"]
+    np.testing.assert_allclose(belly_clearance_m(result), HMMWV.ground_clearance_m - d, atol=1e-9)
+    # Static sinkage d = z_w (1 - exp(-P/P_w)), z_w = 0.305 (1 - 0.25/0.50), P/P_w = 55/12.09.
+    static_d = 0.1525 * (1 - np.exp(-55e3 / 12090.0))
+    assert d[0] == pytest.approx(static_d, rel=1e-6)
+
+
+@pytest.mark.parametrize("model", ["quarter", "half-mujoco"])
+def test_snow_deeper_than_the_clearance_high_centres_and_shallow_snow_does_not(model, tmp_path, capsys):
+    deep = simulate(obstacle_scenario(HMMWV, "flat", snow=SnowCover(1.2, 0.25), **SHORT), model)
+    shallow = simulate(obstacle_scenario(HMMWV, "flat", snow=SnowCover(0.145, 0.25), **SHORT), model)
+    assert crossing_metrics(deep).high_centred and not crossing_metrics(shallow).high_centred
+    out = tmp_path / "sweep.csv"
+    argv = ["--model", model, "--obstacle", "flat", "--run-up-m", "1", "--run-out-m", "1"]
+    assert main(["sweep", *argv, "--snow-depth-m", "0.145,1.2", "--out", str(out), "--workers", "1"]) == 0
+    assert [row["high_centred"] for row in csv.DictReader(out.open())] == ["False", "True"]
+    assert main(["run", *argv, "--snow-depth-m", "1.2"]) == 0
+    assert "HIGH-CENTRED" in capsys.readouterr().out
+
+
+def test_speed_limit_of_a_high_centred_vehicle_is_none_with_the_reason(tmp_path, capsys):
+    spec = RunSpec(obstacle="bump1", snow_depth_m=1.2, **SHORT)
+    limit = speed_limit(spec, max_speed_kmh=10.0)
+    assert (limit.acceptable, limit.limited_by) == (False, "high_centred")
+    assert limit.row(spec)["speed_limit_kmh"] == 0.0
+    fine = speed_limit(replace(spec, snow_depth_m=0.145), max_speed_kmh=10.0)
+    assert fine.acceptable and fine.limited_by == "none"
+    out = tmp_path / "limits.csv"
+    argv = ["speed-limit", "--snow-depth-m", "0.145,1.2", "--max-speed-kmh", "6", "--run-up-m", "1", "--run-out-m", "1"]
+    assert main([*argv, "--out", str(out)]) == 0
+    rows = list(csv.DictReader(out.open()))
+    assert [row["limited_by"] for row in rows] == ["none", "high_centred"]
+    assert "none (limited by high_centred" in capsys.readouterr().out
+
+
+def test_absorbed_power_of_a_road_is_rated_over_the_road_and_not_the_run_up():
+    corner = vehicle("hmmwv")
+    base = road_scenario(corner, "D", length_m=40.0, seed=2, speed_kmh=20.0, run_up_m=5.0, snow=SnowCover())
+    doubled = road_scenario(corner, "D", length_m=40.0, seed=2, speed_kmh=20.0, run_up_m=10.0, snow=SnowCover())
+    first, second = crossing_metrics(simulate(base)), crossing_metrics(simulate(doubled))
+    assert first.absorbed_power_w > 0.0
+    assert second.absorbed_power_w == pytest.approx(first.absorbed_power_w, rel=0.01)
+    assert second.weighted_rms_accel_mps2 == pytest.approx(first.weighted_rms_accel_mps2, rel=0.01)
+    # The same road: its elevation is shifted by the run-up, nothing else.
+    x = np.linspace(0.0, 40.0, 401)
+    np.testing.assert_allclose(base.ground.elevation_m(x + 5.0), doubled.ground.elevation_m(x + 10.0), atol=1e-15)
+    # An obstacle crossing is a transient: rated by its shock, no absorbed power.
+    crossing = crossing_metrics(simulate(obstacle_scenario(corner, "bump1", **SHORT)))
+    assert crossing.absorbed_power_w is None and crossing.weighted_rms_accel_mps2 is None
+
+
+def _warnings(scenario, model="quarter"):
+    result = simulate(scenario, model)
+    return validity_warnings(result, crossing_metrics(result))
+
+
+INSIDE = obstacle_scenario(HMMWV, "bump3", snow=SnowCover(0.145, 0.25), **SHORT)
+LIFTING_OFF = obstacle_scenario(HMMWV, "bump1", speed_kmh=16.0, profile="point", **SHORT)
+WARNINGS = [
+    ("the tyre pulled on the ground", replace(LIFTING_OFF, tire_contact="bilateral")),
+    ("the wheel left the ground", LIFTING_OFF),
+    ("high-centred", replace(INSIDE, snow=SnowCover(1.2, 0.25))),
+    ("deeper than the ground clearance", replace(INSIDE, snow=SnowCover(0.5, 0.25))),
+    ("outside the 10-37 cm", replace(INSIDE, snow=SnowCover(0.05, 0.25))),
+    ("outside the 0.11-0.25 g/cm^3", replace(INSIDE, snow=SnowCover(0.145, 0.35))),
+    ("static ground pressure 100 kPa", obstacle_scenario(vehicle("hmmwv", 100.0), "bump3", snow=SnowCover(0.145))),
+    ("above the report's test speeds", replace(INSIDE, speed_kmh=24.0)),
+]
+
+
+@pytest.mark.parametrize(("text", "scenario"), WARNINGS, ids=[text for text, _ in WARNINGS])
+def test_each_warning_is_triggered_where_the_run_leaves_the_model(text, scenario):
+    assert any(text in warning for warning in _warnings(scenario)), _warnings(scenario)
+
+
+def test_a_run_inside_the_model_has_no_warning():
+    assert _warnings(INSIDE) == []
+    assert _warnings(replace(INSIDE, snow=SnowCover()), "half-mujoco") == []
+
+
+def test_chirp_lift_off_is_said_once_on_stderr_with_its_frequency(capsys):
+    assert main(["run", "--chirp", "--chirp-duration-s", "20"]) == 0
+    captured = capsys.readouterr()
+    lines = [line for line in captured.err.splitlines() if line.startswith("snowcontact: warning: ")]
+    assert len(lines) == 1 and "the wheel left the ground" in lines[0] and "Hz" in lines[0]
+    assert "warning: the wheel left the ground" in captured.out
+    # Under the same chirp with a gentle amplitude the wheel stays on the ground: no warning.
+    assert main(["run", "--chirp", "--chirp-duration-s", "20", "--chirp-amplitude-m", "0.005"]) == 0
+    assert "warning" not in capsys.readouterr().err
