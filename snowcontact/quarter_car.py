@@ -17,7 +17,7 @@ from snowcontact.errors import MAX_PLAUSIBLE_ACCEL_MPS2, ParameterError, Simulat
 from snowcontact.params import STANDARD_GRAVITY_MPS2, SnowCover, VehicleCorner
 from snowcontact.result import Result
 from snowcontact.scenario import Scenario
-from snowcontact.snow import RutMemory, WongSnowLaw, contact_law, equilibrium_depth_m, spring_force_n
+from snowcontact.snow import RutMemory, WongSnowLaw, local_contact_law
 
 
 def state_space(corner: VehicleCorner) -> tuple[np.ndarray, np.ndarray]:
@@ -59,7 +59,8 @@ class _QuarterCarDynamics:
     """Right-hand side of the quarter-car with its contact law.
 
     Parameters are floats for one scenario or arrays of shape (scenarios,) for
-    a batch; ``contact(overlap, rut)`` returns (normal force, sinkage).
+    a batch; ``contact(overlap, rut, snow)`` returns (normal force, sinkage) for
+    the local snow constants ``snow = (z_w, kappa, ln(kappa z_w))``.
     """
 
     def __init__(self, corners: list[VehicleCorner], contact) -> None:
@@ -76,10 +77,10 @@ class _QuarterCarDynamics:
 
     @classmethod
     def of(cls, scenario: Scenario) -> _QuarterCarDynamics:
-        law, unilateral = scenario.snow_law, scenario.unilateral
+        tire_k, unilateral = scenario.corner.tire_stiffness_n_per_m, scenario.unilateral
 
-        def contact(overlap, rut):
-            force, sinkage = contact_law(law, overlap, rut, unilateral)
+        def contact(overlap, rut, snow):
+            force, sinkage = local_contact_law(overlap, rut, snow, tire_k, unilateral)
             return float(force), float(sinkage)  # Python floats keep the scalar loop fast
 
         return cls([scenario.corner], contact)
@@ -89,14 +90,26 @@ class _QuarterCarDynamics:
         stretch = z_u - z_s + self.ride_height_m
         return self.k_s * stretch + self.m_s * STANDARD_GRAVITY_MPS2 + self.c_s * (v_u - v_s)
 
-    def derivative(self, state, surface_m, rut_m):
-        """(d state / dt, normal force, sinkage) for state [z_s, z_u, v_s, v_u]."""
+    def derivative(self, state, site, rut_m):
+        """(d state / dt, normal force, sinkage) for state [z_s, z_u, v_s, v_u] at a track ``site``.
+
+        ``site`` is (virgin surface, z_w, kappa, ln(kappa z_w)) there.
+        """
         z_s, z_u, v_s, v_u = state
-        force, sinkage = self.contact(surface_m - (z_u - self.tire_radius_m), rut_m)
+        surface_m, *snow = site
+        force, sinkage = self.contact(surface_m - (z_u - self.tire_radius_m), rut_m, snow)
         suspension = self.suspension_force_n(z_s, z_u, v_s, v_u)
         a_s = suspension / self.m_s - STANDARD_GRAVITY_MPS2
         a_u = (force - suspension) / self.m_u - STANDARD_GRAVITY_MPS2
         return (v_s, v_u, a_s, a_u), force, sinkage
+
+
+def _sites(scenario: Scenario, x_m: np.ndarray) -> np.ndarray:
+    """Rows (surface, z_w, kappa, log) of the track at each x: shape (len(x), 4)."""
+    track = scenario.track(x_m)
+    return np.column_stack(
+        [track.virgin_surface_m, track.max_sinkage_m, track.kappa_per_m, track.log_kappa_max_sinkage]
+    )
 
 
 def static_overlap_m(law: WongSnowLaw, corner: VehicleCorner, rut_m: float = 0.0) -> float:
@@ -116,41 +129,39 @@ def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None) -> Re
     Raises:
         SimulationDiverged: a state or force stopped being finite.
     """
-    corner, law = scenario.corner, scenario.snow_law
+    corner = scenario.corner
     if scenario.snow.memory == "plastic" and rut is None:
         rut = RutMemory(0.0, scenario.distance_m)
     elif scenario.snow.memory == "elastic":
         rut = None
     dynamics = _QuarterCarDynamics.of(scenario)
     dt, steps, speed = scenario.dt_s, scenario.step_count, scenario.speed_mps
-    depth = scenario.snow.depth_m
 
     time_s = dt * np.arange(steps + 1)
     half_time_s = time_s[:-1] + dt / 2
-    profile = scenario.wheel_profile
-    surface_at_step = profile.elevation_m(speed * time_s) + depth
-    surface_at_half = profile.elevation_m(speed * half_time_s) + depth
+    sites = _sites(scenario, speed * time_s)
+    site_at_step, site_at_half = sites.tolist(), _sites(scenario, speed * half_time_s).tolist()
 
     def rut_at(time: float) -> float:
         return 0.0 if rut is None else rut.sinkage_m(speed * time)
 
-    overlap0 = static_overlap_m(law, corner, rut_at(0.0))
-    z_u = surface_at_step[0] + corner.tire_radius_m - overlap0
+    overlap0 = static_overlap_m(scenario.snow_law_at(0.0), corner, rut_at(0.0))
+    z_u = site_at_step[0][0] + corner.tire_radius_m - overlap0
     state = (z_u + corner.ride_height_m, z_u, 0.0, 0.0)
 
     outputs = np.empty((steps + 1, 5))  # force, sinkage, z_s, z_u, a_s
-    rate, force, sinkage = dynamics.derivative(state, surface_at_step[0], rut_at(0.0))
+    rate, force, sinkage = dynamics.derivative(state, site_at_step[0], rut_at(0.0))
     for step in range(steps):
         outputs[step] = (force, sinkage, state[0], state[1], rate[2])
         t = time_s[step]
-        half, h = surface_at_half[step], dt / 2
+        half, h = site_at_half[step], dt / 2
         rut_half, rut_end = rut_at(t + h), rut_at(t + dt)
         k1 = rate
         k2, _, _ = dynamics.derivative(_advance(state, k1, h), half, rut_half)
         k3, _, _ = dynamics.derivative(_advance(state, k2, h), half, rut_half)
-        k4, _, _ = dynamics.derivative(_advance(state, k3, dt), surface_at_step[step + 1], rut_end)
+        k4, _, _ = dynamics.derivative(_advance(state, k3, dt), site_at_step[step + 1], rut_end)
         state = tuple(s + dt / 6 * (a + 2 * b + 2 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True))
-        new_rate, new_force, new_sinkage = dynamics.derivative(state, surface_at_step[step + 1], rut_end)
+        new_rate, new_force, new_sinkage = dynamics.derivative(state, site_at_step[step + 1], rut_end)
         if not all(math.isfinite(v) for v in (*state, new_force)) or abs(new_rate[2]) > MAX_PLAUSIBLE_ACCEL_MPS2:
             raise SimulationDiverged(t + dt, step + 1, "quarter-car state (z_s, z_u, v_s, v_u)", state)
         if rut is not None:
@@ -161,10 +172,10 @@ def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None) -> Re
     check_physical(
         time_s,
         {"normal_force_n": outputs[:, 0], "sinkage_m": outputs[:, 1], "body_accel_mps2": outputs[:, 4]},
-        law.max_sinkage_m,
+        scenario.max_sinkage_bound_m,
         scenario.unilateral,
     )
-    return _result(scenario, time_s, surface_at_step, outputs)
+    return _result(scenario, time_s, sites[:, 0], outputs)
 
 
 def _advance(state, rate, h):
@@ -191,45 +202,37 @@ def simulate_quarter_car_batch(scenarios: list[Scenario]) -> list[Result]:
     time_s = dt * np.arange(total + 1)
 
     corners = [s.corner for s in scenarios]
-    laws = [s.snow_law for s in scenarios]
-    k_u = np.array([law.tire_stiffness_n_per_m for law in laws])
-    z_w = np.array([law.max_sinkage_m for law in laws])
-    snowy = z_w > 0.0
-    # Bare ground takes kappa = 1 and a zero log term (equilibrium_depth_m then gives r = 0).
-    kappa = np.where(snowy, [law.kappa_per_m for law in laws], 1.0)
-    log_kappa_zw = np.where(snowy, np.log(kappa * np.where(snowy, z_w, 1.0)), 0.0)
+    k_u = np.array([c.tire_stiffness_n_per_m for c in corners])
     unilateral = np.array([s.unilateral for s in scenarios])
 
-    def contact(overlap, rut):
-        sinkage = np.maximum(z_w - equilibrium_depth_m(overlap, z_w, kappa, log_kappa_zw), rut)
-        return spring_force_n(overlap, sinkage, k_u, unilateral), sinkage
+    def contact(overlap, rut, snow):
+        return local_contact_law(overlap, rut, snow, k_u, unilateral)
 
     dynamics = _QuarterCarDynamics(corners, contact)
 
-    # Ground at every step and half step; held at the last value past a scenario's end.
-    surface_at_step = np.empty((total + 1, len(scenarios)))
-    surface_at_half = np.empty((total, len(scenarios)))
+    # Track sites (surface, z_w, kappa, log) at every step and half step, held past a scenario's end.
+    site_at_step = np.empty((total + 1, 4, len(scenarios)))
+    site_at_half = np.empty((total, 4, len(scenarios)))
     for i, scenario in enumerate(scenarios):
         t_step = np.minimum(time_s, steps[i] * dt)
         t_half = np.minimum(time_s[:-1] + dt / 2, steps[i] * dt)
-        profile, depth = scenario.wheel_profile, scenario.snow.depth_m
-        surface_at_step[:, i] = profile.elevation_m(scenario.speed_mps * t_step) + depth
-        surface_at_half[:, i] = profile.elevation_m(scenario.speed_mps * t_half) + depth
+        site_at_step[:, :, i] = _sites(scenario, scenario.speed_mps * t_step)
+        site_at_half[:, :, i] = _sites(scenario, scenario.speed_mps * t_half)
 
-    overlap0 = np.array([static_overlap_m(law, c) for law, c in zip(laws, corners, strict=True)])
-    z_u = surface_at_step[0] + dynamics.tire_radius_m - overlap0
+    overlap0 = np.array([static_overlap_m(s.snow_law_at(0.0), s.corner) for s in scenarios])
+    z_u = site_at_step[0, 0] + dynamics.tire_radius_m - overlap0
     state = (z_u + dynamics.ride_height_m, z_u, np.zeros_like(z_u), np.zeros_like(z_u))
     outputs = np.empty((total + 1, 5, len(scenarios)))
-    rate, force, sinkage = dynamics.derivative(state, surface_at_step[0], 0.0)
+    rate, force, sinkage = dynamics.derivative(state, site_at_step[0], 0.0)
     h = dt / 2
     for step in range(total):
         outputs[step] = (force, sinkage, state[0], state[1], rate[2])
         k1 = rate
-        k2, _, _ = dynamics.derivative(_advance(state, k1, h), surface_at_half[step], 0.0)
-        k3, _, _ = dynamics.derivative(_advance(state, k2, h), surface_at_half[step], 0.0)
-        k4, _, _ = dynamics.derivative(_advance(state, k3, dt), surface_at_step[step + 1], 0.0)
+        k2, _, _ = dynamics.derivative(_advance(state, k1, h), site_at_half[step], 0.0)
+        k3, _, _ = dynamics.derivative(_advance(state, k2, h), site_at_half[step], 0.0)
+        k4, _, _ = dynamics.derivative(_advance(state, k3, dt), site_at_step[step + 1], 0.0)
         state = tuple(s + dt / 6 * (a + 2 * b + 2 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True))
-        rate, force, sinkage = dynamics.derivative(state, surface_at_step[step + 1], 0.0)
+        rate, force, sinkage = dynamics.derivative(state, site_at_step[step + 1], 0.0)
         if not np.all(np.isfinite(force)):
             bad = int(np.argmax(~np.isfinite(force)))
             raise SimulationDiverged(time_s[step + 1], step + 1, f"batch scenario {bad} normal force", float("nan"))
@@ -241,10 +244,10 @@ def simulate_quarter_car_batch(scenarios: list[Scenario]) -> list[Result]:
         check_physical(
             time_s[:n],
             {"normal_force_n": outputs[:n, 0, i], "sinkage_m": outputs[:n, 1, i], "body_accel_mps2": outputs[:n, 4, i]},
-            z_w[i],
+            scenario.max_sinkage_bound_m,
             bool(unilateral[i]),
         )
-        results.append(_result(scenario, time_s[:n], surface_at_step[:n, i], outputs[:n, :, i]))
+        results.append(_result(scenario, time_s[:n], site_at_step[:n, 0, i], outputs[:n, :, i]))
     return results
 
 

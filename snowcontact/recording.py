@@ -68,7 +68,6 @@ def log_time_series(recording: rr.RecordingStream, label: str, result: Result) -
 
 def log_profiles(recording: rr.RecordingStream, result: Result) -> None:
     """Ground, virgin snow and each wheel's rut along x, indexed by position."""
-    depth = result.scenario.snow.depth_m
     for wheel, series in result.wheels.items():
         ahead = series["x_m"] >= 0.0
         position_mm = np.round(series["x_m"][ahead] * 1e3).astype(np.int64)
@@ -77,7 +76,7 @@ def log_profiles(recording: rr.RecordingStream, result: Result) -> None:
         lines = {f"{wheel}_rut_m": series["surface_m"][ahead]}
         if wheel == "front":
             lines["ground_m"] = series["ground_m"][ahead]
-            lines["virgin_snow_m"] = series["ground_m"][ahead] + depth
+            lines["virgin_snow_m"] = result.scenario.snow_top_m(series["x_m"][ahead])
         for name, values in lines.items():
             rr.send_columns(
                 f"profile/{name}", indexes=index, columns=rr.Scalars.columns(scalars=values), recording=recording
@@ -127,7 +126,7 @@ def log_scene_3d(recording: rr.RecordingStream, result: Result) -> None:
         )
     if not scenario.snow.is_bare:
         x = np.linspace(start, end, max(int((end - start) / 0.02), 2))
-        snow_z = scenario.ground.elevation_m(x) + scenario.snow.depth_m
+        snow_z = scenario.snow_top_m(x)
         vertices, triangles = _strip_mesh(x, snow_z, LANE_HALF_WIDTH_M)
         rr.log(
             "world/snow",

@@ -105,7 +105,7 @@ def belly_clearance_m(result: Result) -> np.ndarray:
         half = HalfCar.from_front_corner(corner)
         ahead_of_cg_m = half.cg_behind_front_axle_m - half.wheelbase_m / 2
         belly_z = belly_z - ahead_of_cg_m * np.sin(result.body["pitch_rad"])
-    return belly_z - (scenario.ground.elevation_m(x_middle) + scenario.snow.depth_m)
+    return belly_z - scenario.snow_top_m(x_middle)
 
 
 @dataclass(frozen=True)

@@ -38,15 +38,18 @@ from snowcontact.result import Result
 from snowcontact.ride import ABSORBED_POWER_LIMIT_W, SHOCK_LIMIT_G, crossing_metrics
 from snowcontact.scenario import (
     DEFAULT_DT_S,
+    SNOW_SURFACES,
     TIRE_CONTACTS,
     Scenario,
+    SnowSurface,
     TireContact,
     chirp_scenario,
     obstacle_scenario,
     road_scenario,
+    survey_scenario,
 )
 from snowcontact.snow import RutMemory
-from snowcontact.terrain import OBSTACLES, PROFILE_MODES, CircularBump, ProfileMode
+from snowcontact.terrain import OBSTACLES, PROFILE_MODES, CircularBump, ProfileMode, read_terrain_file
 
 ModelKind = Literal["quarter", "quarter-mujoco", "half-mujoco"]
 MODELS: tuple[str, ...] = ("quarter", *MUJOCO_MODELS)
@@ -155,6 +158,18 @@ class RunSpec:
         "MuJoCo models: wong (snow-law callback) or native (MuJoCo contact, bare ground only)",
         choices=GROUND_CONTACTS,
     )
+    snow_surface: SnowSurface = option(
+        "uniform",
+        "virgin snow surface over an obstacle: uniform (the same depth before, on and after it: the report's test "
+        "protocol) or level (flat at the depth away from it, thinner on top of it)",
+        choices=SNOW_SURFACES,
+    )
+    terrain_file: str | None = option(
+        None,
+        "replace obstacle and snow depth by a measured terrain: a CSV with columns x_m, ground_m, snow_depth_m "
+        "[, snow_density_gcc]",
+        "FILE.csv",
+    )
     dt_s: float = option(DEFAULT_DT_S, "integration step, s", "DT")
     chirp: bool = option(False, "replace the obstacle by the report's chirp ground input in time")
     chirp_f0_hz: float = option(0.0, "chirp start frequency, Hz", "F")
@@ -176,10 +191,16 @@ class RunSpec:
             raise ParameterError("obstacle", self.obstacle, "no obstacle with --chirp (the chirp is the ground input)")
         if self.iso_road is not None and (self.chirp or self.obstacle is not None):
             raise ParameterError("iso_road", self.iso_road, "alone: not with --chirp or --obstacle")
+        if self.terrain_file is not None and (self.chirp or self.obstacle is not None or self.iso_road is not None):
+            raise ParameterError("terrain_file", self.terrain_file, "alone: not with --chirp, --obstacle or --iso-road")
+        if self.terrain_file is not None and self.snow_depth_m != 0.0:
+            raise ParameterError("snow_depth_m", self.snow_depth_m, "unset with --terrain-file (it gives the depths)")
 
     @property
     def ground_label(self) -> str:
         """The ground in words, for summaries."""
+        if self.terrain_file is not None:
+            return f"terrain {self.terrain_file}"
         if self.iso_road is not None:
             return f"ISO 8608 class {self.iso_road} road ({self.road_length_m:g} m, seed {self.road_seed})"
         return "chirp ground input" if self.chirp else self.obstacle or "bump1"
@@ -193,6 +214,9 @@ class RunSpec:
             options["profile"] = self.profile
         elif self.ground_contact == "native":
             options["profile"] = "point"  # the mesh itself shapes native contact
+        options["snow_surface"] = self.snow_surface
+        if self.terrain_file is not None:
+            return survey_scenario(corner, read_terrain_file(self.terrain_file), self.speed_kmh, **options)
         if self.iso_road is not None:
             return road_scenario(
                 corner, self.iso_road, self.road_length_m, self.road_seed, self.speed_kmh, self.run_up_m, **options

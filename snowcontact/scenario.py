@@ -8,8 +8,10 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal, get_args
 
+import numpy as np
+
 from snowcontact.errors import ParameterError, check_choice, check_non_negative, check_positive
-from snowcontact.params import SnowCover, VehicleCorner
+from snowcontact.params import SNOW_STRENGTH_PA_PER_GCC, SnowCover, VehicleCorner
 from snowcontact.snow import WongSnowLaw
 from snowcontact.terrain import (
     OBSTACLES,
@@ -18,10 +20,13 @@ from snowcontact.terrain import (
     FlatGround,
     Ground,
     ProfileMode,
+    SurveyedTerrain,
     iso_8608_road,
     wheel_following,
 )
 
+SnowSurface = Literal["uniform", "level"]
+SNOW_SURFACES: tuple[str, ...] = get_args(SnowSurface)
 TireContact = Literal["unilateral", "bilateral"]
 TIRE_CONTACTS: tuple[str, ...] = get_args(TireContact)
 DEFAULT_DT_S = 5e-4
@@ -63,6 +68,11 @@ class Scenario:
         tire_contact: ``unilateral`` (tyre cannot pull, default) or ``bilateral``
             (the report's linear spring).
         dt_s: integration step, s.
+        snow_surface: ``uniform`` (default, the report's test protocol: the same
+            depth before, on and after an obstacle) or ``level`` (a flat virgin
+            surface at the cover's depth away from the obstacle, thinner over it:
+            drifted or filled around it). A ``SurveyedTerrain`` ground brings its
+            own depths.
         steady_from_m: where the steady part of the run begins, m: ride measures
             of vibration (absorbed power, ISO 2631 r.m.s.) are rated from there
             on. None for a transient such as an obstacle crossing, which is rated
@@ -77,6 +87,7 @@ class Scenario:
     profile: ProfileMode = "envelope"
     tire_contact: TireContact = "unilateral"
     dt_s: float = DEFAULT_DT_S
+    snow_surface: SnowSurface = "uniform"
     steady_from_m: float | None = None
 
     def __post_init__(self) -> None:
@@ -84,6 +95,7 @@ class Scenario:
         check_positive("speed_kmh", self.speed_kmh)
         check_choice("tire_contact", self.tire_contact, TIRE_CONTACTS)
         check_positive("dt_s", self.dt_s)
+        check_choice("snow_surface", self.snow_surface, SNOW_SURFACES)
         limit_s = max_time_step_s(self.corner)
         if self.dt_s > limit_s:
             raise ParameterError(
@@ -103,6 +115,8 @@ class Scenario:
                 "dt_s", self.dt_s, f"at least duration / {MAX_STEPS:.0e} = {self.duration_s / MAX_STEPS:.3g} s"
             )
         self.snow_law  # noqa: B018 - validates the density against this tyre
+        if isinstance(self.ground, SurveyedTerrain) and self.ground.snow_density_gcc is not None:
+            self.snow_law_at(self.ground.x_m[int(np.argmax(self.ground.snow_density_gcc))])  # the densest point
         self.wheel_profile  # noqa: B018 - validates the profile mode for this ground
 
     @property
@@ -136,6 +150,78 @@ class Scenario:
     @property
     def unilateral(self) -> bool:
         return self.tire_contact == "unilateral"
+
+    def local_snow(self, x_m) -> tuple[np.ndarray, np.ndarray]:
+        """(virgin snow depth m, initial density g/cm^3) at each x, over the wheel-following profile."""
+        x_m = np.asarray(x_m, dtype=float)
+        density = np.full(x_m.shape, self.snow.density_gcc)
+        if isinstance(self.ground, SurveyedTerrain):
+            surveyed = self.ground.density_gcc(x_m)
+            return self.ground.depth_m(x_m), density if surveyed is None else surveyed
+        if self.snow_surface == "level":
+            return np.maximum(self.snow.depth_m - self.wheel_profile.elevation_m(x_m), 0.0), density
+        return np.full(x_m.shape, self.snow.depth_m), density
+
+    def snow_top_m(self, x_m) -> np.ndarray:
+        """Height of the virgin snow surface over the ground itself (the ground where bare), m."""
+        ground = self.ground.elevation_m(x_m)
+        if isinstance(self.ground, SurveyedTerrain):
+            return ground + self.ground.depth_m(x_m)
+        if self.snow_surface == "level":
+            return np.maximum(ground, self.snow.depth_m)
+        return ground + self.snow.depth_m
+
+    def snow_law_at(self, x_m: float) -> WongSnowLaw:
+        """The snow law of the local cover at one position."""
+        depth, density = (float(values[0]) for values in self.local_snow(np.array([x_m])))
+        return WongSnowLaw.for_corner(dataclasses.replace(self.snow, depth_m=depth, density_gcc=density), self.corner)
+
+    def track(self, x_m) -> TrackSamples:
+        """The virgin surface the tyre meets and the snow law's constants at each x (shape of ``x_m``)."""
+        x_m = np.asarray(x_m, dtype=float)
+        depth, density = self.local_snow(x_m)
+        final_gcc = self.snow_law.final_density_gcc
+        max_sinkage = depth * (1.0 - density / final_gcc)
+        kappa = self.corner.tire_stiffness_n_per_m / (
+            self.corner.contact_area_m2 * (SNOW_STRENGTH_PA_PER_GCC * density)
+        )
+        return TrackSamples.of(self.wheel_profile.elevation_m(x_m) + depth, max_sinkage, kappa)
+
+    @functools.cached_property
+    def max_sinkage_bound_m(self) -> float:
+        """The deepest a tyre can sink anywhere on this run, m (bounds the physical check)."""
+        if isinstance(self.ground, SurveyedTerrain):
+            return float(np.max(self.track(self.ground.x_m).max_sinkage_m))
+        return self.snow_law.max_sinkage_m
+
+
+@dataclass(frozen=True)
+class TrackSamples:
+    """The virgin snow surface and the Wong law's constants at sampled positions, each shape (n,).
+
+    Bare positions (z_w = 0) carry kappa = 1 and a zero log term, with which
+    ``snow.equilibrium_depth_m`` gives r = 0, so one formula serves snow and bare ground.
+
+    Attributes:
+        virgin_surface_m: wheel-following profile plus local snow depth, m.
+        max_sinkage_m: z_w, m.
+        kappa_per_m: k_u / (A_c P_w), 1/m.
+        log_kappa_max_sinkage: ln(kappa z_w).
+    """
+
+    virgin_surface_m: np.ndarray
+    max_sinkage_m: np.ndarray
+    kappa_per_m: np.ndarray
+    log_kappa_max_sinkage: np.ndarray
+
+    @classmethod
+    def of(cls, virgin_surface_m, max_sinkage_m, kappa_per_m) -> TrackSamples:
+        snowy = max_sinkage_m > 0.0
+        kappa = np.where(snowy, kappa_per_m, 1.0)
+        # math.log on the distinct values: the same rounding as the scalar law's (numpy's log may differ by an ulp).
+        products, where = np.unique(kappa * max_sinkage_m, return_inverse=True)
+        logs = np.array([math.log(p) if p > 0.0 else 0.0 for p in products])[where.reshape(kappa.shape)]
+        return cls(virgin_surface_m, max_sinkage_m, kappa, np.where(snowy, logs, 0.0))
 
 
 def obstacle_scenario(
@@ -171,6 +257,26 @@ def obstacle_scenario(
         distance_m=run_up_m + chord_m + run_out_m,
         speed_kmh=default_speed if speed_kmh is None else speed_kmh,
         **options,
+    )
+
+
+def survey_scenario(corner: VehicleCorner, terrain: SurveyedTerrain, speed_kmh: float | None = None, **options):
+    """A run over a measured terrain from x = 0 to its last survey point.
+
+    The snow cover gives the reading, memory and (where the survey has none) the
+    density; its depth is the survey's deepest point, for what the run reports.
+    """
+    if terrain.x_m[0] > 0.0 or terrain.x_m[-1] <= 0.0:
+        raise ParameterError(
+            "terrain_file",
+            f"x_m from {terrain.x_m[0]:g} to {terrain.x_m[-1]:g} m",
+            "a survey covering x = 0 and beyond",
+        )
+    snow = options.pop("snow", SnowCover())
+    snow = dataclasses.replace(snow, depth_m=float(np.max(terrain.snow_depth_m)))
+    speed_kmh = DEFAULT_SPEED_KMH if speed_kmh is None else check_positive("speed_kmh", speed_kmh)
+    return Scenario(
+        corner=corner, ground=terrain, distance_m=float(terrain.x_m[-1]), speed_kmh=speed_kmh, snow=snow, **options
     )
 
 

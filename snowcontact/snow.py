@@ -37,12 +37,14 @@ class WongSnowLaw:
         strength_pa: P_w, snow strength, Pa.
         tire_stiffness_n_per_m: k_u, N/m.
         contact_area_m2: A_c, m^2.
+        final_density_gcc: the density the snow compacts to, g/cm^3 (0 if not built from a cover).
     """
 
     max_sinkage_m: float
     strength_pa: float
     tire_stiffness_n_per_m: float
     contact_area_m2: float
+    final_density_gcc: float = 0.0
 
     @classmethod
     def for_corner(cls, snow: SnowCover, corner: VehicleCorner) -> WongSnowLaw:
@@ -60,6 +62,7 @@ class WongSnowLaw:
             strength_pa=snow.strength_pa(),
             tire_stiffness_n_per_m=corner.tire_stiffness_n_per_m,
             contact_area_m2=corner.contact_area_m2,
+            final_density_gcc=final_gcc,
         )
 
     def __post_init__(self) -> None:
@@ -141,6 +144,19 @@ def contact_law(
     """
     sinkage_m = np.maximum(law.sinkage_m(overlap_m), rut_sinkage_m)
     return spring_force_n(overlap_m, sinkage_m, law.tire_stiffness_n_per_m, unilateral), sinkage_m
+
+
+def local_contact_law(overlap_m, rut_sinkage_m, snow, tire_stiffness_n_per_m, unilateral):
+    """``contact_law`` on the law's constants at each position, ``snow = (z_w, kappa, ln(kappa z_w))``.
+
+    For a snow field whose depth or density varies along the track; bare
+    positions carry kappa = 1 and a zero log term (``equilibrium_depth_m``), so
+    uniform snow gives ``contact_law``'s numbers bit for bit.
+    """
+    max_sinkage_m, kappa_per_m, log_kappa_max_sinkage = snow
+    depth_m = equilibrium_depth_m(overlap_m, max_sinkage_m, kappa_per_m, log_kappa_max_sinkage)
+    sinkage_m = np.maximum(max_sinkage_m - depth_m, rut_sinkage_m)
+    return spring_force_n(overlap_m, sinkage_m, tire_stiffness_n_per_m, unilateral), sinkage_m
 
 
 class RutMemory:

@@ -241,9 +241,9 @@ def save_run(folder: Path, name: str, result: Result) -> str:
 
 def plot_rut_profile(axis, result: Result, title: str) -> None:
     """Ground, virgin snow surface and the front wheel's compacted rut along x, in cm, as the report draws them."""
-    depth_m, front = result.scenario.snow.depth_m, result.front
+    front = result.front
     axis.plot(front["x_m"], front["ground_m"] * 100, "k", label="ground")
-    axis.plot(front["x_m"], (front["ground_m"] + depth_m) * 100, ":", label="virgin snow")
+    axis.plot(front["x_m"], result.scenario.snow_top_m(front["x_m"]) * 100, ":", label="virgin snow")
     axis.plot(front["x_m"], front["surface_m"] * 100, label="rut (compacted snow)")
     axis.set(ylabel="Height (cm)", title=title)
     axis.legend()

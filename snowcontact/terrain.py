@@ -333,3 +333,87 @@ def bump_mesh(bump: CircularBump, arc_segments: int = 48) -> trimesh.Trimesh:
     mesh = trimesh.Trimesh(vertices, np.array(faces), process=True)
     mesh.fix_normals()
     return mesh
+
+
+@dataclass(frozen=True, eq=False)
+class SurveyedTerrain:
+    """A measured terrain along the track (a probe or lidar survey): ground and snow per position.
+
+    Linear between survey points, held at the end values beyond them. It is the
+    run's ground; its snow depth and density replace the cover's.
+
+    Attributes:
+        x_m: survey positions, strictly increasing, m, shape (n,).
+        ground_m: ground height, m, shape (n,).
+        snow_depth_m: virgin snow depth over the ground, m, shape (n,).
+        snow_density_gcc: initial snow density, g/cm^3, shape (n,), or None (the cover's).
+    """
+
+    x_m: np.ndarray = field(repr=False)
+    ground_m: np.ndarray = field(repr=False)
+    snow_depth_m: np.ndarray = field(repr=False)
+    snow_density_gcc: np.ndarray | None = field(default=None, repr=False)
+
+    def elevation_m(self, x_m):
+        return np.interp(x_m, self.x_m, self.ground_m)
+
+    def depth_m(self, x_m) -> np.ndarray:
+        return np.interp(x_m, self.x_m, self.snow_depth_m)
+
+    def density_gcc(self, x_m) -> np.ndarray | None:
+        return None if self.snow_density_gcc is None else np.interp(x_m, self.x_m, self.snow_density_gcc)
+
+
+SURVEY_COLUMNS = ("x_m", "ground_m", "snow_depth_m")
+SURVEY_GAP_M = 0.5
+"""Longest accepted distance between survey points (assumption: beyond it the line between them is a guess)."""
+
+
+def read_terrain_file(path) -> SurveyedTerrain:
+    """A terrain CSV with columns ``x_m, ground_m, snow_depth_m`` and optionally ``snow_density_gcc``.
+
+    Raises ``ParameterError`` (named ``terrain_file``) for a missing file or column,
+    a non-number, NaN, unsorted x, a gap over ``SURVEY_GAP_M``, or a negative depth
+    or density, naming the row.
+    """
+    import csv
+
+    try:
+        with open(path, newline="") as handle:
+            rows = list(csv.DictReader(handle))
+    except OSError as error:
+        raise ParameterError("terrain_file", str(path), f"a readable CSV file ({error.strerror})") from None
+    header = list(rows[0]) if rows else []
+    missing = [name for name in SURVEY_COLUMNS if name not in header]
+    if missing or len(rows) < 2:
+        raise ParameterError(
+            "terrain_file",
+            str(path),
+            "a CSV of at least 2 rows with columns x_m, ground_m, snow_depth_m "
+            f"[, snow_density_gcc] (missing: {', '.join(missing) or 'rows'})",
+        )
+    names = [*SURVEY_COLUMNS, *(["snow_density_gcc"] if "snow_density_gcc" in header else [])]
+    values = np.empty((len(rows), len(names)))
+    for row_number, row in enumerate(rows, start=2):  # the header is line 1
+        for column, name in enumerate(names):
+            try:
+                values[row_number - 2, column] = float(row[name])
+            except (TypeError, ValueError):
+                raise ParameterError("terrain_file", f"{path}:{row_number}", f"a number in column {name}") from None
+    for column, name in enumerate(names):
+        bad = ~np.isfinite(values[:, column])
+        if name in ("snow_depth_m", "snow_density_gcc"):
+            bad |= values[:, column] < 0.0 if name == "snow_depth_m" else values[:, column] <= 0.0
+        if np.any(bad):
+            line = int(np.argmax(bad)) + 2
+            valid = {"snow_depth_m": "a finite depth >= 0", "snow_density_gcc": "a finite density > 0"}
+            raise ParameterError("terrain_file", f"{path}:{line}", f"{valid.get(name, 'a finite number')} in {name}")
+    steps = np.diff(values[:, 0])
+    if np.any(steps <= 0.0):
+        line = int(np.argmax(steps <= 0.0)) + 3
+        raise ParameterError("terrain_file", f"{path}:{line}", "x_m strictly increasing")
+    if np.any(steps > SURVEY_GAP_M):
+        line = int(np.argmax(steps > SURVEY_GAP_M)) + 3
+        raise ParameterError("terrain_file", f"{path}:{line}", f"survey points at most {SURVEY_GAP_M:g} m apart")
+    density = values[:, 3] if len(names) == 4 else None
+    return SurveyedTerrain(values[:, 0], values[:, 1], values[:, 2], density)

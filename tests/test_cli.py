@@ -94,6 +94,9 @@ BAD_INPUTS = [
     (["--iso-road", "C", "--road-length-m", "-5"], "--road-length-m"),
     (["--iso-road", "C", "--road-seed", "-1"], "--road-seed"),
     (["--iso-road", "C", "--profile", "report"], "--profile"),
+    (["--snow-surface", "wavy"], "--snow-surface"),
+    (["--terrain-file", "/nonexistent/terrain.csv"], "--terrain-file"),
+    (["--terrain-file", "t.csv", "--obstacle", "bump1"], "--terrain-file"),
 ]
 NO_BAD_VALUE = {"--chirp", "--out", "--spawn"}  # flags, and --out, tested on its own below
 

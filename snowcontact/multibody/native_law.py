@@ -37,11 +37,11 @@ MAX_SLOTS = 64
 # Context layout of one slot: integers and floats. I_DATA holds the address of the slot's mjData (0: free);
 # I_XPOS ... I_QFRC the addresses of its buffers.
 I_DATA, I_WHEELS, I_XPOS, I_XAXIS, I_XANCHOR, I_QFRC, I_SURFACE_X, I_SURFACE_Z, I_SURFACE_N = range(9)
-I_RUT, I_RUT_N, I_UNILATERAL, I_WHEEL0 = 9, 10, 11, 12
+I_RUT, I_RUT_N, I_UNILATERAL, I_MAX_SINKAGE, I_KAPPA, I_LOG_KAPPA_ZW, I_WHEEL0 = 9, 10, 11, 12, 13, 14, 15
 JOINT_SLIDE = int(mujoco.mjtJoint.mjJNT_SLIDE)
 JOINT_HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
 WHEEL_STRIDE = 2 + 3 * MAX_CHAIN  # body id, chain length, (dof, joint, type) per chain entry
-F_RUT_START, F_RUT_SPACING, F_MAX_SINKAGE, F_KAPPA, F_LOG_KAPPA_ZW, F_TIRE_K, F_RADIUS = range(7)
+F_RUT_START, F_RUT_SPACING, F_TIRE_K, F_RADIUS = range(4)
 
 SLOT_INTS = I_WHEEL0 + MAX_WHEELS * WHEEL_STRIDE
 SLOT_FLOATS = 8
@@ -55,7 +55,7 @@ _slots_in_use: dict[int, object] = {}
 @functools.lru_cache(maxsize=1)
 def passive_cfunc():
     """Compile the callback once per process (numba; about a second)."""
-    from numba import carray, cfunc, types
+    from numba import carray, cfunc, njit, types
     from numba.extending import get_cython_function_address, intrinsic
 
     wright_address = get_cython_function_address("scipy.special.cython_special", "__pyx_fuse_1wrightomega")
@@ -84,6 +84,19 @@ def passive_cfunc():
 
         return types.int64(types.voidptr), codegen
 
+    @njit(inline="always")
+    def interpolate(grid_x, values, count, x, j):
+        """np.interp at x on the sampled track, with the bracket j found once for every array."""
+        if x <= grid_x[0]:
+            return values[0]
+        if x >= grid_x[count - 1]:
+            return values[count - 1]
+        slope = (values[j + 1] - values[j]) / (grid_x[j + 1] - grid_x[j])
+        result = slope * (x - grid_x[j]) + values[j]
+        if result != result:  # numpy's fallback for a non-finite slope
+            result = values[j]
+        return result
+
     @cfunc(types.void(types.voidptr, types.voidptr), nopython=True)
     def passive(model, data):
         address = address_of(data)
@@ -104,8 +117,10 @@ def passive_cfunc():
         surface_n = ci[I_SURFACE_N]
         surface_x = carray(float_pointer(ci[I_SURFACE_X]), surface_n)
         surface_z = carray(float_pointer(ci[I_SURFACE_Z]), surface_n)
+        max_sinkages = carray(float_pointer(ci[I_MAX_SINKAGE]), surface_n)
+        kappas = carray(float_pointer(ci[I_KAPPA]), surface_n)
+        log_terms = carray(float_pointer(ci[I_LOG_KAPPA_ZW]), surface_n)
         rut_n = ci[I_RUT_N]
-        max_sinkage = cf[F_MAX_SINKAGE]
         for wheel in range(ci[I_WHEELS]):
             base = I_WHEEL0 + wheel * WHEEL_STRIDE
             body = ci[base]
@@ -117,15 +132,8 @@ def passive_cfunc():
                 j -= 1
             while j < surface_n - 2 and x >= surface_x[j + 1]:
                 j += 1
-            if x <= surface_x[0]:
-                surface = surface_z[0]
-            elif x >= surface_x[surface_n - 1]:
-                surface = surface_z[surface_n - 1]
-            else:
-                slope = (surface_z[j + 1] - surface_z[j]) / (surface_x[j + 1] - surface_x[j])
-                surface = slope * (x - surface_x[j]) + surface_z[j]
-                if surface != surface:  # numpy's fallback for a non-finite slope
-                    surface = surface_z[j]
+            surface = interpolate(surface_x, surface_z, surface_n, x, j)
+            max_sinkage = interpolate(surface_x, max_sinkages, surface_n, x, j)
             overlap = surface - (z - cf[F_RADIUS])
             rut = 0.0
             if rut_n > 0:
@@ -139,8 +147,10 @@ def passive_cfunc():
             if max_sinkage != 0.0:
                 depth = max_sinkage
                 if overlap > 0.0:
-                    omega = wright_omega(cf[F_KAPPA] * (max_sinkage - overlap) + cf[F_LOG_KAPPA_ZW], 0)
-                    depth = min(omega / cf[F_KAPPA], max_sinkage)
+                    kappa = interpolate(surface_x, kappas, surface_n, x, j)
+                    log_term = interpolate(surface_x, log_terms, surface_n, x, j)
+                    omega = wright_omega(kappa * (max_sinkage - overlap) + log_term, 0)
+                    depth = min(omega / kappa, max_sinkage)
                 sinkage = max_sinkage - depth
             sinkage = max(sinkage, rut)
             compression = overlap - sinkage
@@ -197,7 +207,7 @@ def native_callback(contact, mj_model: mujoco.MjModel, data: mujoco.MjData | Seq
             raise RuntimeError("another mjcb_passive callback is installed; remove it first")
         slots = free[: len(datas)]
         for slot, one in zip(slots, datas, strict=True):
-            _slots_in_use[slot] = (contact.surface_x_m, contact.virgin_surface_m, contact.rut, one)
+            _slots_in_use[slot] = (contact.surface_x_m, contact.track, contact.rut, one)
             _fill_slot(slot, contact, mj_model, one)
             _CONTEXT_INT[slot, I_DATA] = one._address  # last: the slot is live from here
         if len(_slots_in_use) == len(slots):
@@ -214,7 +224,7 @@ def native_callback(contact, mj_model: mujoco.MjModel, data: mujoco.MjData | Seq
 
 
 def _fill_slot(slot: int, contact, mj_model: mujoco.MjModel, data: mujoco.MjData) -> None:
-    law = contact.law
+    track = contact.track
     ci, cf = _CONTEXT_INT[slot], _CONTEXT_FLOAT[slot]
     ci[:] = 0
     cf[:] = 0.0
@@ -227,11 +237,9 @@ def _fill_slot(slot: int, contact, mj_model: mujoco.MjModel, data: mujoco.MjData
         ci[I_RUT], ci[I_RUT_N] = contact.rut.sinkage_nodes_m.ctypes.data, contact.rut.sinkage_nodes_m.size
         cf[F_RUT_START], cf[F_RUT_SPACING] = contact.rut.start_m, contact.rut.spacing_m
     ci[I_UNILATERAL] = int(contact.unilateral)
-    cf[F_MAX_SINKAGE] = law.max_sinkage_m
-    if law.max_sinkage_m > 0.0:
-        cf[F_KAPPA] = law.kappa_per_m
-        cf[F_LOG_KAPPA_ZW] = math.log(law.kappa_per_m * law.max_sinkage_m)
-    cf[F_TIRE_K], cf[F_RADIUS] = law.tire_stiffness_n_per_m, contact.tire_radius_m
+    ci[I_MAX_SINKAGE], ci[I_KAPPA] = track.max_sinkage_m.ctypes.data, track.kappa_per_m.ctypes.data
+    ci[I_LOG_KAPPA_ZW] = track.log_kappa_max_sinkage.ctypes.data
+    cf[F_TIRE_K], cf[F_RADIUS] = contact.tire_stiffness_n_per_m, contact.tire_radius_m
     for wheel, body_id in enumerate(contact.wheel_body_ids):
         base = I_WHEEL0 + wheel * WHEEL_STRIDE
         chain = _wheel_chain(mj_model, int(body_id))

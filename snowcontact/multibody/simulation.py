@@ -33,7 +33,7 @@ from snowcontact.params import HalfCar, VehicleCorner
 from snowcontact.quarter_car import static_overlap_m
 from snowcontact.result import Result
 from snowcontact.scenario import Scenario
-from snowcontact.snow import RutMemory, contact_law
+from snowcontact.snow import RutMemory, local_contact_law
 from snowcontact.terrain import CircularBump, FlatGround
 
 MUJOCO_MODELS: tuple[str, ...] = ("quarter-mujoco", "half-mujoco")
@@ -81,14 +81,14 @@ class WongContact:
         start_m: float,
         end_m: float,
     ) -> None:
-        self.law = scenario.snow_law
+        self.tire_stiffness_n_per_m = scenario.corner.tire_stiffness_n_per_m
         self.unilateral = scenario.unilateral
         self.wheel_body_ids = np.asarray(wheel_body_ids, dtype=int)
         self.tire_radius_m = tire_radius_m
         self.rut = rut
         self.surface_x_m = np.arange(start_m, end_m + SURFACE_SPACING_M, SURFACE_SPACING_M)
-        virgin = scenario.wheel_profile.elevation_m(self.surface_x_m) + scenario.snow.depth_m
-        self.virgin_surface_m = virgin
+        self.track = scenario.track(self.surface_x_m)
+        self.virgin_surface_m = self.track.virgin_surface_m
 
     def surface_m(self, x_m: np.ndarray) -> np.ndarray:
         """Virgin snow surface on the wheel-following profile, m."""
@@ -102,7 +102,12 @@ class WongContact:
     def evaluate(self, wheel_x_m: np.ndarray, wheel_z_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(normal force N, sinkage m) per wheel for wheel centres at (x, z): pure."""
         overlap = self.surface_m(wheel_x_m) - (wheel_z_m - self.tire_radius_m)
-        return contact_law(self.law, overlap, self.rut_m(wheel_x_m), self.unilateral)
+        track = self.track
+        snow = tuple(
+            np.interp(wheel_x_m, self.surface_x_m, values)
+            for values in (track.max_sinkage_m, track.kappa_per_m, track.log_kappa_max_sinkage)
+        )
+        return local_contact_law(overlap, self.rut_m(wheel_x_m), snow, self.tire_stiffness_n_per_m, self.unilateral)
 
     def wheel_positions(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         centres = data.xpos[self.wheel_body_ids]
@@ -218,7 +223,8 @@ def prepare_run(
     if rut is not None:
         # The vehicle arrived rolling in its own front track: the run-in behind x = 0 holds the front
         # wheel's static rut, so the rear wheel starts in it instead of dropping into it at x = 0.
-        static_sinkage = float(scenario.snow_law.sinkage_at_pressure_m(corners[0].static_ground_pressure_pa))
+        law = scenario.snow_law_at(0.0)
+        static_sinkage = float(law.sinkage_at_pressure_m(corners[0].static_ground_pressure_pa))
         rut.commit(rut.start_m, 0.0, static_sinkage, static_sinkage)
     _set_initial_state(mj_model, data, scenario, contact, corners, wheel_offsets, front_x0)
     steps = round(distance_m / scenario.speed_mps / scenario.dt_s)
@@ -265,7 +271,7 @@ def simulate_mujoco(
     check_physical(
         time_s,
         {"normal_force_n": force, "sinkage_m": sinkage, "qpos": qpos, "body_accel_mps2": accel_cg},
-        scenario.snow_law.max_sinkage_m,
+        scenario.max_sinkage_bound_m,
         scenario.unilateral or ground_contact == "native",
     )
     heave = mj_model.joint("heave")
@@ -392,11 +398,10 @@ def _set_initial_state(mj_model, data, scenario, contact, corners, wheel_offsets
     for prefix, corner in zip(mjcf.wheel_prefixes(mj_model), corners, strict=True):
         spin = mj_model.joint(f"{prefix}spin").dofadr[0]
         data.qvel[spin] = speed / (corner.tire_radius_m - corner.static_tire_deflection_m)
-    law = scenario.snow_law
     centre_z = []
     for offset, corner in zip(wheel_offsets, corners, strict=True):
         x = np.array([offset])
-        overlap = static_overlap_m(law, corner, float(contact.rut_m(x)[0]))
+        overlap = static_overlap_m(scenario.snow_law_at(offset), corner, float(contact.rut_m(x)[0]))
         centre_z.append(float(contact.surface_m(x)[0]) + corner.tire_radius_m - overlap)
     ride_height = corners[0].ride_height_m
     body_z0 = mj_model.body("chassis").pos[2]

@@ -1,0 +1,107 @@
+"""The snow surface as users meet it: uniform or level over an obstacle, and measured terrain files."""
+
+import csv
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from snowcontact import ParameterError, RunSpec, SnowCover, obstacle_scenario, simulate, vehicle
+from snowcontact.cli import main
+from snowcontact.terrain import read_terrain_file
+
+HMMWV = vehicle("hmmwv")
+
+
+def test_level_and_uniform_are_identical_on_flat_ground():
+    uniform = obstacle_scenario(HMMWV, "flat", snow=SnowCover(0.145), run_up_m=1.0, run_out_m=1.0)
+    level = replace(uniform, snow_surface="level")
+    a, b = simulate(uniform).columns(), simulate(level).columns()
+    for name in a:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+
+
+def test_level_snow_is_thinner_on_the_bump_top():
+    # Hand: bump 1 is 7.62 cm high; a level cover of 14.5 cm leaves 14.5 - 7.62 = 6.88 cm on its top,
+    # z_w = 0.0688 (1 - 0.25 / 0.50) = 0.0344 m (CRREL final density at 55 kPa); uniform keeps 14.5 cm,
+    # z_w = 0.0725 m. The level virgin surface stays at 0.145 m over the bump.
+    uniform = obstacle_scenario(HMMWV, "bump1", snow=SnowCover(0.145), profile="point")
+    level = replace(uniform, snow_surface="level")
+    top = np.array([uniform.ground.centre_m])
+    assert float(level.local_snow(top)[0][0]) == pytest.approx(0.0688, abs=1e-12)
+    assert float(level.track(top).max_sinkage_m[0]) == pytest.approx(0.0344, abs=1e-12)
+    assert float(uniform.track(top).max_sinkage_m[0]) == pytest.approx(0.0725, abs=1e-12)
+    assert float(level.track(top).virgin_surface_m[0]) == pytest.approx(0.145, abs=1e-12)
+    assert float(level.snow_top_m(top)[0]) == pytest.approx(0.145, abs=1e-12)
+    # The tyre meets a flat surface: less normal-force variation than over the uniform cover's bump.
+    force = {name: simulate(s).front["normal_force_n"] for name, s in (("uniform", uniform), ("level", level))}
+    assert np.ptp(force["level"]) < np.ptp(force["uniform"])
+    # A bump taller than the cover pokes through: no snow on its top, the tyre meets the bump.
+    poking = replace(level, snow=SnowCover(0.05))
+    assert float(poking.local_snow(top)[0][0]) == 0.0
+    assert float(poking.track(top).virgin_surface_m[0]) == pytest.approx(0.0762, abs=1e-12)
+
+
+def _write_terrain(path, x, ground, depth, density=None):
+    columns = {"x_m": x, "ground_m": ground, "snow_depth_m": depth}
+    if density is not None:
+        columns["snow_density_gcc"] = density
+    with open(path, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(columns)
+        writer.writerows(zip(*(map(repr, values.tolist()) for values in columns.values()), strict=True))
+
+
+@pytest.mark.parametrize("memory", ["elastic", "plastic"])
+def test_a_terrain_file_of_a_builtin_bump_gives_the_builtin_run(tmp_path, memory):
+    spec = RunSpec(obstacle="bump1", snow_depth_m=0.145, snow_memory=memory, profile="point", run_up_m=1.0)
+    builtin = spec.scenario()
+    # The survey holds the bump at the positions the run samples it (its steps and half steps).
+    time_s = builtin.dt_s * np.arange(2 * builtin.step_count + 1) / 2
+    x = builtin.speed_mps * time_s
+    path = tmp_path / "bump1.csv"
+    _write_terrain(path, x, builtin.ground.elevation_m(x), np.full(x.size, 0.145))
+    surveyed = replace(spec, obstacle=None, snow_depth_m=0.0, terrain_file=str(path))
+    a, b = simulate(builtin).columns(), surveyed.simulate().columns()
+    for name in a:
+        np.testing.assert_allclose(b[name], a[name], rtol=1e-9, atol=1e-9, err_msg=name)
+
+
+def test_a_terrain_file_with_densities_and_a_drift(tmp_path, capsys):
+    x = np.linspace(-1.0, 8.0, 901)
+    depth = np.where(x < 4.0, 0.10, 0.30)  # a drift from x = 4 m
+    density = np.where(x < 4.0, 0.20, 0.25)
+    path = tmp_path / "drift.csv"
+    _write_terrain(path, x, np.zeros_like(x), depth, density)
+    out = tmp_path / "drift_run.csv"
+    assert main(["run", "--terrain-file", str(path), "--out", str(out)]) == 0
+    table = np.genfromtxt(out, delimiter=",", names=True)
+    before, after = table["sinkage_m"][table["x_m"] < 3.0], table["sinkage_m"][table["x_m"] > 6.0]
+    # Hand: z_w = h (1 - rho / 0.50); d = z_w (1 - exp(-P / (C_r rho))) at P = 55 kPa.
+    expected_before = 0.10 * (1 - 0.20 / 0.5) * (1 - np.exp(-55e3 / (48.36e3 * 0.20)))
+    expected_after = 0.30 * (1 - 0.25 / 0.5) * (1 - np.exp(-55e3 / (48.36e3 * 0.25)))
+    assert before[10] == pytest.approx(expected_before, rel=1e-6)
+    assert after[-1] == pytest.approx(expected_after, rel=1e-3)
+    assert "terrain" in capsys.readouterr().out
+
+
+BAD_TERRAIN = [
+    ("x_m,ground_m\n0,0\n1,0\n", "snow_depth_m"),
+    ("x_m,ground_m,snow_depth_m\n0,0,0.1\n0,0,0.1\n", "increasing"),
+    ("x_m,ground_m,snow_depth_m\n0,0,0.1\n2,0,0.1\n", "0.5 m apart"),
+    ("x_m,ground_m,snow_depth_m\n0,0,0.1\n0.1,nan,0.1\n", "ground_m"),
+    ("x_m,ground_m,snow_depth_m\n0,0,0.1\n0.1,0,-0.1\n", "depth >= 0"),
+    ("x_m,ground_m,snow_depth_m\n0,0,0.1\n0.1,0,abc\n", "a number"),
+    ("x_m,ground_m,snow_depth_m,snow_density_gcc\n0,0,0.1,0.25\n0.1,0,0.1,-1\n", "density > 0"),
+]
+
+
+@pytest.mark.parametrize(("text", "said"), BAD_TERRAIN)
+def test_bad_terrain_files_are_one_line_errors(tmp_path, capsys, text, said):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(ParameterError, match="terrain_file"):
+        read_terrain_file(path)
+    assert main(["run", "--terrain-file", str(path)]) == 2
+    error = capsys.readouterr().err.strip()
+    assert error.startswith("snowcontact: error: --terrain-file") and "\n" not in error and said in error
