@@ -4,8 +4,11 @@ Report section 5, figs 21-23: a chirp ground input z = A sin(2 pi (f0 t +
 (f1 - f0) t^2 / (2 T))) from 0 to 15 Hz over 60 s, A = 2.54 cm, bare against
 30.5 cm of 0.25 g/cm^3 snow. Body-acceleration PSD by Welch's method (50 %
 overlap, 1.25-14 Hz, 0.05 Hz resolution); attenuation in dB below 8 Hz and at
-14 Hz; shift of the unsprung resonance. The report's numbers are withheld
-(held-out checks).
+14 Hz; shift of the unsprung resonance, read as the report does from the PSD's
+peak, with the report's linear (bilateral) tyre and with the unilateral one
+(the bare wheel leaves the ground from about 8 Hz), and from the ground-to-wheel
+transfer function, which the chirp's PSD ripple does not disturb. The report's
+numbers are withheld (held-out checks).
 """
 
 from __future__ import annotations
@@ -35,16 +38,21 @@ ASSUMPTION = (
 
 
 def simulate_study(quick: bool) -> dict:
+    """Runs ``bare``, ``snow`` (unilateral tyre) and ``bare_bilateral``, ``snow_bilateral`` (the report's)."""
     duration = (QUICK if quick else FULL)["duration_s"]
     return {
-        cover: simulate(chirp_scenario(vehicle("hmmwv"), duration_s=duration, snow=snow))
+        cover + suffix: simulate(
+            chirp_scenario(vehicle("hmmwv"), duration_s=duration, snow=snow, tire_contact=tire_contact)
+        )
+        for suffix, tire_contact in (("", "unilateral"), ("_bilateral", "bilateral"))
         for cover, snow in (("bare", SnowCover.as_in_report()), ("snow", SNOW))
     }
 
 
 def plot(folder: Path, runs: dict, resolution_hz: float) -> None:
     figure, axis = plt.subplots(figsize=(9, 4))
-    for cover, result in runs.items():
+    for cover in ("bare", "snow"):
+        result = runs[cover]
         axis.plot(result.time_s, result.body["body_accel_mps2"], label=cover, linewidth=0.5)
     axis.set(
         xlabel="Time (s)",
@@ -55,10 +63,11 @@ def plot(folder: Path, runs: dict, resolution_hz: float) -> None:
     save_figure(figure, folder / "body_accel_time.png")
 
     figure, axis = plt.subplots(figsize=(9, 4))
-    for cover, result in runs.items():
+    for name, result in runs.items():
         frequency, psd = welch_psd(result.time_s, result.body["body_accel_mps2"], resolution_hz)
         band = band_mask(frequency, *PSD_BAND_HZ)
-        axis.plot(frequency[band], 10 * np.log10(psd[band]), label=cover)
+        label = name.replace("_bilateral", ", the report's bilateral tyre")
+        axis.plot(frequency[band], 10 * np.log10(psd[band]), "--" if "bilateral" in name else "-", label=label)
     axis.set(
         xlabel="Frequency (Hz)",
         ylabel="PSD (dB re 1 (m/s$^2$)$^2$/Hz)",
@@ -81,7 +90,7 @@ def run(folder: Path, quick: bool = False) -> list[Measure]:
     runs = simulate_study(quick)
     files = {cover: save_run(folder, cover, result) for cover, result in runs.items()}
     plot(folder, runs, resolution)
-    save_recording(folder / "s6_chirp.rrd", runs, scene_run="snow")
+    save_recording(folder / "s6_chirp.rrd", {cover: runs[cover] for cover in ("snow", "bare")})
     psd_inputs = (
         (files["bare"], "time_s"),
         (files["bare"], "body_accel_mps2"),
@@ -116,6 +125,18 @@ def run(folder: Path, quick: bool = False) -> list[Measure]:
             tuple((files[cover], c) for cover in ("bare", "snow") for c in ("time_s", "ground_m", "wheel_z_m")),
             (resolution,),
             assumptions=assumption + "; peak of the ground-to-wheel transfer function",
+        ),
+        *(
+            Measure(
+                STUDY,
+                f"unsprung resonance shift from the body-acceleration PSD (snow - bare), {tyre} tyre",
+                "Hz",
+                "psd_resonance_shift_hz",
+                tuple((files[cover + suffix], c) for cover in ("bare", "snow") for c in ("time_s", "body_accel_mps2")),
+                (resolution,),
+                assumptions=assumption + f"; PSD peak in 6-14 Hz as the report reads it, {tyre} tyre",
+            )
+            for suffix, tyre in (("_bilateral", "the report's bilateral linear"), ("", "unilateral"))
         ),
         Measure(
             STUDY,

@@ -77,6 +77,13 @@ def wheel_hop_frequency_hz(time_s, ground_m, wheel_z_m, resolution_hz) -> float:
     return float(frequency[band][np.argmax(np.abs(cross[band]) / auto[band])])
 
 
+def psd_peak_frequency_hz(time_s, accel, resolution_hz) -> float:
+    """Frequency of the body-acceleration PSD's peak in the wheel-hop band, Hz (the report's reading, section 5)."""
+    frequency, psd = welch_psd(time_s, accel, resolution_hz)
+    band = band_mask(frequency, *WHEEL_HOP_SEARCH_HZ) & band_mask(frequency, *PSD_BAND_HZ)
+    return float(frequency[band][np.argmax(psd[band])])
+
+
 METRICS: dict[str, Callable[..., float]] = {
     "ptp": _ptp,
     "max": lambda v: float(np.max(v)),
@@ -93,6 +100,9 @@ METRICS: dict[str, Callable[..., float]] = {
         wheel_hop_frequency_hz(st, sg, sw, res) - wheel_hop_frequency_hz(bt, bg, bw, res)
     ),
     "wheel_hop_frequency_hz": wheel_hop_frequency_hz,
+    "psd_resonance_shift_hz": lambda bt, ba, st, sa, res: (
+        psd_peak_frequency_hz(st, sa, res) - psd_peak_frequency_hz(bt, ba, res)
+    ),
 }
 """How a measure is computed: each takes the listed CSV columns (and constants)."""
 
