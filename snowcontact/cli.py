@@ -24,6 +24,7 @@ from snowcontact.quarter_car import describe_corner
 from snowcontact.result import nrmse
 from snowcontact.ride import ABSORBED_POWER_LIMIT_W, SHOCK_LIMIT_G, crossing_metrics
 from snowcontact.runs import SWEEP_FIELDS, RunSpec, run_summary, simulate
+from snowcontact.sweep import SweepInterrupted, SweepWorkerFailed
 from snowcontact.validity import validity_warnings
 
 RUN_OUTPUTS = (".csv", ".parquet")
@@ -264,7 +265,10 @@ def _sweep(args: argparse.Namespace) -> None:
     def progress(total: int, done: int):
         return tqdm(total=total, initial=done, desc="scenarios", unit="scenario", smoothing=0.1)
 
-    rows = run_sweep(specs, out, workers=args.workers, scheduler=args.scheduler, progress=progress)
+    def notice(line: str) -> None:
+        print(f"snowcontact: {line}", file=sys.stderr)
+
+    rows = run_sweep(specs, out, workers=args.workers, scheduler=args.scheduler, progress=progress, notice=notice)
     print(f"wrote {len(rows)} scenarios to {out}")
 
 
@@ -371,9 +375,15 @@ def main(argv: list[str] | None = None) -> int:
         name = _flag(error.name) if error.name in options else error.name
         print(f"snowcontact: error: {error.message(name)}", file=sys.stderr)
         return 2
-    except SimulationDiverged as error:
+    except (SimulationDiverged, SweepWorkerFailed) as error:
         print(f"snowcontact: error: {error}", file=sys.stderr)
         return 1
+    except SweepInterrupted as stop:
+        print(f"snowcontact: {stop}", file=sys.stderr)
+        return 130
+    except KeyboardInterrupt:
+        print("snowcontact: stopped", file=sys.stderr)
+        return 130
     return 0
 
 

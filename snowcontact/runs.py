@@ -205,6 +205,15 @@ class RunSpec:
             return f"ISO 8608 class {self.iso_road} road ({self.road_length_m:g} m, seed {self.road_seed})"
         return "chirp ground input" if self.chirp else self.obstacle or "bump1"
 
+    @property
+    def label(self) -> str:
+        """The case in a few words: model, vehicle, ground, speed, snow."""
+        speed = "test speed" if self.speed_kmh is None else f"{self.speed_kmh:g} km/h"
+        return (
+            f"{self.model} {self.vehicle} over {self.ground_label} at {speed}, "
+            f"{self.snow_depth_m:g} m of {self.snow_density_gcc:g} g/cm^3 snow"
+        )
+
     def scenario(self) -> Scenario:
         """The validated scenario of this run."""
         corner = vehicle(self.vehicle, self.ground_pressure_kpa)

@@ -11,14 +11,19 @@ of workers or the order they finish in. Work goes to local processes
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import itertools
 import json
+import multiprocessing
 import os
+import queue
 import shutil
-from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, replace
+import signal
+import threading
+import time
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import asdict, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -27,10 +32,11 @@ from snowcontact.errors import ParameterError
 from snowcontact.output import atomic_path, check_finite_rows
 from snowcontact.output import write_rows as write_csv_rows
 from snowcontact.quarter_car import simulate_quarter_car_batch
-from snowcontact.ride import crossing_metrics
+from snowcontact.ride import CrossingMetrics, crossing_metrics
 from snowcontact.runs import SWEEP_FIELDS, RunSpec
 from snowcontact.validity import validity_warnings
 
+METRIC_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(CrossingMetrics))
 MAX_RANGE_VALUES = 100_000
 CHUNK_SIZE = 8
 """Scenarios per unit of work: small enough to lose little when killed, large enough to batch."""
@@ -130,53 +136,208 @@ def _write_part(path: Path, row: dict) -> None:
         temporary.write_text(json.dumps(row))
 
 
+class SweepInterrupted(Exception):
+    """A sweep stopped by SIGINT or SIGTERM; what finished is in the journal."""
+
+    def __init__(self, kept: int, total: int) -> None:
+        super().__init__(f"stopped: {kept} of {total} scenarios kept; run the same command to resume")
+        self.kept, self.total = kept, total
+
+
+class SweepWorkerFailed(RuntimeError):
+    """A worker died or raised while running some scenarios; names them."""
+
+
+PARENT_POLL_S = 0.5
+"""How often a worker checks that the sweep that started it is still alive."""
+
+
+def _worker_start(parent_pid: int) -> None:
+    """Worker process set-up: interrupts are the parent's to handle, and a worker never outlives it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+    def exit_with_parent() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)  # the parent is gone (killed): nobody will collect this worker's results
+
+    threading.Thread(target=exit_with_parent, daemon=True).start()
+
+
+def _run_chunk(item: tuple[list[int], list[RunSpec]]) -> tuple[list[int], list[dict]]:
+    indices, specs = item
+    try:
+        return indices, run_cases(specs)
+    except Exception as error:
+        raise SweepWorkerFailed(_failure_text(indices, specs, f"{type(error).__name__}: {error}")) from None
+
+
+def _failure_text(indices: Sequence[int], specs: Sequence[RunSpec], reason: str) -> str:
+    cases = "; ".join(spec.label for spec in specs)
+    return f"scenarios {indices[0]}-{indices[-1]} failed ({reason}): {cases}"
+
+
+def _worker_loop(tasks, results, parent_pid: int) -> None:
+    """A worker process: take chunks until the None sentinel, say which one it starts, send its rows."""
+    _worker_start(parent_pid)
+    for item in iter(tasks.get, None):
+        results.put(("started", os.getpid(), item[0], None))
+        try:
+            results.put(("done", os.getpid(), *_run_chunk(item)))
+        except SweepWorkerFailed as error:
+            results.put(("failed", os.getpid(), item[0], str(error)))
+
+
+@contextlib.contextmanager
+def _interruptible() -> Iterator[None]:
+    """SIGTERM stops the sweep as SIGINT does (a KeyboardInterrupt in the main thread)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _journal_rows(journal: Path, specs: Sequence[RunSpec]) -> tuple[dict[int, dict], int]:
+    """The journalled rows by index, and how many entries were damaged (removed: they are recomputed)."""
+    expected = {f.name for f in fields(RunSpec)} | set(METRIC_COLUMNS)
+    rows, damaged = {}, 0
+    for index, spec in enumerate(specs):
+        path = _part_path(journal, index, spec)
+        if not path.exists():
+            continue
+        try:
+            row = json.loads(path.read_text())
+            if not isinstance(row, dict) or not expected <= set(row):
+                raise ValueError("incomplete row")
+        except (ValueError, OSError):
+            path.unlink(missing_ok=True)
+            damaged += 1
+            continue
+        rows[index] = row
+    return rows, damaged
+
+
 def run_sweep(
     specs: Sequence[RunSpec],
     out_path: str | os.PathLike,
     workers: int = 1,
     scheduler: str | None = None,
     progress: Callable[[int, int], Iterable] | None = None,
+    notice: Callable[[str], None] | None = None,
 ) -> list[dict]:
     """Run the specs not yet in the journal, then write all rows to ``out_path`` (CSV or Parquet).
 
     Args:
         progress: ``progress(total, done)`` returns an object with ``update(n)``
             (a tqdm bar, for example), or None.
+        notice: called with one line for things the user should know (damaged
+            journal entries found and recomputed).
+
+    Raises:
+        SweepInterrupted: SIGINT or SIGTERM; workers are stopped at once, the
+            journal keeps what finished.
+        SweepWorkerFailed: a worker died or raised, naming its scenarios.
     """
     out_path = Path(out_path)
     client = _dask_client(scheduler) if scheduler is not None else None
     journal = _journal_dir(out_path)
     journal.mkdir(parents=True, exist_ok=True)
-    todo = [i for i, spec in enumerate(specs) if not _part_path(journal, i, spec).exists()]
-    bar = progress(len(specs), len(specs) - len(todo)) if progress else None
+    rows, damaged = _journal_rows(journal, specs)
+    if damaged and notice is not None:
+        notice(f"{damaged} damaged journal entries in {journal} are recomputed")
+    todo = [i for i in range(len(specs)) if i not in rows]
+    bar = progress(len(specs), len(rows)) if progress else None
 
     def finished(index: int, row: dict) -> None:
         _write_part(_part_path(journal, index, specs[index]), row)
+        rows[index] = row
         if bar is not None:
             bar.update(1)
 
     chunks = [todo[i : i + CHUNK_SIZE] for i in range(0, len(todo), CHUNK_SIZE)]
-    work = [[specs[i] for i in chunk] for chunk in chunks]
-    if client is not None:
-        with client:
-            _run_dask(chunks, work, client, finished)
-    elif workers > 1 and len(chunks) > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(run_cases, specs_): chunk for chunk, specs_ in zip(chunks, work, strict=True)}
-            for future in as_completed(futures):
-                for index, row in zip(futures[future], future.result(), strict=True):
-                    finished(index, row)
-    else:
-        for chunk, specs_ in zip(chunks, work, strict=True):
-            for index, row in zip(chunk, run_cases(specs_), strict=True):
-                finished(index, row)
-    if bar is not None and hasattr(bar, "close"):
-        bar.close()
-
-    rows = [json.loads(_part_path(journal, i, spec).read_text()) for i, spec in enumerate(specs)]
-    write_rows(out_path, rows)
+    work = [(chunk, [specs[i] for i in chunk]) for chunk in chunks]
+    try:
+        with _interruptible():
+            if client is not None:
+                with client:
+                    _run_dask(work, client, finished)
+            elif workers > 1 and len(chunks) > 1:
+                _run_processes(work, workers, finished)
+            else:
+                for chunk, chunk_specs in work:
+                    for index, row in zip(chunk, run_cases(chunk_specs), strict=True):
+                        finished(index, row)
+    except KeyboardInterrupt:
+        raise SweepInterrupted(len(rows), len(specs)) from None
+    finally:
+        if bar is not None and hasattr(bar, "close"):
+            bar.close()
+    ordered = [rows[i] for i in range(len(specs))]
+    write_rows(out_path, ordered)
     shutil.rmtree(journal)
-    return rows
+    return ordered
+
+
+def _run_processes(work, workers: int, finished) -> None:
+    """Chunks on worker processes; an interrupt, a failure or a dead worker stops them all at once.
+
+    Workers are plain ``multiprocessing.Process`` objects so that a worker killed by
+    the system is noticed (``is_alive``) and named with the scenarios it ran, and so
+    that stopping them is ``terminate`` and nothing else.
+    """
+    tasks, results = multiprocessing.Queue(), multiprocessing.Queue()
+    count = min(workers, len(work))
+    for item in [*work, *[None] * count]:
+        tasks.put(item)
+    processes = [
+        multiprocessing.Process(target=_worker_loop, args=(tasks, results, os.getpid()), daemon=True)
+        for _ in range(count)
+    ]
+    for process in processes:
+        process.start()
+    specs_of = {tuple(chunk): chunk_specs for chunk, chunk_specs in work}
+    running: dict[int, list[int]] = {}
+    remaining = len(work)
+    try:
+        while remaining:
+            try:
+                kind, pid, chunk, payload = results.get(timeout=PARENT_POLL_S)
+            except queue.Empty:
+                for process in processes:
+                    if process.exitcode not in (None, 0):
+                        chunk = running.get(process.pid)
+                        reason = f"worker process {process.pid} died with exit code {process.exitcode}"
+                        if chunk is None:
+                            raise SweepWorkerFailed(reason) from None
+                        raise SweepWorkerFailed(_failure_text(chunk, specs_of[tuple(chunk)], reason)) from None
+                continue
+            if kind == "started":
+                running[pid] = chunk
+            elif kind == "failed":
+                raise SweepWorkerFailed(payload)
+            else:
+                running.pop(pid, None)
+                remaining -= 1
+                for index, row in zip(chunk, payload, strict=True):
+                    finished(index, row)
+    finally:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not break the clean-up
+        try:
+            for process in processes:
+                process.terminate()
+            for process in processes:
+                process.join()
+        finally:
+            signal.signal(signal.SIGINT, previous)
 
 
 DASK_CONNECT_TIMEOUT_S = 5
@@ -194,14 +355,26 @@ def _dask_client(scheduler: str):
         ) from None
 
 
-def _run_dask(chunks: Sequence[Sequence[int]], work: Sequence[Sequence[RunSpec]], client, finished) -> None:
+def _run_dask(work, client, finished) -> None:
     from distributed import as_completed as dask_completed
 
-    futures = client.map(run_cases, work, pure=False)
-    by_key = {future.key: chunk for future, chunk in zip(futures, chunks, strict=True)}
-    for future in dask_completed(futures):
-        for index, row in zip(by_key[future.key], future.result(), strict=True):
-            finished(index, row)
+    futures = client.map(_run_chunk, work, pure=False)
+    by_key = {future.key: item for future, item in zip(futures, work, strict=True)}
+    try:
+        for future in dask_completed(futures):
+            try:
+                chunk, chunk_rows = future.result()
+            except SweepWorkerFailed:
+                raise
+            except Exception as error:  # the worker died (KilledWorker) or the cluster failed
+                chunk, chunk_specs = by_key[future.key]
+                raise SweepWorkerFailed(
+                    _failure_text(chunk, chunk_specs, f"on the Dask cluster: {type(error).__name__}: {error}")
+                ) from None
+            for index, row in zip(chunk, chunk_rows, strict=True):
+                finished(index, row)
+    finally:
+        client.cancel(futures)
 
 
 def write_rows(path: Path, rows: Sequence[dict]) -> None:

@@ -1,5 +1,6 @@
 """Sweeps: grid parsing, identical rows for any parallelism, resume after SIGKILL; speed limits."""
 
+import json
 import os
 import signal
 import subprocess
@@ -146,3 +147,119 @@ def test_half_mujoco_sweep_on_dask_worker_processes_equals_the_local_sweep(tmp_p
         remote = run_sweep(specs, tmp_path / "dask.csv", scheduler=cluster.scheduler_address)
     assert remote == local
     assert (tmp_path / "local.csv").read_bytes() == (tmp_path / "dask.csv").read_bytes()
+
+
+def _children(pid: int) -> set[int]:
+    found = set()
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as handle:
+                    fields = handle.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                found.add(int(entry))
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as handle:
+            return handle.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def _start_sweep(out, workers):
+    return subprocess.Popen(
+        _sweep_command(out, workers), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
+
+
+def _wait_for_parts(journal, count, deadline_s=60):
+    deadline = time.time() + deadline_s
+    while time.time() < deadline and len(list(journal.glob("*.json"))) < count:
+        time.sleep(0.05)
+
+
+def test_sigint_stops_a_two_worker_sweep_at_once_and_the_rerun_completes(tmp_path):
+    reference = tmp_path / "reference.csv"
+    subprocess.run(_sweep_command(reference, 2), check=True, capture_output=True)
+    out = tmp_path / "stopped.csv"
+    process = _start_sweep(out, 2)
+    _wait_for_parts(tmp_path / "stopped.csv.parts", 3)
+    workers = _children(process.pid)
+    assert workers, "the sweep should be running on worker processes"
+    process.send_signal(signal.SIGINT)
+    process.send_signal(signal.SIGINT)  # a second interrupt never hangs the clean-up
+    _, stderr = process.communicate(timeout=5)
+    assert process.returncode == 130
+    assert "Traceback" not in stderr
+    assert stderr.strip().splitlines()[-1].startswith("snowcontact: stopped: ")
+    assert "run the same command to resume" in stderr
+    assert not any(_alive(pid) for pid in workers)
+    subprocess.run(_sweep_command(out, 2), check=True, capture_output=True)
+    assert out.read_bytes() == reference.read_bytes()
+
+
+def test_sigterm_stops_a_sweep_like_sigint(tmp_path):
+    out = tmp_path / "terminated.csv"
+    process = _start_sweep(out, 2)
+    _wait_for_parts(tmp_path / "terminated.csv.parts", 2)
+    process.send_signal(signal.SIGTERM)
+    _, stderr = process.communicate(timeout=5)
+    assert process.returncode == 130 and "stopped: " in stderr and "Traceback" not in stderr
+
+
+def test_sigkill_of_the_sweep_leaves_no_worker_alive(tmp_path):
+    out = tmp_path / "killed.csv"
+    process = _start_sweep(out, 2)
+    _wait_for_parts(tmp_path / "killed.csv.parts", 2)
+    workers = _children(process.pid)
+    assert workers
+    process.kill()
+    process.wait()
+    deadline = time.time() + 5
+    while time.time() < deadline and any(_alive(pid) for pid in workers):
+        time.sleep(0.1)
+    assert not any(_alive(pid) for pid in workers)
+
+
+def test_a_damaged_journal_entry_is_found_recomputed_and_reported(tmp_path, capsys):
+    out = tmp_path / "damaged.csv"
+    argv = [*SWEEP_ARGS[1:], "--out", str(out), "--workers", "1"]
+    reference = tmp_path / "reference.csv"
+    assert main(["sweep", *SWEEP_ARGS[1:], "--out", str(reference), "--workers", "1"]) == 0
+    journal = tmp_path / "damaged.csv.parts"
+    journal.mkdir()
+    # A resumed sweep whose journal holds one whole entry and one cut short (a failing disk, say).
+    specs = _sweep_specs()
+    from snowcontact.sweep import _part_path, run_case
+
+    good, bad = _part_path(journal, 0, specs[0]), _part_path(journal, 1, specs[1])
+    good.write_text(json.dumps(run_case(specs[0])))
+    bad.write_text(json.dumps(run_case(specs[1]))[:40])
+    assert main(["sweep", *argv]) == 0
+    assert "1 damaged journal entries" in capsys.readouterr().err
+    assert out.read_bytes() == reference.read_bytes()
+
+
+def _sweep_specs():
+    from snowcontact.cli import _grid, build_parser
+
+    parser, _ = build_parser()
+    return _grid(parser.parse_args([*SWEEP_ARGS, "--out", "x.csv"]))
+
+
+def test_a_worker_killed_by_the_system_is_reported_with_its_scenarios(tmp_path):
+    out = tmp_path / "oom.csv"
+    process = _start_sweep(out, 2)
+    _wait_for_parts(tmp_path / "oom.csv.parts", 2)
+    victim = min(_children(process.pid))
+    os.kill(victim, signal.SIGKILL)  # as the kernel's out-of-memory killer would
+    _, stderr = process.communicate(timeout=30)
+    assert process.returncode == 1 and "Traceback" not in stderr
+    line = stderr.strip().splitlines()[-1]
+    assert line.startswith("snowcontact: error: scenarios ") and f"worker process {victim} died" in line
+    assert "quarter hmmwv over bump" in line and not out.exists()
