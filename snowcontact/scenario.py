@@ -34,10 +34,40 @@ STEPS_PER_WHEEL_HOP_PERIOD = 20
 """Fewest explicit steps per period of the stiffest mode accepted (accuracy bound)."""
 MAX_TRAVEL_PER_STEP_M = 0.02
 """Longest ground travel per step accepted: the ground is sampled at the step stages."""
-MAX_STEPS = 50_000_000
-"""Most steps a run may take (memory: the outputs hold every step)."""
+MEMORY_BUDGET_BYTES = 4e9
+"""Most memory one run may plan to hold (assumption: half of an 8 GB laptop)."""
+BYTES_PER_STEP = 512
+"""What a run holds per step, upper bound: states, sensors, the result's columns and the CSV's copy (measured
+from the half-car's 16 columns and MuJoCo sensor rows, rounded up)."""
+BYTES_PER_TRACK_M = 100e3
+"""What a run holds per metre of track: the sampled surface and snow constants (5 arrays every 0.5 mm) and rut."""
 DEFAULT_SPEED_KMH = 8.0
 """Speed of flat and chirp runs when none is given (the bump 1-2 test speed)."""
+
+
+def check_memory(
+    name: str, value: float, distance_m: float, speed_kmh: float, dt_s: float, other_m: float = 0.0
+) -> None:
+    """Refuse, before anything is allocated, a run whose outputs and track would exceed ``MEMORY_BUDGET_BYTES``.
+
+    ``name`` and ``value`` are the option that sets the run's length, ``other_m``
+    the part of the distance it does not set; the message gives its largest
+    accepted value (a length in m, or a time in s for the chirp's duration and dt).
+    """
+    steps_per_m = 1.0 / (speed_kmh / 3.6 * dt_s)
+    bytes_per_m = BYTES_PER_STEP * steps_per_m + BYTES_PER_TRACK_M
+    if distance_m * bytes_per_m <= MEMORY_BUDGET_BYTES:
+        return
+    longest_m = MEMORY_BUDGET_BYTES / bytes_per_m
+    budget = f"the {MEMORY_BUDGET_BYTES / 1e9:g} GB memory budget at {speed_kmh:g} km/h and dt_s = {dt_s:g}"
+    if name == "dt_s" or longest_m - other_m < 1.0:  # no length would fit: the step is what is too small
+        smallest_s = (
+            BYTES_PER_STEP * distance_m / (speed_kmh / 3.6) / (MEMORY_BUDGET_BYTES - BYTES_PER_TRACK_M * distance_m)
+        )
+        raise ParameterError("dt_s", dt_s, f">= {smallest_s:.3g} s for this run within {budget}")
+    if name == "chirp_duration_s":
+        raise ParameterError(name, value, f"<= {longest_m / (speed_kmh / 3.6):.4g} s within {budget}")
+    raise ParameterError(name, value, f"<= {max(longest_m - other_m, 0.0):.4g} m within {budget}")
 
 
 def max_time_step_s(corner: VehicleCorner) -> float:
@@ -110,10 +140,7 @@ class Scenario:
                 f"(0, {MAX_TRAVEL_PER_STEP_M / self.dt_s * 3.6:.4g}] km/h at dt_s = {self.dt_s:g} "
                 f"(at most {MAX_TRAVEL_PER_STEP_M} m of travel per step)",
             )
-        if self.duration_s / self.dt_s > MAX_STEPS:
-            raise ParameterError(
-                "dt_s", self.dt_s, f"at least duration / {MAX_STEPS:.0e} = {self.duration_s / MAX_STEPS:.3g} s"
-            )
+        check_memory("dt_s", self.dt_s, self.distance_m, self.speed_kmh, self.dt_s)
         self.snow_law  # noqa: B018 - validates the density against this tyre
         if isinstance(self.ground, SurveyedTerrain) and self.ground.snow_density_gcc is not None:
             self.snow_law_at(self.ground.x_m[int(np.argmax(self.ground.snow_density_gcc))])  # the densest point
@@ -251,13 +278,12 @@ def obstacle_scenario(
         preset = OBSTACLES[check_choice("obstacle", obstacle, ("flat", *OBSTACLES))]
         ground, chord_m = preset.placed(run_up_m), preset.chord_m
         default_speed = preset.test_speed_kmh
-    return Scenario(
-        corner=corner,
-        ground=ground,
-        distance_m=run_up_m + chord_m + run_out_m,
-        speed_kmh=default_speed if speed_kmh is None else speed_kmh,
-        **options,
-    )
+    speed_kmh = default_speed if speed_kmh is None else check_positive("speed_kmh", speed_kmh)
+    longer, other = ("run_out_m", run_up_m) if run_out_m >= run_up_m else ("run_up_m", run_out_m)
+    distance_m = run_up_m + chord_m + run_out_m
+    dt_s = options.get("dt_s", DEFAULT_DT_S)
+    check_memory(longer, max(run_up_m, run_out_m), distance_m, speed_kmh, check_positive("dt_s", dt_s), other + chord_m)
+    return Scenario(corner=corner, ground=ground, distance_m=distance_m, speed_kmh=speed_kmh, **options)
 
 
 def survey_scenario(corner: VehicleCorner, terrain: SurveyedTerrain, speed_kmh: float | None = None, **options):
@@ -301,9 +327,7 @@ def road_scenario(
         raise ParameterError("road_seed", seed, "an integer >= 0")
     speed_kmh = DEFAULT_SPEED_KMH if speed_kmh is None else check_positive("speed_kmh", speed_kmh)
     distance_m = run_up_m + length_m
-    steps = distance_m / (speed_kmh / 3.6) / options.get("dt_s", DEFAULT_DT_S)
-    if steps > MAX_STEPS:  # checked before the road is sampled: its samples cost memory too
-        raise ParameterError("road_length_m", length_m, f"a run of at most {MAX_STEPS:.0e} steps at this speed and dt")
+    check_memory("road_length_m", length_m, distance_m, speed_kmh, options.get("dt_s", DEFAULT_DT_S), run_up_m)
     ground = iso_8608_road(road_class, length_m + 1.0, seed, start_m=run_up_m)
     return Scenario(
         corner=corner, ground=ground, distance_m=distance_m, speed_kmh=speed_kmh, steady_from_m=run_up_m, **options
@@ -326,7 +350,8 @@ def chirp_scenario(
     options.setdefault("profile", "point")
     speed_kmh = DEFAULT_SPEED_KMH if speed_kmh is None else check_positive("speed_kmh", speed_kmh)
     ground = ChirpGround(amplitude_m, f0_hz, f1_hz, duration_s, speed_kmh / 3.6)
-    dt_s = options.get("dt_s", DEFAULT_DT_S)
+    dt_s = check_positive("dt_s", options.get("dt_s", DEFAULT_DT_S))
+    check_memory("chirp_duration_s", duration_s, duration_s * speed_kmh / 3.6, speed_kmh, dt_s)
     highest_hz = 1.0 / (STEPS_PER_WHEEL_HOP_PERIOD * dt_s)
     if max(f0_hz, f1_hz) > highest_hz:
         raise ParameterError(

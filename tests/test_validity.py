@@ -110,3 +110,27 @@ def test_chirp_lift_off_is_said_once_on_stderr_with_its_frequency(capsys):
     # Under the same chirp with a gentle amplitude the wheel stays on the ground: no warning.
     assert main(["run", "--chirp", "--chirp-duration-s", "20", "--chirp-amplitude-m", "0.005"]) == 0
     assert "warning" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("argv", "option"),
+    [
+        (["--iso-road", "C", "--road-length-m", "1e7"], "--road-length-m"),
+        (["--run-up-m", "1e6"], "--run-up-m"),
+        (["--run-out-m", "1e6"], "--run-out-m"),
+        (["--chirp", "--chirp-duration-s", "1e6"], "--chirp-duration-s"),
+        (["--dt-s", "1e-9"], "--dt-s"),
+    ],
+)
+def test_a_run_beyond_the_memory_budget_is_refused_before_anything_is_allocated(argv, option, capsys):
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        assert main(["run", *argv]) == 2
+        _, peak_bytes = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak_bytes < 20e6  # the 1e7 m road alone would be 8 GB of samples
+    error = capsys.readouterr().err.strip()
+    assert error.startswith(f"snowcontact: error: {option} = ") and "memory budget" in error and "\n" not in error
