@@ -10,6 +10,7 @@ option, its value and the valid range, and exits with status 2
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import os
 import sys
@@ -143,6 +144,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, _Command]]:
     run.add("out", str, help_text="write the time series to this file (.csv or .parquet)", metavar="FILE")
     run.add("rrd", str, help_text="write a rerun recording (open it with `rerun FILE.rrd`)", metavar="FILE.rrd")
     run.add("spawn", bool, help_text="stream the recording to a rerun viewer started for it")
+    run.add("quiet", bool, help_text="no progress bar")
     run.add("compare_analytic", bool, help_text="MuJoCo models: also run the analytic quarter-car and log it beside")
 
     describe = table["describe"] = _Command(commands, "describe", "print a vehicle's derived quantities")
@@ -151,6 +153,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, _Command]]:
     reproduce = table["reproduce"] = _Command(commands, "reproduce", "run every study and write a summary")
     reproduce.add("out", str, "out", "output folder", "DIR")
     reproduce.add("quick", bool, help_text="shorter runs and fewer cases (under a minute)")
+    reproduce.add("quiet", bool, help_text="no progress bar")
 
     sweep = table["sweep"] = _Command(commands, "sweep", "run a grid of scenarios in parallel (resumable)", True)
     sweep.add("config", str, help_text="read options from a TOML file (option = value); the command line wins")
@@ -158,6 +161,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, _Command]]:
     sweep.add("out", str, help_text="output table: .csv or .parquet (required)", metavar="FILE")
     sweep.add("workers", int, os.cpu_count() or 1, "local worker processes (default: one per core)", "N")
     sweep.add("scheduler", str, help_text="send the sweep to a Dask distributed scheduler instead", metavar="ADDRESS")
+    sweep.add("quiet", bool, help_text="no progress bar")
 
     limit = table["speed-limit"] = _Command(
         commands, "speed-limit", "highest speed keeping the seat shock under a limit", True
@@ -176,6 +180,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, _Command]]:
     limit.add("min_speed_kmh", float, DEFAULT_MIN_SPEED_KMH, "lowest speed searched, km/h", "V")
     limit.add("max_speed_kmh", float, DEFAULT_MAX_SPEED_KMH, "highest speed searched, km/h", "V")
     limit.add("out", str, help_text="write the table to this file (.csv or .parquet)", metavar="FILE")
+    limit.add("quiet", bool, help_text="no progress bar")
 
     bench = table["bench"] = _Command(commands, "bench", "benchmarks: speed ratios measured side by side")
     bench.add("quick", bool, help_text="smaller sizes (about ten seconds)")
@@ -206,6 +211,35 @@ def _grid(args: argparse.Namespace) -> list[RunSpec]:
     return build_grid(RunSpec(**scalars), values)
 
 
+LONG_RUN_STEPS = 50_000
+"""Runs of more steps than this show a progress bar (a few seconds of stepping or more)."""
+
+
+@contextlib.contextmanager
+def _progress_bar(quiet: bool, unit: str):
+    """A ``progress(done, total)`` callback drawing a tqdm bar for long runs, or None when quiet."""
+    if quiet:
+        yield None
+        return
+    from tqdm import tqdm
+
+    bar = None
+
+    def progress(done: int, total: int) -> None:
+        nonlocal bar
+        if total < LONG_RUN_STEPS:
+            return
+        if bar is None:
+            bar = tqdm(total=total, desc="simulating", unit=unit, unit_scale=True, leave=False)
+        bar.update(done - bar.n)
+
+    try:
+        yield progress
+    finally:
+        if bar is not None:
+            bar.close()
+
+
 def _run(args: argparse.Namespace) -> None:
     if args.out is not None:
         check_output("out", args.out, RUN_OUTPUTS)
@@ -214,7 +248,8 @@ def _run(args: argparse.Namespace) -> None:
     spec = _spec(args)
     if args.compare_analytic and spec.model == "quarter":
         raise ParameterError("compare_analytic", True, "only with --model quarter-mujoco or half-mujoco")
-    result = spec.simulate()
+    with _progress_bar(args.quiet, "steps") as progress:
+        result = spec.simulate(progress=progress)
     if args.out is not None:
         write_columns(args.out, result.columns())
     runs = {"mujoco" if spec.model != "quarter" else "analytic": result}
@@ -263,7 +298,7 @@ def _sweep(args: argparse.Namespace) -> None:
     specs = _grid(args)
 
     def progress(total: int, done: int):
-        return tqdm(total=total, initial=done, desc="scenarios", unit="scenario", smoothing=0.1)
+        return tqdm(total=total, initial=done, desc="scenarios", unit="scenario", smoothing=0.1, disable=args.quiet)
 
     def notice(line: str) -> None:
         print(f"snowcontact: {line}", file=sys.stderr)
@@ -296,7 +331,7 @@ def _speed_limit(args: argparse.Namespace) -> None:
             args.max_speed_kmh,
             absorbed_power_limit_w=args.absorbed_power_limit_w,
         )
-        for spec in tqdm(specs, desc="cases", unit="case")
+        for spec in tqdm(specs, desc="cases", unit="case", disable=args.quiet)
     ]
     rows = [limit.row(spec) for spec, limit in zip(specs, limits, strict=True)]
     contact = " with the wheels on the ground" if args.require_contact else ""
@@ -322,7 +357,9 @@ def _reproduce(args: argparse.Namespace) -> None:
     if out.exists() and not out.is_dir():
         raise ParameterError("out", args.out, "a directory (existing or new)")
     check_output("out", out / "summary.csv", (".csv",)) if out.is_dir() else check_output("out", out)
-    rows = studies.reproduce(out, args.quick, progress=lambda items: tqdm(items, desc="studies", unit="study"))
+    rows = studies.reproduce(
+        out, args.quick, progress=lambda items: tqdm(items, desc="studies", unit="study", disable=args.quiet)
+    )
     print(f"{len(rows)} results from {len({r.measure.study for r in rows})} studies: {out / 'summary.md'}")
 
 
@@ -343,9 +380,14 @@ def _bench(args: argparse.Namespace) -> None:
 
 
 def _generate_models(args: argparse.Namespace) -> None:
-    from snowcontact.multibody.mjcf import MODELS_DIR, write_models
+    from snowcontact.multibody.mjcf import MODELS_DIR, in_source_tree, write_models
 
+    if args.out is None and not in_source_tree():
+        raise ParameterError("out", None, "a folder to write the models to (this installation has no source tree)")
     root = Path(args.out) if args.out is not None else MODELS_DIR
+    if root.exists() and not root.is_dir():
+        raise ParameterError("out", str(root), "a folder (existing or new)")
+    root.mkdir(parents=True, exist_ok=True)
     for path in write_models(root):
         print(path)
 

@@ -118,13 +118,18 @@ def static_overlap_m(law: WongSnowLaw, corner: VehicleCorner, rut_m: float = 0.0
     return max(virgin, rut_m + corner.static_tire_deflection_m)
 
 
-def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None) -> Result:
+PROGRESS_EVERY_STEPS = 5000
+"""How often a step loop reports its progress."""
+
+
+def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None, progress=None) -> Result:
     """Run the analytic quarter-car over a scenario.
 
     Args:
         scenario: the run.
         rut: plastic rut memory to read and press (for multi-pass runs); a fresh
             one is made for plastic snow when None. Ignored for elastic snow.
+        progress: ``progress(steps_done, steps)`` is called now and then, or None.
 
     Raises:
         SimulationDiverged: a state or force stopped being finite.
@@ -152,6 +157,8 @@ def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None) -> Re
     outputs = np.empty((steps + 1, 5))  # force, sinkage, z_s, z_u, a_s
     rate, force, sinkage = dynamics.derivative(state, site_at_step[0], rut_at(0.0))
     for step in range(steps):
+        if progress is not None and step % PROGRESS_EVERY_STEPS == 0:
+            progress(step, steps)
         outputs[step] = (force, sinkage, state[0], state[1], rate[2])
         t = time_s[step]
         half, h = site_at_half[step], dt / 2

@@ -64,6 +64,7 @@ def simulate(
     ground_contact: GroundContact = "wong",
     rut: RutMemory | None = None,
     backend: str = "compiled",
+    progress=None,
 ) -> Result:
     """Run a scenario on a model: ``quarter`` (analytic), ``quarter-mujoco`` or ``half-mujoco``.
 
@@ -73,6 +74,7 @@ def simulate(
         rut: plastic rut memory to read and press (multi-pass runs); None makes a
             fresh one for plastic snow.
         backend: MuJoCo models: ``compiled`` (native callback) or ``python`` (the reference).
+        progress: ``progress(steps_done, steps)``, called now and then on long step loops, or None.
     """
     check_choice("model", model, MODELS)
     check_choice("ground_contact", ground_contact, GROUND_CONTACTS)
@@ -80,8 +82,8 @@ def simulate(
     if model == "quarter":
         if ground_contact != "wong":
             raise ParameterError("ground_contact", ground_contact, "wong for model quarter")
-        return simulate_quarter_car(scenario, rut)
-    return simulate_mujoco(scenario, model, ground_contact, rut, backend)
+        return simulate_quarter_car(scenario, rut, progress)
+    return simulate_mujoco(scenario, model, ground_contact, rut, backend, progress)
 
 
 def parse_obstacle(name: str) -> CircularBump | str:
@@ -243,8 +245,8 @@ class RunSpec:
         obstacle = parse_obstacle(self.obstacle or "bump1")
         return obstacle_scenario(corner, obstacle, self.speed_kmh, self.run_up_m, self.run_out_m, **options)
 
-    def simulate(self, rut: RutMemory | None = None) -> Result:
-        return simulate(self.scenario(), self.model, self.ground_contact, rut)
+    def simulate(self, rut: RutMemory | None = None, progress=None) -> Result:
+        return simulate(self.scenario(), self.model, self.ground_contact, rut, progress=progress)
 
 
 SWEEP_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(RunSpec) if f.metadata["sweep"])

@@ -22,7 +22,16 @@ from scipy import signal
 from snowcontact.output import atomic_path, write_csv, write_rows
 from snowcontact.result import Result, nrmse
 
-EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "experiments"
+
+def _experiments_dir() -> Path:
+    installed = importlib.util.find_spec("snowcontact.experiments")
+    if installed is not None:
+        return Path(next(iter(installed.submodule_search_locations)))
+    return Path(__file__).resolve().parent.parent / "experiments"  # a source tree on sys.path, not installed
+
+
+EXPERIMENTS_DIR = _experiments_dir()
+"""The study scripts: ``experiments/`` of the source tree, installed as ``snowcontact.experiments``."""
 PSD_BAND_HZ = (1.25, 14.0)
 """Band of the report's body-acceleration PSD (section 5)."""
 LOW_FREQUENCY_LIMIT_HZ = 8.0
@@ -210,10 +219,6 @@ def load_experiment(path: Path):
 
 
 def experiment_paths() -> list[Path]:
-    if not EXPERIMENTS_DIR.is_dir():
-        raise FileNotFoundError(
-            f"experiments folder not found at {EXPERIMENTS_DIR}: reproduce needs the source checkout"
-        )
     return sorted(EXPERIMENTS_DIR.glob("s[0-9]*.py"))
 
 

@@ -98,7 +98,7 @@ BAD_INPUTS = [
     (["--terrain-file", "/nonexistent/terrain.csv"], "--terrain-file"),
     (["--terrain-file", "t.csv", "--obstacle", "bump1"], "--terrain-file"),
 ]
-NO_BAD_VALUE = {"--chirp", "--out", "--spawn"}  # flags, and --out, tested on its own below
+NO_BAD_VALUE = {"--chirp", "--out", "--spawn", "--quiet"}  # flags, and --out, tested on its own below
 
 
 def test_the_bad_input_table_covers_every_option_of_run():
@@ -266,3 +266,23 @@ def test_iso_road_run_is_seeded(tmp_path, capsys):
     assert first.read_bytes() == second.read_bytes() != other.read_bytes()
     ground = np.loadtxt(first, delimiter=",", skiprows=1, usecols=2)
     assert 0.005 < np.ptp(ground) < 0.5 and "ISO 8608 class D road" in capsys.readouterr().out
+
+
+def test_long_runs_show_progress_and_quiet_hides_it(capsys):
+    argv = ["run", "--chirp", "--chirp-duration-s", "30"]  # 60,000 steps
+    assert main(argv) == 0
+    assert "simulating" in capsys.readouterr().err
+    assert main([*argv, "--quiet"]) == 0
+    assert "simulating" not in capsys.readouterr().err
+    assert main(["run", "--obstacle", "bump2", "--run-up-m", "1"]) == 0  # a short run: no bar
+    assert "simulating" not in capsys.readouterr().err
+
+
+def test_progress_reports_steps_in_order():
+    from snowcontact import RunSpec
+
+    seen = []
+    RunSpec(model="half-mujoco", obstacle="flat", run_up_m=6.0).simulate(
+        progress=lambda done, total: seen.append((done, total))
+    )
+    assert len(seen) >= 2 and [d for d, _ in seen] == sorted(d for d, _ in seen) and all(d <= t for d, t in seen)

@@ -25,7 +25,16 @@ from snowcontact.params import STANDARD_GRAVITY_MPS2, VEHICLES, HalfCar, Vehicle
 from snowcontact.scenario import DEFAULT_DT_S
 from snowcontact.terrain import OBSTACLES, CircularBump, bump_mesh
 
-MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+SOURCE_TREE = Path(__file__).resolve().parents[2]
+MODELS_DIR = SOURCE_TREE / "models"
+"""The committed models of a source checkout (an installed package has none: pass a folder)."""
+
+
+def in_source_tree() -> bool:
+    """Whether this snowcontact runs from its source checkout (an editable install), which holds ``models/``."""
+    return (SOURCE_TREE / "pyproject.toml").is_file() and MODELS_DIR.is_dir()
+
+
 TRAVEL_ARMATURE_KG = 1e9
 """Armature on the forward slide: keeps the speed constant (model-notes section 10)."""
 CARRIER_MASS_FRACTION = 0.3

@@ -30,7 +30,7 @@ import numpy as np
 from snowcontact.errors import ParameterError, SimulationDiverged, check_choice, check_physical
 from snowcontact.multibody import mjcf
 from snowcontact.params import HalfCar, VehicleCorner
-from snowcontact.quarter_car import static_overlap_m
+from snowcontact.quarter_car import PROGRESS_EVERY_STEPS, static_overlap_m
 from snowcontact.result import Result
 from snowcontact.scenario import Scenario
 from snowcontact.snow import RutMemory, local_contact_law
@@ -237,6 +237,7 @@ def simulate_mujoco(
     ground_contact: str = "wong",
     rut: RutMemory | None = None,
     backend: str = "compiled",
+    progress=None,
 ) -> Result:
     """Run a scenario on the MuJoCo quarter-car or half-car.
 
@@ -246,6 +247,8 @@ def simulate_mujoco(
     front wheel's rut. Pass ``rut`` to run again over old ruts (multi-pass).
     ``backend`` ``compiled`` (default) installs the native snow callback of
     ``snowcontact.multibody.native_law``; ``python`` the Python one (same law, the reference).
+    ``progress(steps_done, steps)`` is called now and then by the step loop (a
+    native rollout runs at once).
 
     Raises:
         ParameterError: native contact asked for on snow.
@@ -257,7 +260,7 @@ def simulate_mujoco(
     if ground_contact == "wong" and backend == "compiled" and contact.rut is None:
         time_s, qpos, sensors = _rollout(mj_model, data, contact, steps)
     else:
-        time_s, qpos, sensors = _step_loop(mj_model, data, contact, steps, ground_contact, backend)
+        time_s, qpos, sensors = _step_loop(mj_model, data, contact, steps, ground_contact, backend, progress)
     _check_finite(time_s, sensors)
     _check_warnings(data, steps)
 
@@ -303,7 +306,7 @@ def wheel_name(prefix: str) -> str:
     return prefix.removesuffix("_") or "front"
 
 
-def _step_loop(mj_model, data, contact, steps, ground_contact, backend):
+def _step_loop(mj_model, data, contact, steps, ground_contact, backend, progress=None):
     """Step by step, committing the rut after every step.
 
     Returns (time, qpos, rows of sensor data followed by each wheel's normal force and sinkage).
@@ -322,6 +325,8 @@ def _step_loop(mj_model, data, contact, steps, ground_contact, backend):
         elif ground_contact == "wong":
             stack.enter_context(passive_callback(contact.callback))
         for step in range(steps + 1):
+            if progress is not None and step % PROGRESS_EVERY_STEPS == 0:
+                progress(step, steps)
             mujoco.mj_forward(mj_model, data)
             if ground_contact == "native":
                 force, sinkage = _native_normal_forces(mj_model, data, wheel_ids), np.zeros(n_wheels)
