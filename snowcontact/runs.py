@@ -49,11 +49,10 @@ from snowcontact.scenario import (
     survey_scenario,
 )
 from snowcontact.snow import RutMemory
-from snowcontact.terrain import OBSTACLES, PROFILE_MODES, CircularBump, ProfileMode, read_terrain_file
+from snowcontact.terrain import ISO_8608_CLASSES, OBSTACLES, PROFILE_MODES, CircularBump, ProfileMode, read_terrain_file
 
 ModelKind = Literal["quarter", "quarter-mujoco", "half-mujoco"]
 MODELS: tuple[str, ...] = ("quarter", *MUJOCO_MODELS)
-ISO_ROAD_CLASSES: tuple[str, ...] = tuple("ABCDEFGH")
 REPORT_TEST_DENSITY_GCC = 0.25
 """The test day's density is not in the report; its simulation density is used (model-notes 5)."""
 
@@ -179,7 +178,7 @@ class RunSpec:
     chirp_duration_s: float = option(60.0, "chirp duration, s", "T")
     chirp_amplitude_m: float = option(0.0254, "chirp amplitude, m", "A")
     iso_road: str | None = option(
-        None, "replace the obstacle by a random ISO 8608 road of class A-H (seeded)", "CLASS", ISO_ROAD_CLASSES
+        None, "replace the obstacle by a random ISO 8608 road of class A-H (seeded)", "CLASS", tuple(ISO_8608_CLASSES)
     )
     road_length_m: float = option(100.0, "ISO road length, m", "L")
     road_seed: int = option(0, "ISO road random seed", "N")

@@ -105,3 +105,24 @@ def test_bad_terrain_files_are_one_line_errors(tmp_path, capsys, text, said):
     assert main(["run", "--terrain-file", str(path)]) == 2
     error = capsys.readouterr().err.strip()
     assert error.startswith("snowcontact: error: --terrain-file") and "\n" not in error and said in error
+
+
+def test_a_terrain_file_of_a_builtin_bump_gives_the_builtin_half_car_run(tmp_path):
+    from snowcontact.multibody.simulation import SURFACE_SPACING_M, prepare_run
+
+    spec = RunSpec(model="half-mujoco", obstacle="bump2", snow_depth_m=0.145, profile="point", run_up_m=1.0)
+    builtin = spec.scenario()
+    # The survey holds the bump at the points the MuJoCo contact samples its track on.
+    grid = prepare_run(builtin, "half-mujoco").contact.surface_x_m
+    assert grid[1] - grid[0] == pytest.approx(SURFACE_SPACING_M)
+    x = grid[grid <= builtin.distance_m]
+    x = np.append(x, builtin.distance_m) if x[-1] < builtin.distance_m else x
+    path = tmp_path / "bump2.csv"
+    _write_terrain(path, x, builtin.ground.elevation_m(x), np.full(x.size, 0.145))
+    surveyed = replace(spec, obstacle=None, snow_depth_m=0.0, terrain_file=str(path))
+    a, b = simulate(builtin, "half-mujoco").columns(), surveyed.simulate().columns()
+    for name in a:
+        # The ground column is read at the wheels, between survey points, where linear interpolation
+        # is off by at most spacing * slope jump / 4 at the bump's edges: 0.5 mm * 0.69 / 4 = 8.6e-5 m.
+        tolerance = 8.6e-5 if name.endswith("ground_m") else 1e-9
+        np.testing.assert_allclose(b[name], a[name], rtol=1e-9, atol=tolerance, err_msg=name)
