@@ -38,7 +38,8 @@ class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (no usage block) and exit status 2."""
 
     def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        command = self.prog.removeprefix("snowcontact").strip()
+        self.exit(2, f"snowcontact: error: {message}{f' (snowcontact {command} --help)' if command else ''}\n")
 
 
 def _base_type(hint) -> type:
@@ -60,9 +61,12 @@ class _Command:
         self.name, self.lists = name, lists
         self.parser = commands.add_parser(name, help=help_text, description=help_text)
         self.types: dict[str, type] = {}
+        self.choices: dict[str, tuple] = {}
 
     def add(self, name: str, kind: type, default=None, help_text: str = "", metavar=None, choices=None, **extra):
         self.types[name] = kind
+        if choices is not None:
+            self.choices[name] = tuple(choices)
         if kind is bool:
             self.parser.add_argument(_flag(name), action="store_true", help=help_text)
             return
@@ -109,16 +113,17 @@ class _Command:
         defaults = {}
         for key, value in settings.items():
             name = key.replace("-", "_")
-            if name not in self.types or name == "config":
+            settable = sorted(set(self.types) - {"config"})
+            if name not in settable:
                 raise ParameterError(
-                    f"{path}: {key}", value, f"an option of `snowcontact {self.name}`: " + ", ".join(sorted(self.types))
+                    f"{path}: {key}", value, f"an option of `snowcontact {self.name}`: " + ", ".join(settable)
                 )
-            defaults[name] = _config_value(path, key, value, self.types[name])
+            defaults[name] = _config_value(path, key, value, self.types[name], self.choices.get(name))
         self.parser.set_defaults(**defaults)
 
 
-def _config_value(path: str, key: str, value, kind: type):
-    """A config value checked against its option's type; lists as the command line writes them."""
+def _config_value(path: str, key: str, value, kind: type, choices: tuple | None = None):
+    """A config value checked against its option's type and choices; lists as the command line writes them."""
     names = {float: "a number", int: "an integer", str: "a string", bool: "true or false", list: "a value or a list"}
     if kind is list:
         items = value if isinstance(value, list) else [value]
@@ -130,6 +135,8 @@ def _config_value(path: str, key: str, value, kind: type):
         good = isinstance(value, int | float) and not isinstance(value, bool)
     if not good:
         raise ParameterError(f"{path}: {key}", value, names[kind])
+    if choices is not None and value not in choices:
+        raise ParameterError(f"{path}: {key}", value, "one of " + ", ".join(choices))
     return value
 
 
@@ -322,6 +329,11 @@ def _speed_limit(args: argparse.Namespace) -> None:
         raise ParameterError("max_speed_kmh", args.max_speed_kmh, f"> --min-speed-kmh = {args.min_speed_kmh:g}")
     args.speed_kmh = str(args.min_speed_kmh)
     specs = _grid(args)
+    for spec in specs:  # the fastest run searched must be a valid run too
+        try:
+            dataclasses.replace(spec, speed_kmh=args.max_speed_kmh).scenario()
+        except ParameterError as error:
+            raise ParameterError("max_speed_kmh", args.max_speed_kmh, f"a speed every case accepts: {error}") from None
     limits = [
         speed_limit(
             spec,
@@ -387,7 +399,11 @@ def _generate_models(args: argparse.Namespace) -> None:
     root = Path(args.out) if args.out is not None else MODELS_DIR
     if root.exists() and not root.is_dir():
         raise ParameterError("out", str(root), "a folder (existing or new)")
-    root.mkdir(parents=True, exist_ok=True)
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ParameterError("out", str(root), f"a folder that can be created ({error.strerror})") from None
+    check_output("out", root / "README.md")
     for path in write_models(root):
         print(path)
 

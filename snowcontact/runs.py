@@ -22,6 +22,7 @@ from snowcontact.multibody.simulation import (
     GROUND_CONTACTS,
     MUJOCO_MODELS,
     GroundContact,
+    check_ground_contact,
     simulate_mujoco,
 )
 from snowcontact.params import (
@@ -49,7 +50,15 @@ from snowcontact.scenario import (
     survey_scenario,
 )
 from snowcontact.snow import RutMemory
-from snowcontact.terrain import ISO_8608_CLASSES, OBSTACLES, PROFILE_MODES, CircularBump, ProfileMode, read_terrain_file
+from snowcontact.terrain import (
+    ISO_8608_CLASSES,
+    OBSTACLES,
+    PROFILE_MODES,
+    CircularBump,
+    ProfileMode,
+    SurveyedTerrain,
+    read_terrain_file,
+)
 
 ModelKind = Literal["quarter", "quarter-mujoco", "half-mujoco"]
 MODELS: tuple[str, ...] = ("quarter", *MUJOCO_MODELS)
@@ -75,14 +84,20 @@ def simulate(
         backend: MuJoCo models: ``compiled`` (native callback) or ``python`` (the reference).
         progress: ``progress(steps_done, steps)``, called now and then on long step loops, or None.
     """
-    check_choice("model", model, MODELS)
-    check_choice("ground_contact", ground_contact, GROUND_CONTACTS)
+    check_model_options(scenario, model, ground_contact)
     check_choice("backend", backend, BACKENDS)
     if model == "quarter":
-        if ground_contact != "wong":
-            raise ParameterError("ground_contact", ground_contact, "wong for model quarter")
         return simulate_quarter_car(scenario, rut, progress)
     return simulate_mujoco(scenario, model, ground_contact, rut, backend, progress)
+
+
+def check_model_options(scenario: Scenario, model: str, ground_contact: str) -> None:
+    """Refuse a model option this scenario cannot have, before any work (sweeps check every case with it)."""
+    check_choice("model", model, MODELS)
+    check_choice("ground_contact", ground_contact, GROUND_CONTACTS)
+    if model == "quarter" and ground_contact != "wong":
+        raise ParameterError("ground_contact", ground_contact, "wong for model quarter")
+    check_ground_contact(scenario, ground_contact)
 
 
 def parse_obstacle(name: str) -> CircularBump | str:
@@ -146,9 +161,9 @@ class RunSpec:
     )
     profile: ProfileMode | None = option(
         None,
-        "wheel-following profile: envelope (exact locus of the rolling tyre, closest to native MuJoCo contact, "
-        "study S9), point (the ground itself, the report's quarter-car), report (the report's modified chord, "
-        "eqs. 11-14) (default envelope; point for the chirp, a ground input in time)",
+        "wheel-following profile: envelope (exact locus of the rolling tyre; in study S9 closest to native MuJoCo "
+        "contact on bumps 1-2, report closer on bump 3), point (the ground itself, a point-following tyre), report "
+        "(the report's modified chord, eqs. 11-14) (default envelope; point for the chirp, a ground input in time)",
         choices=PROFILE_MODES,
     )
     tire_contact: TireContact = option(
@@ -261,8 +276,18 @@ def run_summary(spec: RunSpec, result: Result, warnings: list[str] | None = None
     scenario = result.scenario
     snow = scenario.snow
     cover = "bare ground"
-    if not snow.is_bare:
-        cover = f"{snow.depth_m:g} m of {snow.density_gcc:g} g/cm^3 snow ({snow.memory}, {snow.final_density} reading)"
+    if isinstance(scenario.ground, SurveyedTerrain):
+        depth, density = scenario.local_snow(scenario.ground.x_m)
+        cover = (
+            f"surveyed snow up to {depth.max():g} m at {density.min():g}-{density.max():g} g/cm^3 "
+            f"({snow.memory}, {snow.final_density} reading)"
+        )
+    elif not snow.is_bare:
+        surface = ", level surface" if scenario.snow_surface == "level" else ""
+        cover = (
+            f"{snow.depth_m:g} m of {snow.density_gcc:g} g/cm^3 snow ({snow.memory}, {snow.final_density} reading"
+            f"{surface})"
+        )
     contact = f", {spec.ground_contact} contact" if result.model in MUJOCO_MODELS else ""
     parts = []
     for wheel, series in result.wheels.items():

@@ -41,6 +41,9 @@ BYTES_PER_STEP = 512
 from the half-car's 16 columns and MuJoCo sensor rows, rounded up)."""
 BYTES_PER_TRACK_M = 100e3
 """What a run holds per metre of track: the sampled surface and snow constants (5 arrays every 0.5 mm) and rut."""
+LEVEL_BOUND_SPACING_M = 0.005
+LEVEL_BOUND_MARGIN_M = 10.0
+"""Where a level cover's deepest point is looked for: every 5 mm, from behind the rear wheel to past the end."""
 DEFAULT_SPEED_KMH = 8.0
 """Speed of flat and chirp runs when none is given (the bump 1-2 test speed)."""
 
@@ -60,6 +63,10 @@ def check_memory(
         return
     longest_m = MEMORY_BUDGET_BYTES / bytes_per_m
     budget = f"the {MEMORY_BUDGET_BYTES / 1e9:g} GB memory budget at {speed_kmh:g} km/h and dt_s = {dt_s:g}"
+    track_only = BYTES_PER_TRACK_M * distance_m >= MEMORY_BUDGET_BYTES
+    if name != "dt_s" and track_only:
+        longest_track_m = MEMORY_BUDGET_BYTES / BYTES_PER_TRACK_M - other_m
+        raise ParameterError(name, value, f"a track of at most {longest_track_m:.4g} m within {budget}")
     if name == "dt_s" or longest_m - other_m < 1.0:  # no length would fit: the step is what is too small
         smallest_s = (
             BYTES_PER_STEP * distance_m / (speed_kmh / 3.6) / (MEMORY_BUDGET_BYTES - BYTES_PER_TRACK_M * distance_m)
@@ -143,7 +150,11 @@ class Scenario:
         check_memory("dt_s", self.dt_s, self.distance_m, self.speed_kmh, self.dt_s)
         self.snow_law  # noqa: B018 - validates the density against this tyre
         if isinstance(self.ground, SurveyedTerrain) and self.ground.snow_density_gcc is not None:
-            self.snow_law_at(self.ground.x_m[int(np.argmax(self.ground.snow_density_gcc))])  # the densest point
+            densest = int(np.argmax(self.ground.snow_density_gcc))
+            try:
+                self.snow_law_at(self.ground.x_m[densest])
+            except ParameterError as error:
+                raise ParameterError("terrain_file", f"line {densest + 2}", f"snow_density_gcc {error.valid}") from None
         self.wheel_profile  # noqa: B018 - validates the profile mode for this ground
 
     @property
@@ -219,6 +230,9 @@ class Scenario:
         """The deepest a tyre can sink anywhere on this run, m (bounds the physical check)."""
         if isinstance(self.ground, SurveyedTerrain):
             return float(np.max(self.track(self.ground.x_m).max_sinkage_m))
+        if self.snow_surface == "level":  # deeper wherever the ground lies below the datum
+            x_m = np.arange(-LEVEL_BOUND_MARGIN_M, self.distance_m + LEVEL_BOUND_MARGIN_M, LEVEL_BOUND_SPACING_M)
+            return float(np.max(self.track(x_m).max_sinkage_m))
         return self.snow_law.max_sinkage_m
 
 
@@ -301,6 +315,8 @@ def survey_scenario(corner: VehicleCorner, terrain: SurveyedTerrain, speed_kmh: 
     snow = options.pop("snow", SnowCover())
     snow = dataclasses.replace(snow, depth_m=float(np.max(terrain.snow_depth_m)))
     speed_kmh = DEFAULT_SPEED_KMH if speed_kmh is None else check_positive("speed_kmh", speed_kmh)
+    dt_s = check_positive("dt_s", options.get("dt_s", DEFAULT_DT_S))
+    check_memory("terrain_file", f"{terrain.x_m[-1]:g} m of survey", float(terrain.x_m[-1]), speed_kmh, dt_s)
     return Scenario(
         corner=corner, ground=terrain, distance_m=float(terrain.x_m[-1]), speed_kmh=speed_kmh, snow=snow, **options
     )

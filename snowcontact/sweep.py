@@ -15,13 +15,14 @@ import contextlib
 import hashlib
 import itertools
 import json
+import math
 import multiprocessing
+import multiprocessing.connection
 import os
 import queue
 import shutil
 import signal
 import threading
-import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import asdict, fields, replace
 from pathlib import Path
@@ -33,7 +34,7 @@ from snowcontact.output import atomic_path, check_finite_rows
 from snowcontact.output import write_rows as write_csv_rows
 from snowcontact.quarter_car import simulate_quarter_car_batch
 from snowcontact.ride import CrossingMetrics, crossing_metrics
-from snowcontact.runs import SWEEP_FIELDS, RunSpec
+from snowcontact.runs import SWEEP_FIELDS, RunSpec, check_model_options
 from snowcontact.validity import validity_warnings
 
 METRIC_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(CrossingMetrics))
@@ -74,15 +75,18 @@ def parse_names(name: str, text: str) -> list[str]:
 
 
 def spec_key(spec: RunSpec) -> str:
-    """Hash of every input, so a journal entry is only reused for the same scenario."""
-    payload = json.dumps(asdict(spec), sort_keys=True)
-    return hashlib.sha256(payload.encode()).hexdigest()[:16]
+    """Hash of every input (a terrain file's contents too), so a journal entry is only reused for the same scenario."""
+    payload = json.dumps(asdict(spec), sort_keys=True).encode()
+    if spec.terrain_file is not None:
+        payload += Path(spec.terrain_file).read_bytes()
+    return hashlib.sha256(payload).hexdigest()[:16]
 
 
 def row_of(spec: RunSpec, result) -> dict:
     """Every setting of the run, its metrics, and its validity warnings ("; "-joined, empty if none)."""
     metrics = crossing_metrics(result)
-    return {**asdict(spec), **metrics.as_dict(), "warnings": "; ".join(validity_warnings(result, metrics))}
+    derived = {"static_ground_pressure_kpa": result.scenario.corner.static_ground_pressure_pa / 1e3}
+    return {**asdict(spec), **derived, **metrics.as_dict(), "warnings": "; ".join(validity_warnings(result, metrics))}
 
 
 def run_case(spec: RunSpec) -> dict:
@@ -104,7 +108,8 @@ def build_grid(base: RunSpec, values: dict[str, Sequence]) -> list[RunSpec]:
     """Every combination of ``values`` (lists for ``SWEEP_FIELDS``) over ``base``, in a fixed order.
 
     Each is validated before any work; a speed left to its default is written as
-    the bump's test speed, an obstacle left to its default as ``bump1``.
+    the bump's test speed, a profile left to its default as the one used, an
+    obstacle left to its default as ``bump1``.
     """
     names = [name for name in SWEEP_FIELDS if name in values]
     for name in values:
@@ -116,8 +121,9 @@ def build_grid(base: RunSpec, values: dict[str, Sequence]) -> list[RunSpec]:
     for combination in itertools.product(*(values[name] for name in names)):
         spec = replace(base, **dict(zip(names, combination, strict=True)))
         scenario = spec.scenario()
-        resolved = {"speed_kmh": scenario.speed_kmh}
-        if spec.obstacle is None and not spec.chirp and spec.iso_road is None:
+        check_model_options(scenario, spec.model, spec.ground_contact)
+        resolved = {"speed_kmh": scenario.speed_kmh, "profile": scenario.profile}
+        if spec.obstacle is None and not spec.chirp and spec.iso_road is None and spec.terrain_file is None:
             resolved["obstacle"] = "bump1"
         specs.append(replace(spec, **resolved))
     return specs
@@ -148,21 +154,22 @@ class SweepWorkerFailed(RuntimeError):
     """A worker died or raised while running some scenarios; names them."""
 
 
-PARENT_POLL_S = 0.5
-"""How often a worker checks that the sweep that started it is still alive."""
+RESULTS_POLL_S = 0.5
+"""How often the sweep looks at its workers while it waits for results."""
 
 
-def _worker_start(parent_pid: int) -> None:
+def _worker_start() -> None:
     """Worker process set-up: interrupts are the parent's to handle, and a worker never outlives it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    parent = multiprocessing.parent_process()
 
     def exit_with_parent() -> None:
-        while os.getppid() == parent_pid:
-            time.sleep(PARENT_POLL_S)
-        os._exit(1)  # the parent is gone (killed): nobody will collect this worker's results
+        multiprocessing.connection.wait([parent.sentinel])  # ready once the sweep's process is gone
+        os._exit(1)  # nobody will collect this worker's results
 
-    threading.Thread(target=exit_with_parent, daemon=True).start()
+    if parent is not None:
+        threading.Thread(target=exit_with_parent, daemon=True).start()
 
 
 def _run_chunk(item: tuple[list[int], list[RunSpec]]) -> tuple[list[int], list[dict]]:
@@ -178,9 +185,9 @@ def _failure_text(indices: Sequence[int], specs: Sequence[RunSpec], reason: str)
     return f"scenarios {indices[0]}-{indices[-1]} failed ({reason}): {cases}"
 
 
-def _worker_loop(tasks, results, parent_pid: int) -> None:
+def _worker_loop(tasks, results) -> None:
     """A worker process: take chunks until the None sentinel, say which one it starts, send its rows."""
-    _worker_start(parent_pid)
+    _worker_start()
     for item in iter(tasks.get, None):
         results.put(("started", os.getpid(), item[0], None))
         try:
@@ -263,7 +270,8 @@ def run_sweep(
         if bar is not None:
             bar.update(1)
 
-    chunks = [todo[i : i + CHUNK_SIZE] for i in range(0, len(todo), CHUNK_SIZE)]
+    size = max(1, min(CHUNK_SIZE, math.ceil(len(todo) / max(workers, 1))))  # small sweeps use every worker
+    chunks = [todo[i : i + size] for i in range(0, len(todo), size)]
     work = [(chunk, [specs[i] for i in chunk]) for chunk in chunks]
     try:
         with _interruptible():
@@ -298,10 +306,7 @@ def _run_processes(work, workers: int, finished) -> None:
     count = min(workers, len(work))
     for item in [*work, *[None] * count]:
         tasks.put(item)
-    processes = [
-        multiprocessing.Process(target=_worker_loop, args=(tasks, results, os.getpid()), daemon=True)
-        for _ in range(count)
-    ]
+    processes = [multiprocessing.Process(target=_worker_loop, args=(tasks, results), daemon=True) for _ in range(count)]
     for process in processes:
         process.start()
     specs_of = {tuple(chunk): chunk_specs for chunk, chunk_specs in work}
@@ -310,7 +315,7 @@ def _run_processes(work, workers: int, finished) -> None:
     try:
         while remaining:
             try:
-                kind, pid, chunk, payload = results.get(timeout=PARENT_POLL_S)
+                kind, pid, chunk, payload = results.get(timeout=RESULTS_POLL_S)
             except queue.Empty:
                 for process in processes:
                     if process.exitcode not in (None, 0):
@@ -330,14 +335,18 @@ def _run_processes(work, workers: int, finished) -> None:
                 for index, row in zip(chunk, payload, strict=True):
                     finished(index, row)
     finally:
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not break the clean-up
+        # A second Ctrl-C or SIGTERM must not break the clean-up; chunks left in the queues are dropped.
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
         try:
             for process in processes:
                 process.terminate()
             for process in processes:
                 process.join()
+            for channel in (tasks, results):
+                channel.cancel_join_thread()
+                channel.close()
         finally:
-            signal.signal(signal.SIGINT, previous)
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
 
 
 DASK_CONNECT_TIMEOUT_S = 5
@@ -379,7 +388,7 @@ def _run_dask(work, client, finished) -> None:
 
 def write_rows(path: Path, rows: Sequence[dict]) -> None:
     """Write sweep rows as CSV, or as Parquet for a ``.parquet`` path, atomically; never a NaN."""
-    if path.suffix != ".parquet":
+    if path.suffix.lower() != ".parquet":
         write_csv_rows(path, rows)
         return
     import pyarrow as pa

@@ -379,11 +379,14 @@ def read_terrain_file(path) -> SurveyedTerrain:
     import csv
 
     try:
-        with open(path, newline="") as handle:
-            rows = list(csv.DictReader(handle))
+        with open(path, newline="", encoding="utf-8-sig") as handle:  # -sig: spreadsheets write a BOM
+            reader = csv.reader(handle)
+            header = [name.strip() for name in next(reader, [])]
+            rows = [dict(zip(header, (value.strip() for value in row), strict=False)) for row in reader if row]
     except OSError as error:
         raise ParameterError("terrain_file", str(path), f"a readable CSV file ({error.strerror})") from None
-    header = list(rows[0]) if rows else []
+    except (UnicodeDecodeError, csv.Error) as error:
+        raise ParameterError("terrain_file", str(path), f"a UTF-8 CSV text file ({type(error).__name__})") from None
     missing = [name for name in SURVEY_COLUMNS if name not in header]
     if missing or len(rows) < 2:
         raise ParameterError(

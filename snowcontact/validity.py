@@ -11,7 +11,7 @@ import numpy as np
 
 from snowcontact.result import Result
 from snowcontact.ride import CrossingMetrics
-from snowcontact.terrain import ChirpGround
+from snowcontact.terrain import ChirpGround, SurveyedTerrain
 
 TESTED_SPEEDS_KMH = (8.0, 16.0)
 """[R] section 2: the HMMWV crossed bumps 1-2 at 8 km/h and bump 3 at 16 km/h."""
@@ -49,21 +49,23 @@ def validity_warnings(result: Result, metrics: CrossingMetrics) -> list[str]:
             f"{metrics.min_belly_clearance_m:.3f} m); belly drag is not modelled, the vehicle may be stuck"
         )
     if not snow.is_bare:
-        if snow.depth_m > corner.ground_clearance_m:
+        depths, densities = _cover_range(scenario)
+        if depths[1] > corner.ground_clearance_m:
             found.append(
-                f"snow depth {snow.depth_m:g} m is deeper than the ground clearance {corner.ground_clearance_m:g} m: "
-                "the body runs in the snow cover once the tyres sink"
+                f"snow depth {depths[1]:g} m is deeper than the ground clearance {corner.ground_clearance_m:g} m: "
+                "the belly clears the snow between the tracks only while the tyres sink less than the clearance "
+                f"(it kept {metrics.min_belly_clearance_m:.3f} m here); ploughing is not modelled"
             )
         low, high = TESTED_SNOW_DEPTH_M
-        if not low <= snow.depth_m <= high:
+        if depths[0] < low or depths[1] > high:
             found.append(
-                f"snow depth {snow.depth_m:g} m is outside the {low * 100:g}-{high * 100:g} cm the CRREL shallow-snow "
-                "law was tested on (Richmond, CRREL 95-7)"
+                f"snow depth {_span(depths, 'm')} is outside the {low * 100:g}-{high * 100:g} cm the CRREL "
+                "shallow-snow law was tested on (Richmond, CRREL 95-7)"
             )
         low, high = TESTED_SNOW_DENSITY_GCC
-        if not low <= snow.density_gcc <= high:
+        if densities[0] < low or densities[1] > high:
             found.append(
-                f"snow density {snow.density_gcc:g} g/cm^3 is outside the {low:g}-{high:g} g/cm^3 the CRREL "
+                f"snow density {_span(densities, 'g/cm^3')} is outside the {low:g}-{high:g} g/cm^3 the CRREL "
                 "shallow-snow law was tested on (Richmond, CRREL 95-7)"
             )
         low, high = REPORT_GROUND_PRESSURE_KPA
@@ -79,6 +81,22 @@ def validity_warnings(result: Result, metrics: CrossingMetrics) -> list[str]:
             f"({TESTED_SPEEDS_KMH[0]:g} and {TESTED_SPEEDS_KMH[1]:g} km/h)"
         )
     return found
+
+
+def _cover_range(scenario) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(least, most) virgin snow depth where there is snow, and initial density, over the run."""
+    ground = scenario.ground
+    if isinstance(ground, SurveyedTerrain):
+        depth, density = scenario.local_snow(ground.x_m)
+        snowy = depth > 0.0
+        return (float(depth[snowy].min()), float(depth[snowy].max())), (float(density.min()), float(density.max()))
+    snow = scenario.snow
+    return (snow.depth_m, snow.depth_m), (snow.density_gcc, snow.density_gcc)
+
+
+def _span(values: tuple[float, float], unit: str) -> str:
+    low, high = values
+    return f"{low:g} {unit}" if low == high else f"{low:g}-{high:g} {unit}"
 
 
 def _chirp_note(ground, time_s: float) -> str:

@@ -207,10 +207,11 @@ def native_callback(contact, mj_model: mujoco.MjModel, data: mujoco.MjData | Seq
             raise RuntimeError("another mjcb_passive callback is installed; remove it first")
         slots = free[: len(datas)]
         for slot, one in zip(slots, datas, strict=True):
+            _fill_slot(slot, contact, mj_model, one)  # may refuse the model: nothing is registered before it
+        for slot, one in zip(slots, datas, strict=True):
             _slots_in_use[slot] = (contact.surface_x_m, contact.track, contact.rut, one)
-            _fill_slot(slot, contact, mj_model, one)
             _CONTEXT_INT[slot, I_DATA] = one._address  # last: the slot is live from here
-        if len(_slots_in_use) == len(slots):
+        if mujoco.get_mjcb_passive() is None:
             mujoco.set_mjcb_passive(function.ctypes)
     try:
         yield

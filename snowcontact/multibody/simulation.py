@@ -188,10 +188,8 @@ class PreparedRun:
     steps: int
 
 
-def prepare_run(
-    scenario: Scenario, model: str = "quarter-mujoco", ground_contact: str = "wong", rut: RutMemory | None = None
-) -> PreparedRun:
-    """Build the scene, the contact and the static initial state of a run (see ``simulate_mujoco``)."""
+def check_ground_contact(scenario: Scenario, ground_contact: str) -> None:
+    """Refuse what native MuJoCo contact cannot do: snow, a pulling tyre, a wheel-following profile, other grounds."""
     check_choice("ground_contact", ground_contact, GROUND_CONTACTS)
     if ground_contact == "native" and not scenario.snow.is_bare:
         raise ParameterError("ground_contact", ground_contact, "wong when snow_depth_m > 0 (native is bare ground)")
@@ -201,6 +199,13 @@ def prepare_run(
         raise ParameterError("profile", scenario.profile, "point with native contact (the mesh shapes the contact)")
     if ground_contact == "native" and not isinstance(scenario.ground, CircularBump | FlatGround):
         raise ParameterError("ground_contact", ground_contact, "wong for grounds other than flat or a bump")
+
+
+def prepare_run(
+    scenario: Scenario, model: str = "quarter-mujoco", ground_contact: str = "wong", rut: RutMemory | None = None
+) -> PreparedRun:
+    """Build the scene, the contact and the static initial state of a run (see ``simulate_mujoco``)."""
+    check_ground_contact(scenario, ground_contact)
     mj_model = build_model(scenario, model, ground_contact)
     data = mujoco.MjData(mj_model)
     corner = scenario.corner
