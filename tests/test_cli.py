@@ -190,6 +190,9 @@ def test_config_file_sets_options_and_the_command_line_wins(tmp_path, capsys):
     config.write_text('speed_kmh = "fast"\n')
     assert main(["run", "--config", str(config)]) == 2
     assert f"{config}: speed_kmh = 'fast' is invalid: valid range is a number" in capsys.readouterr().err
+    config.write_text('model = "bogus"\n')
+    assert main(["run", "--config", str(config)]) == 2
+    assert f"{config}: model = 'bogus' is invalid: valid range is one of quarter" in capsys.readouterr().err
     config.write_text("snow-depth-m = [0.1, 0.2]\n")
     assert main(["run", "--config", str(config)]) == 2
     assert main(["sweep", "--config", str(config), "--out", str(tmp_path / "s.csv"), "--model", "quarter"]) == 0
@@ -226,6 +229,9 @@ def test_outputs_follow_their_extension_or_are_refused_before_work(tmp_path, cap
     assert main(["run", "--obstacle", "bump2", "--run-up-m", "0.5", "--out", str(csv_path)]) == 0
     table = pq.read_table(parquet)
     assert table.column_names == list(OUTPUT_COLUMNS)
+    upper = tmp_path / "RUN.PARQUET"  # the extension decides the format whatever its case
+    assert main(["run", "--obstacle", "bump2", "--run-up-m", "0.5", "--out", str(upper)]) == 0
+    assert pq.read_table(upper).equals(table)
     np.testing.assert_allclose(
         np.column_stack([table[name].to_numpy() for name in OUTPUT_COLUMNS]),
         np.loadtxt(csv_path, delimiter=",", skiprows=1),

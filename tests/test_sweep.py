@@ -8,6 +8,7 @@ import sys
 import time
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
 from snowcontact import ParameterError, RunSpec
@@ -254,7 +255,9 @@ def _sweep_specs():
 
 def test_a_worker_killed_by_the_system_is_reported_with_its_scenarios(tmp_path):
     out = tmp_path / "oom.csv"
-    process = _start_sweep(out, 2)
+    command = _sweep_command(out, 2)
+    command[command.index("4:16:2")] = "4:16:0.25"  # enough chunks that the victim is busy with one
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     _wait_for_parts(tmp_path / "oom.csv.parts", 2)
     victim = min(_children(process.pid))
     os.kill(victim, signal.SIGKILL)  # as the kernel's out-of-memory killer would
@@ -263,3 +266,36 @@ def test_a_worker_killed_by_the_system_is_reported_with_its_scenarios(tmp_path):
     line = stderr.strip().splitlines()[-1]
     assert line.startswith("snowcontact: error: scenarios ") and f"worker process {victim} died" in line
     assert "quarter hmmwv over bump" in line and not out.exists()
+
+
+def test_interrupting_a_large_sweep_never_hangs(tmp_path):
+    """Thousands of chunks waiting in the task queue must not block the exit."""
+    out = tmp_path / "large.csv"
+    command = [*_sweep_command(out, 2)]
+    command[command.index("4:16:2")] = "1:40:0.02"
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _wait_for_parts(tmp_path / "large.csv.parts", 1)
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=10)
+    assert process.returncode == 130 and "stopped: " in stderr
+
+
+def test_a_failed_compiled_contact_set_up_leaves_later_runs_intact():
+    import mujoco
+
+    from snowcontact import obstacle_scenario, simulate, vehicle
+    from snowcontact.multibody.native_law import native_callback
+    from snowcontact.multibody.simulation import prepare_run
+
+    scenario = obstacle_scenario(vehicle("hmmwv"), "bump2", run_up_m=0.5, run_out_m=0.5)
+    before = simulate(scenario, "quarter-mujoco").front["normal_force_n"]
+    run = prepare_run(scenario, "quarter-mujoco")
+    free = mujoco.MjModel.from_xml_string(
+        "<mujoco><worldbody><body><freejoint/><geom size='0.1'/></body></worldbody></mujoco>"
+    )
+    run.contact.wheel_body_ids[:] = 1  # a wheel on a free joint: the native law refuses it
+    with pytest.raises(ValueError, match="slide and hinge"), native_callback(run.contact, free, mujoco.MjData(free)):
+        pass
+    assert mujoco.get_mjcb_passive() is None
+    after = simulate(scenario, "quarter-mujoco").front["normal_force_n"]
+    np.testing.assert_array_equal(after, before)

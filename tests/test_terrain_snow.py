@@ -126,3 +126,17 @@ def test_a_terrain_file_of_a_builtin_bump_gives_the_builtin_half_car_run(tmp_pat
         # is off by at most spacing * slope jump / 4 at the bump's edges: 0.5 mm * 0.69 / 4 = 8.6e-5 m.
         tolerance = 8.6e-5 if name.endswith("ground_m") else 1e-9
         np.testing.assert_allclose(b[name], a[name], rtol=1e-9, atol=tolerance, err_msg=name)
+
+
+def test_sweeps_and_speed_limits_take_a_terrain_file(tmp_path):
+    x = np.arange(-0.5, 6.0, 0.25)
+    path = tmp_path / "survey.csv"
+    _write_terrain(path, x, np.zeros_like(x), np.full(x.size, 0.145))
+    out = tmp_path / "sweep.csv"
+    assert main(["sweep", "--terrain-file", str(path), "--speed-kmh", "4,8", "--out", str(out), "--quiet"]) == 0
+    rows = list(csv.DictReader(out.open()))
+    assert [row["terrain_file"] for row in rows] == [str(path)] * 2 and rows[0]["obstacle"] == ""
+    limits = tmp_path / "limits.csv"
+    argv = ["speed-limit", "--terrain-file", str(path), "--max-speed-kmh", "6", "--out", str(limits), "--quiet"]
+    assert main(argv) == 0
+    assert next(csv.DictReader(limits.open()))["limited_by"] == "none"
