@@ -142,16 +142,17 @@ def contact_law(
     Returns:
         (normal_force_n, sinkage_m), both shaped like ``overlap_m``.
     """
-    sinkage_m = np.maximum(law.sinkage_m(overlap_m), rut_sinkage_m)
-    return spring_force_n(overlap_m, sinkage_m, law.tire_stiffness_n_per_m, unilateral), sinkage_m
+    snowy = law.max_sinkage_m > 0.0
+    kappa = law.kappa_per_m if snowy else 1.0
+    constants = (law.max_sinkage_m, kappa, math.log(kappa * law.max_sinkage_m) if snowy else 0.0)
+    return local_contact_law(overlap_m, rut_sinkage_m, constants, law.tire_stiffness_n_per_m, unilateral)
 
 
 def local_contact_law(overlap_m, rut_sinkage_m, snow, tire_stiffness_n_per_m, unilateral):
     """``contact_law`` on the law's constants at each position, ``snow = (z_w, kappa, ln(kappa z_w))``.
 
-    For a snow field whose depth or density varies along the track; bare
-    positions carry kappa = 1 and a zero log term (``equilibrium_depth_m``), so
-    uniform snow gives ``contact_law``'s numbers bit for bit.
+    For a snow field whose depth or density varies along the track (``Scenario.track``);
+    bare positions carry kappa = 1 and a zero log term (``equilibrium_depth_m``).
     """
     max_sinkage_m, kappa_per_m, log_kappa_max_sinkage = snow
     depth_m = equilibrium_depth_m(overlap_m, max_sinkage_m, kappa_per_m, log_kappa_max_sinkage)
