@@ -265,6 +265,7 @@ def describe_corner(corner: VehicleCorner, snow: SnowCover) -> list[tuple[str, s
     modes = sorted({round(abs(v.imag) / (2 * math.pi), 6) for v in eigenvalues if v.imag > 0})
     damping = sorted(-v.real / abs(v) for v in eigenvalues if v.imag > 0)
     pressure_pa = corner.static_ground_pressure_pa
+    resistance_n = float(law.compaction_resistance_n(law.sinkage_at_pressure_m(pressure_pa), corner.tire_width_m))
     return [
         ("sprung mass m_s", f"{corner.sprung_mass_kg:.1f} kg"),
         ("unsprung mass m_u", f"{corner.unsprung_mass_kg:.1f} kg"),
@@ -286,4 +287,8 @@ def describe_corner(corner: VehicleCorner, snow: SnowCover) -> list[tuple[str, s
         ("snow strength P_w = C_r rho_0", f"{law.strength_pa / 1e3:.3f} kPa"),
         ("max sinkage z_w", f"{law.max_sinkage_m * 100:.2f} cm"),
         ("static sinkage", f"{float(law.sinkage_at_pressure_m(pressure_pa)) * 100:.2f} cm"),
+        (
+            "compaction resistance at static sinkage, b P_w z_w (1 - u + u ln u)",
+            f"{resistance_n:.0f} N per wheel ({resistance_n / corner.static_load_n:.3f} of its load)",
+        ),
     ]

@@ -22,7 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import wrightomega
+from scipy.special import wrightomega, xlogy
 
 from snowcontact.errors import ParameterError, check_below, check_positive
 from snowcontact.params import SnowCover, VehicleCorner
@@ -93,6 +93,24 @@ class WongSnowLaw:
     def sinkage_m(self, overlap_m):
         """Equilibrium sinkage d of report eq. 9 on virgin snow, m."""
         return self.max_sinkage_m - self.compressible_depth_m(overlap_m)
+
+    def compaction_resistance_n(self, sinkage_m, tire_width_m: float, from_sinkage_m=0.0):
+        """Bekker's compaction resistance R_c = b * integral of p(z) dz from ``from_sinkage_m`` to d, N.
+
+        The work of compacting a track of width b per metre of travel. With the
+        Wong law p(z) = -P_w ln(1 - z/z_w) the integral from 0 to d is
+        P_w z_w (1 - u + u ln u), u = 1 - d/z_w (substitute s = 1 - z/z_w: the
+        antiderivative of ln s is s ln s - s). ``from_sinkage_m`` is a rut the
+        tyre meets: only the snow below it is compacted anew. 0 on bare ground.
+        """
+        if self.max_sinkage_m == 0.0:
+            return np.zeros_like(np.asarray(sinkage_m, dtype=float))
+
+        def work_j_per_m2(depth_m):
+            u = np.clip(1.0 - np.asarray(depth_m, dtype=float) / self.max_sinkage_m, 0.0, 1.0)
+            return self.strength_pa * self.max_sinkage_m * (1.0 - u + xlogy(u, u))
+
+        return tire_width_m * np.maximum(work_j_per_m2(sinkage_m) - work_j_per_m2(from_sinkage_m), 0.0)
 
     def overlap_at_pressure_m(self, pressure_pa):
         """Overlap at which the tyre stands at equilibrium under this ground pressure, m.

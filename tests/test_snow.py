@@ -195,3 +195,38 @@ def test_bad_snow_raises_one_line_parameter_error(make, name):
     assert raised.value.name == name
     assert isinstance(raised.value, ValueError)
     assert "\n" not in str(raised.value) and name in str(raised.value)
+
+
+@settings(max_examples=200, deadline=None)
+@given(law=laws, fraction=st.floats(0.0, 1.0), start_fraction=st.floats(0.0, 1.0))
+def test_compaction_resistance_closed_form_equals_the_integral_of_the_pressure(law, fraction, start_fraction):
+    from scipy.integrate import quad
+
+    if law.max_sinkage_m < 1e-6:
+        return
+    depth = fraction * law.max_sinkage_m
+    start = start_fraction * depth
+    numeric, _ = quad(lambda z: -law.strength_pa * np.log1p(-z / law.max_sinkage_m), start, depth, limit=200)
+    closed = float(law.compaction_resistance_n(depth, 0.33, start)) / 0.33
+    assert closed == pytest.approx(numeric, rel=1e-7, abs=1e-9 * law.strength_pa * law.max_sinkage_m)
+
+
+def test_compaction_resistance_limits_and_golden_value():
+    law = WongSnowLaw.for_corner(SnowCover(0.145, 0.25), HMMWV)
+    b = HMMWV.tire_width_m
+    assert float(law.compaction_resistance_n(0.0, b)) == 0.0
+    # Full compaction: u = 0, R_c = b P_w z_w = 0.33 * 12090 * 0.0725 = 289.25 N.
+    assert float(law.compaction_resistance_n(law.max_sinkage_m, b)) == pytest.approx(289.25325, rel=1e-9)
+    # Static sinkage at P = 55 kPa: u = exp(-P/P_w), R_c = b P_w z_w (1 - u (1 + P/P_w)) = 272.0 N.
+    ratio = HMMWV.static_ground_pressure_pa / law.strength_pa
+    u = math.exp(-ratio)
+    static = law.sinkage_at_pressure_m(HMMWV.static_ground_pressure_pa)
+    expected = b * law.strength_pa * law.max_sinkage_m * (1 - u * (1 + ratio))
+    assert float(law.compaction_resistance_n(static, b)) == pytest.approx(expected, rel=1e-12)
+    assert expected == pytest.approx(272.0, abs=0.5)
+    # A tyre in a rut as deep as its own sinkage compacts nothing new; a shallower rut, the rest.
+    assert float(law.compaction_resistance_n(static, b, static)) == 0.0
+    partial = float(law.compaction_resistance_n(static, b, 0.5 * static))
+    assert 0.0 < partial < expected
+    bare = WongSnowLaw.for_corner(SnowCover(), HMMWV)
+    assert float(bare.compaction_resistance_n(0.0, b)) == 0.0
