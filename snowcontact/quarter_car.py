@@ -41,7 +41,7 @@ def state_space(corner: VehicleCorner) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _result(scenario: Scenario, time_s: np.ndarray, surface_m: np.ndarray, outputs: np.ndarray) -> Result:
-    """The run's ``Result`` from its outputs (rows: steps; columns: force, sinkage, z_s, z_u, a_s)."""
+    """The run's ``Result`` from its outputs (rows: steps; columns: force, sinkage, z_s, z_u, a_s, a_u)."""
     x_m = scenario.speed_mps * time_s
     wheel = {
         "x_m": x_m,
@@ -50,6 +50,7 @@ def _result(scenario: Scenario, time_s: np.ndarray, surface_m: np.ndarray, outpu
         "normal_force_n": outputs[:, 0],
         "sinkage_m": outputs[:, 1],
         "wheel_z_m": outputs[:, 3],
+        "wheel_accel_mps2": outputs[:, 5],
     }
     body = {"body_z_m": outputs[:, 2], "body_accel_mps2": outputs[:, 4]}
     return Result("quarter", time_s, x_m, {"front": wheel}, body, scenario)
@@ -154,12 +155,12 @@ def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None, progr
     z_u = site_at_step[0][0] + corner.tire_radius_m - overlap0
     state = (z_u + corner.ride_height_m, z_u, 0.0, 0.0)
 
-    outputs = np.empty((steps + 1, 5))  # force, sinkage, z_s, z_u, a_s
+    outputs = np.empty((steps + 1, 6))  # force, sinkage, z_s, z_u, a_s, a_u
     rate, force, sinkage = dynamics.derivative(state, site_at_step[0], rut_at(0.0))
     for step in range(steps):
         if progress is not None and step % PROGRESS_EVERY_STEPS == 0:
             progress(step, steps)
-        outputs[step] = (force, sinkage, state[0], state[1], rate[2])
+        outputs[step] = (force, sinkage, state[0], state[1], rate[2], rate[3])
         t = time_s[step]
         half, h = site_at_half[step], dt / 2
         rut_half, rut_end = rut_at(t + h), rut_at(t + dt)
@@ -174,11 +175,16 @@ def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None, progr
         if rut is not None:
             rut.commit(speed * t, speed * (t + dt), sinkage, new_sinkage)
         rate, force, sinkage = new_rate, new_force, new_sinkage
-    outputs[steps] = (force, sinkage, state[0], state[1], rate[2])
+    outputs[steps] = (force, sinkage, state[0], state[1], rate[2], rate[3])
 
     check_physical(
         time_s,
-        {"normal_force_n": outputs[:, 0], "sinkage_m": outputs[:, 1], "body_accel_mps2": outputs[:, 4]},
+        {
+            "normal_force_n": outputs[:, 0],
+            "sinkage_m": outputs[:, 1],
+            "body_accel_mps2": outputs[:, 4],
+            "wheel_accel_mps2": outputs[:, 5],
+        },
         scenario.max_sinkage_bound_m,
         scenario.unilateral,
     )
@@ -229,11 +235,11 @@ def simulate_quarter_car_batch(scenarios: list[Scenario]) -> list[Result]:
     overlap0 = np.array([static_overlap_m(s.snow_law_at(0.0), s.corner) for s in scenarios])
     z_u = site_at_step[0, 0] + dynamics.tire_radius_m - overlap0
     state = (z_u + dynamics.ride_height_m, z_u, np.zeros_like(z_u), np.zeros_like(z_u))
-    outputs = np.empty((total + 1, 5, len(scenarios)))
+    outputs = np.empty((total + 1, 6, len(scenarios)))
     rate, force, sinkage = dynamics.derivative(state, site_at_step[0], 0.0)
     h = dt / 2
     for step in range(total):
-        outputs[step] = (force, sinkage, state[0], state[1], rate[2])
+        outputs[step] = (force, sinkage, state[0], state[1], rate[2], rate[3])
         k1 = rate
         k2, _, _ = dynamics.derivative(_advance(state, k1, h), site_at_half[step], 0.0)
         k3, _, _ = dynamics.derivative(_advance(state, k2, h), site_at_half[step], 0.0)
@@ -243,7 +249,7 @@ def simulate_quarter_car_batch(scenarios: list[Scenario]) -> list[Result]:
         if not np.all(np.isfinite(force)):
             bad = int(np.argmax(~np.isfinite(force)))
             raise SimulationDiverged(time_s[step + 1], step + 1, f"batch scenario {bad} normal force", float("nan"))
-    outputs[total] = (force, sinkage, state[0], state[1], rate[2])
+    outputs[total] = (force, sinkage, state[0], state[1], rate[2], rate[3])
 
     results = []
     for i, scenario in enumerate(scenarios):

@@ -22,6 +22,7 @@ WHEEL_COLUMNS: dict[str, str] = {
     "normal_force_n": "tyre normal force, N",
     "sinkage_m": "rut depth under the wheel below the virgin snow surface, m",
     "wheel_z_m": "wheel centre height, m",
+    "wheel_accel_mps2": "vertical acceleration of the wheel centre (a wheel accelerometer), m/s^2",
 }
 """Per-wheel output columns, in CSV order, with their meaning and unit."""
 BODY_COLUMNS: dict[str, str] = {

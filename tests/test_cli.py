@@ -9,12 +9,13 @@ import pytest
 from snowcontact.cli import main
 
 OUTPUT_COLUMNS = (
-    "time_s", "x_m", "ground_m", "surface_m", "normal_force_n", "sinkage_m", "wheel_z_m", "body_z_m", "body_accel_mps2",
+    "time_s", "x_m", "ground_m", "surface_m", "normal_force_n", "sinkage_m", "wheel_z_m", "wheel_accel_mps2",
+    "body_z_m", "body_accel_mps2",
 )  # fmt: skip
 HALF_CAR_COLUMNS = (
     "time_s", "x_m",
     *(f"{w}_{c}" for w in ("front", "rear")
-      for c in ("ground_m", "surface_m", "normal_force_n", "sinkage_m", "wheel_z_m")),
+      for c in ("ground_m", "surface_m", "normal_force_n", "sinkage_m", "wheel_z_m", "wheel_accel_mps2")),
     "body_z_m", "pitch_rad", "body_accel_cg_mps2", "body_accel_seat_mps2",
 )  # fmt: skip
 """The CSV contracts of README, written out here so that a change to them fails a test."""

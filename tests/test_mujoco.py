@@ -22,6 +22,7 @@ def test_quarter_mujoco_wong_matches_the_analytic_quarter_car(obstacle, snow):
     np.testing.assert_allclose(multibody.time_s, analytic.time_s, atol=1e-9)
     assert nrmse(multibody.front["normal_force_n"], analytic.front["normal_force_n"]) <= 0.01
     assert nrmse(multibody.body["body_accel_mps2"], analytic.body["body_accel_mps2"]) <= 0.01
+    assert nrmse(multibody.front["wheel_accel_mps2"], analytic.front["wheel_accel_mps2"]) <= 0.01
 
 
 def test_quarter_mujoco_report_and_envelope_profiles_match_too():

@@ -51,6 +51,8 @@
   <sensor>
     <framepos name="front_wheel_pos" objtype="body" objname="front_wheel"/>
     <framepos name="rear_wheel_pos" objtype="body" objname="rear_wheel"/>
+    <framelinacc name="front_wheel_acc" objtype="body" objname="front_wheel"/>
+    <framelinacc name="rear_wheel_acc" objtype="body" objname="rear_wheel"/>
     <framelinacc name="chassis_acc" objtype="body" objname="chassis"/>
     <framelinacc name="seat_acc" objtype="site" objname="seat"/>
   </sensor>

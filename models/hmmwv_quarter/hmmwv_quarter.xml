@@ -36,6 +36,7 @@
   </worldbody>
   <sensor>
     <framepos name="wheel_pos" objtype="body" objname="wheel"/>
+    <framelinacc name="wheel_acc" objtype="body" objname="wheel"/>
     <framelinacc name="chassis_acc" objtype="body" objname="chassis"/>
   </sensor>
   <keyframe>

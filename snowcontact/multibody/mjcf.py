@@ -161,6 +161,9 @@ def vehicle_xml(
     sensor_lines = [
         f'    <framepos name="{w.prefix}wheel_pos" objtype="body" objname="{w.prefix}wheel"/>' for w in wheels
     ]
+    sensor_lines += [
+        f'    <framelinacc name="{w.prefix}wheel_acc" objtype="body" objname="{w.prefix}wheel"/>' for w in wheels
+    ]
     sensor_lines.append('    <framelinacc name="chassis_acc" objtype="body" objname="chassis"/>')
     if seat_x_m is not None:
         sensor_lines.append('    <framelinacc name="seat_acc" objtype="site" objname="seat"/>')

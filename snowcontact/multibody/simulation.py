@@ -276,9 +276,16 @@ def simulate_mujoco(
     force, sinkage = extra[:, :n_wheels], extra[:, n_wheels:]
     gravity = -mj_model.opt.gravity[2]
     accel_cg = sensors[:, mj_model.sensor("chassis_acc").adr[0] + 2] - gravity
+    wheel_accel = np.column_stack([sensors[:, mj_model.sensor(f"{p}wheel_acc").adr[0] + 2] for p in prefixes]) - gravity
     check_physical(
         time_s,
-        {"normal_force_n": force, "sinkage_m": sinkage, "qpos": qpos, "body_accel_mps2": accel_cg},
+        {
+            "normal_force_n": force,
+            "sinkage_m": sinkage,
+            "qpos": qpos,
+            "body_accel_mps2": accel_cg,
+            "wheel_accel_mps2": wheel_accel,
+        },
         scenario.max_sinkage_bound_m,
         scenario.unilateral or ground_contact == "native",
     )
@@ -300,6 +307,7 @@ def simulate_mujoco(
             "normal_force_n": force[:, i],
             "sinkage_m": sinkage[:, i],
             "wheel_z_m": wheel_z[:, i],
+            "wheel_accel_mps2": wheel_accel[:, i],
         }
         for i, prefix in enumerate(prefixes)
     }
