@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import dataclasses
 import functools
 import math
 import threading
@@ -226,6 +227,10 @@ def native_callback(contact, mj_model: mujoco.MjModel, data: mujoco.MjData | Seq
 
 def _fill_slot(slot: int, contact, mj_model: mujoco.MjModel, data: mujoco.MjData) -> None:
     track = contact.track
+    # The native code reads surface_n float64s from each address: make sure that is what is there.
+    for values in (contact.surface_x_m, *(getattr(track, f.name) for f in dataclasses.fields(track))):
+        if values.dtype != np.float64 or not values.flags.c_contiguous or values.size != contact.surface_x_m.size:
+            raise ValueError("the sampled track must be contiguous float64 arrays of one length")
     ci, cf = _CONTEXT_INT[slot], _CONTEXT_FLOAT[slot]
     ci[:] = 0
     cf[:] = 0.0
