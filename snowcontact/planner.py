@@ -20,6 +20,7 @@ import numpy as np
 from snowcontact.errors import ParameterError, check_positive
 from snowcontact.ride import ABSORBED_POWER_LIMIT_W, SHOCK_LIMIT_G, CrossingMetrics, crossing_metrics
 from snowcontact.runs import RunSpec
+from snowcontact.validity import validity_warnings
 
 SCAN_STEP_KMH = 2.0
 DEFAULT_MIN_SPEED_KMH = 1.0
@@ -39,12 +40,14 @@ class SpeedLimit:
             maximum speed searched).
         acceptable: False when even ``min_speed_kmh`` fails ``limited_by``.
         metrics: metrics of the run at the limit.
+        warnings: validity warnings of the run at the limit (``validity``).
     """
 
     speed_limit_kmh: float
     limited_by: str
     acceptable: bool
     metrics: CrossingMetrics
+    warnings: tuple[str, ...] = ()
 
     def row(self, spec: RunSpec) -> dict:
         """The table row: the case's settings (its speed is searched), the limit and why, the metrics at it."""
@@ -55,6 +58,7 @@ class SpeedLimit:
             "acceptable": self.acceptable,
             "limited_by": self.limited_by,
             **{f"at_limit_{name}": value for name, value in self.metrics.as_dict().items()},
+            "warnings": "; ".join(self.warnings),
         }
 
 
@@ -90,17 +94,24 @@ def speed_limit(
     if max_speed_kmh <= min_speed_kmh:
         raise ParameterError("max_speed_kmh", max_speed_kmh, f"> min_speed_kmh = {min_speed_kmh:g}")
 
-    cache: dict[float, CrossingMetrics] = {}
+    cache: dict[float, tuple[CrossingMetrics, tuple[str, ...]]] = {}
 
     def evaluate(speed_kmh: float) -> tuple[str | None, CrossingMetrics]:
         speed_kmh = round(speed_kmh, 6)
         if speed_kmh not in cache:
-            cache[speed_kmh] = crossing_metrics(replace(spec, speed_kmh=speed_kmh).simulate())
-        return _failure(cache[speed_kmh], accel_limit_g, absorbed_power_limit_w, require_contact), cache[speed_kmh]
+            result = replace(spec, speed_kmh=speed_kmh).simulate()
+            metrics = crossing_metrics(result)
+            cache[speed_kmh] = metrics, tuple(validity_warnings(result, metrics))
+        metrics = cache[speed_kmh][0]
+        return _failure(metrics, accel_limit_g, absorbed_power_limit_w, require_contact), metrics
 
-    failure, metrics = evaluate(min_speed_kmh)
+    def limit(speed_kmh: float, limited_by: str, acceptable: bool) -> SpeedLimit:
+        _, metrics = evaluate(speed_kmh)
+        return SpeedLimit(speed_kmh, limited_by, acceptable, metrics, cache[round(speed_kmh, 6)][1])
+
+    failure, _ = evaluate(min_speed_kmh)
     if failure is not None:
-        return SpeedLimit(min_speed_kmh, failure, False, metrics)
+        return limit(min_speed_kmh, failure, False)
     scan = np.arange(min_speed_kmh + SCAN_STEP_KMH, max_speed_kmh + 1e-9, SCAN_STEP_KMH).tolist()
     if not scan or scan[-1] < max_speed_kmh:
         scan.append(max_speed_kmh)
@@ -112,7 +123,7 @@ def speed_limit(
             break
         good = speed
     else:
-        return SpeedLimit(max_speed_kmh, "none", True, evaluate(max_speed_kmh)[1])
+        return limit(max_speed_kmh, "none", True)
     steps = math.ceil(math.log2((bad - good) / resolution_kmh)) if bad - good > resolution_kmh else 0
     for _ in range(steps):
         middle = (good + bad) / 2
@@ -122,4 +133,4 @@ def speed_limit(
         else:
             bad, reason = middle, failure
     # Report on the resolution grid, rounding down so the reported speed itself was checked acceptable.
-    return SpeedLimit(good, reason, True, evaluate(good)[1])
+    return limit(good, reason, True)

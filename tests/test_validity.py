@@ -53,6 +53,7 @@ def test_speed_limit_of_a_high_centred_vehicle_is_none_with_the_reason(tmp_path,
     assert main([*argv, "--out", str(out)]) == 0
     rows = list(csv.DictReader(out.open()))
     assert [row["limited_by"] for row in rows] == ["none", "high_centred"]
+    assert rows[0]["warnings"] == "" and "high-centred" in rows[1]["warnings"]
     assert "none (limited by high_centred" in capsys.readouterr().out
 
 
