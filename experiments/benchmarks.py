@@ -13,7 +13,11 @@ Four benchmarks, each timing the fast route and its baseline in the same run
 3. the batched analytic quarter-car: scenario-steps per second against one
    scenario at a time;
 4. a half-car sweep: scenarios per minute per core, and the speed-up from 1 to
-   2 worker processes (target: 10,000 scenarios in 5 minutes on 2 cores).
+   2 worker processes (target: 10,000 scenarios in 5 minutes on 2 cores);
+5. accuracy per cost: the analytic quarter-car's peak normal force at several
+   steps against a reference at an eighth of the default step, on bumps 1-3
+   under 14.5 cm of snow and on the chirp (the default step's error is what
+   chose it).
 
 Run: ``snowcontact bench [--quick] [--json FILE]`` or ``python experiments/benchmarks.py``.
 """
@@ -30,10 +34,11 @@ import mujoco
 import numpy as np
 from scipy.optimize import brentq
 
-from snowcontact import RunSpec, SnowCover, obstacle_scenario, simulate, vehicle
+from snowcontact import RunSpec, SnowCover, chirp_scenario, obstacle_scenario, simulate, vehicle
 from snowcontact.multibody.native_law import native_callback
 from snowcontact.multibody.simulation import passive_callback, prepare_run
 from snowcontact.quarter_car import simulate_quarter_car_batch
+from snowcontact.scenario import DEFAULT_DT_S
 from snowcontact.snow import WongSnowLaw
 from snowcontact.sweep import build_grid, run_sweep
 
@@ -199,12 +204,36 @@ def bench_sweep(scenarios: int) -> dict:
     }
 
 
+DT_STEPS_S = (2e-3, 1e-3, 5e-4, 2.5e-4)
+DT_REFERENCE_S = DEFAULT_DT_S / 8
+
+
+def bench_dt_accuracy(chirp_duration_s: float) -> dict:
+    """Peak normal force error of each step against the reference, %, and the steps per second of each."""
+    cases = {
+        bump: lambda dt, bump=bump: obstacle_scenario(
+            vehicle("hmmwv"), bump, snow=SnowCover(0.145, 0.25), run_up_m=1.0, run_out_m=2.0, dt_s=dt
+        )
+        for bump in ("bump1", "bump2", "bump3")
+    }
+    cases["chirp"] = lambda dt: chirp_scenario(vehicle("hmmwv"), duration_s=chirp_duration_s, dt_s=dt)
+    results = {}
+    for name, make in cases.items():
+        reference = float(np.max(simulate(make(DT_REFERENCE_S)).front["normal_force_n"]))
+        for dt in DT_STEPS_S:
+            peak = float(np.max(simulate(make(dt)).front["normal_force_n"]))
+            results[f"{name}_dt_{dt:g}_peak_error_percent"] = 100 * abs(peak - reference) / reference
+    results["reference_dt_s"] = DT_REFERENCE_S
+    return results
+
+
 BENCHMARKS = {
     "sinkage_solve": (bench_sinkage, 100_000, 1_000_000),
     "snow_callback": (bench_callback, 2_000, 20_000),
     "rollout_threads": (bench_rollout_threads, 8, 32),
     "batched_quarter_car": (bench_batch, 200, 1_000),
     "half_car_sweep": (bench_sweep, 40, 200),
+    "dt_accuracy": (bench_dt_accuracy, 2.0, 60.0),
 }
 """name: (function, quick size, full size)."""
 

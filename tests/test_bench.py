@@ -46,6 +46,7 @@ def test_bench_quick_writes_finite_ratios(tmp_path, capsys):
         "rollout_threads",
         "batched_quarter_car",
         "half_car_sweep",
+        "dt_accuracy",
     }
     for name, values in results.items():
         for key, value in values.items():
