@@ -185,7 +185,7 @@ def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None, progr
             "body_accel_mps2": outputs[:, 4],
             "wheel_accel_mps2": outputs[:, 5],
         },
-        scenario.max_sinkage_bound_m,
+        float(sites[:, 1].max()),  # the deepest z_w on the track this run met
         scenario.unilateral,
     )
     return _result(scenario, time_s, sites[:, 0], outputs)
@@ -257,7 +257,7 @@ def simulate_quarter_car_batch(scenarios: list[Scenario]) -> list[Result]:
         check_physical(
             time_s[:n],
             {"normal_force_n": outputs[:n, 0, i], "sinkage_m": outputs[:n, 1, i], "body_accel_mps2": outputs[:n, 4, i]},
-            scenario.max_sinkage_bound_m,
+            float(site_at_step[:n, 1, i].max()),
             bool(unilateral[i]),
         )
         results.append(_result(scenario, time_s[:n], site_at_step[:n, 0, i], outputs[:n, :, i]))

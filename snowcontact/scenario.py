@@ -41,9 +41,6 @@ BYTES_PER_STEP = 512
 from the half-car's 16 columns and MuJoCo sensor rows, rounded up)."""
 BYTES_PER_TRACK_M = 100e3
 """What a run holds per metre of track: the sampled surface and snow constants (5 arrays every 0.5 mm) and rut."""
-LEVEL_BOUND_SPACING_M = 0.005
-LEVEL_BOUND_MARGIN_M = 10.0
-"""Where a level cover's deepest point is looked for: every 5 mm, from behind the rear wheel to past the end."""
 DEFAULT_SPEED_KMH = 8.0
 """Speed of flat and chirp runs when none is given (the bump 1-2 test speed)."""
 
@@ -224,16 +221,6 @@ class Scenario:
             self.corner.contact_area_m2 * (SNOW_STRENGTH_PA_PER_GCC * density)
         )
         return TrackSamples.of(self.wheel_profile.elevation_m(x_m) + depth, max_sinkage, kappa)
-
-    @functools.cached_property
-    def max_sinkage_bound_m(self) -> float:
-        """The deepest a tyre can sink anywhere on this run, m (bounds the physical check)."""
-        if isinstance(self.ground, SurveyedTerrain):
-            return float(np.max(self.track(self.ground.x_m).max_sinkage_m))
-        if self.snow_surface == "level":  # deeper wherever the ground lies below the datum
-            x_m = np.arange(-LEVEL_BOUND_MARGIN_M, self.distance_m + LEVEL_BOUND_MARGIN_M, LEVEL_BOUND_SPACING_M)
-            return float(np.max(self.track(x_m).max_sinkage_m))
-        return self.snow_law.max_sinkage_m
 
 
 @dataclass(frozen=True)

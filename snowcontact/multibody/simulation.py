@@ -286,7 +286,7 @@ def simulate_mujoco(
             "body_accel_mps2": accel_cg,
             "wheel_accel_mps2": wheel_accel,
         },
-        scenario.max_sinkage_bound_m,
+        float(contact.track.max_sinkage_m.max()),  # the deepest z_w on the sampled track
         scenario.unilateral or ground_contact == "native",
     )
     heave = mj_model.joint("heave")
