@@ -42,6 +42,12 @@ HMMWV_GROUND_CLEARANCE_M = 0.406
 low-ground-pressure preset keeps it (assumption: the report gives it the HMMWV's body and
 vibration properties)."""
 
+
+def snow_strength_pa(density_gcc):
+    """P_w = C_r rho_0 ([R] eq. 5), Pa; scalars or arrays."""
+    return SNOW_STRENGTH_PA_PER_GCC * density_gcc
+
+
 FinalDensityReading = Literal["crrel", "literal", "alternative"]
 FINAL_DENSITY_READINGS: tuple[str, ...] = get_args(FinalDensityReading)
 SnowMemory = Literal["plastic", "elastic"]
@@ -249,7 +255,7 @@ class SnowCover:
 
     def strength_pa(self) -> float:
         """P_w = C_r rho_0 ([R] eq. 5), Pa."""
-        return SNOW_STRENGTH_PA_PER_GCC * self.density_gcc
+        return snow_strength_pa(self.density_gcc)
 
 
 # Half-car data [N] section 8 (public HMMWV multibody model data, derived from

@@ -11,8 +11,8 @@ from typing import Literal, get_args
 import numpy as np
 
 from snowcontact.errors import ParameterError, check_choice, check_non_negative, check_positive
-from snowcontact.params import SNOW_STRENGTH_PA_PER_GCC, SnowCover, VehicleCorner
-from snowcontact.snow import WongSnowLaw
+from snowcontact.params import SnowCover, VehicleCorner, snow_strength_pa
+from snowcontact.snow import WongSnowLaw, wong_kappa_per_m, wong_max_sinkage_m
 from snowcontact.terrain import (
     OBSTACLES,
     ChirpGround,
@@ -215,10 +215,9 @@ class Scenario:
         """The virgin surface the tyre meets and the snow law's constants at each x (shape of ``x_m``)."""
         x_m = np.asarray(x_m, dtype=float)
         depth, density = self.local_snow(x_m)
-        final_gcc = self.snow_law.final_density_gcc
-        max_sinkage = depth * (1.0 - density / final_gcc)
-        kappa = self.corner.tire_stiffness_n_per_m / (
-            self.corner.contact_area_m2 * (SNOW_STRENGTH_PA_PER_GCC * density)
+        max_sinkage = wong_max_sinkage_m(depth, density, self.snow_law.final_density_gcc)
+        kappa = wong_kappa_per_m(
+            self.corner.tire_stiffness_n_per_m, self.corner.contact_area_m2, snow_strength_pa(density)
         )
         return TrackSamples.of(self.wheel_profile.elevation_m(x_m) + depth, max_sinkage, kappa)
 

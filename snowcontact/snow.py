@@ -58,7 +58,7 @@ class WongSnowLaw:
             f"({snow.final_density} reading, tire width {corner.tire_width_m} m)",
         )
         return cls(
-            max_sinkage_m=snow.depth_m * (1.0 - snow.density_gcc / final_gcc),
+            max_sinkage_m=wong_max_sinkage_m(snow.depth_m, snow.density_gcc, final_gcc),
             strength_pa=snow.strength_pa(),
             tire_stiffness_n_per_m=corner.tire_stiffness_n_per_m,
             contact_area_m2=corner.contact_area_m2,
@@ -73,7 +73,7 @@ class WongSnowLaw:
     @property
     def kappa_per_m(self) -> float:
         """k_u / (A_c P_w): tyre pressure per metre of overlap in units of P_w, 1/m."""
-        return self.tire_stiffness_n_per_m / (self.contact_area_m2 * self.strength_pa)
+        return wong_kappa_per_m(self.tire_stiffness_n_per_m, self.contact_area_m2, self.strength_pa)
 
     def sinkage_at_pressure_m(self, pressure_pa):
         """Report eq. 4: sinkage under a ground pressure, m."""
@@ -120,6 +120,16 @@ class WongSnowLaw:
         pressure_pa = np.asarray(pressure_pa, dtype=float)
         tire_deflection_m = pressure_pa * self.contact_area_m2 / self.tire_stiffness_n_per_m
         return self.sinkage_at_pressure_m(pressure_pa) + tire_deflection_m
+
+
+def wong_max_sinkage_m(depth_m, density_gcc, final_density_gcc):
+    """z_w = h (1 - rho_0 / rho_eff), the asymptotic sinkage ([R] eq. 6), m; scalars or arrays."""
+    return depth_m * (1.0 - density_gcc / final_density_gcc)
+
+
+def wong_kappa_per_m(tire_stiffness_n_per_m, contact_area_m2, strength_pa):
+    """kappa = k_u / (A_c P_w): tyre pressure per metre of overlap in units of P_w, 1/m; scalars or arrays."""
+    return tire_stiffness_n_per_m / (contact_area_m2 * strength_pa)
 
 
 def equilibrium_depth_m(overlap_m, max_sinkage_m, kappa_per_m, log_kappa_max_sinkage):
