@@ -18,7 +18,7 @@ import typing
 from pathlib import Path
 
 from snowcontact.errors import ParameterError, SimulationDiverged, check_positive
-from snowcontact.output import check_output, write_columns
+from snowcontact.output import check_output, write_columns, write_rows
 from snowcontact.params import SnowCover, vehicle
 from snowcontact.planner import DEFAULT_MAX_SPEED_KMH, DEFAULT_MIN_SPEED_KMH
 from snowcontact.quarter_car import describe_corner
@@ -318,7 +318,6 @@ def _speed_limit(args: argparse.Namespace) -> None:
     from tqdm import tqdm
 
     from snowcontact.planner import speed_limit
-    from snowcontact.sweep import write_rows
 
     if args.out is not None:
         check_output("out", args.out, TABLE_OUTPUTS)
@@ -356,7 +355,7 @@ def _speed_limit(args: argparse.Namespace) -> None:
             f"NRMM shock {limit.metrics.peak_shock_g:.2f} g)"
         )
     if args.out is not None:
-        write_rows(Path(args.out), rows)
+        write_rows(args.out, rows)
         print(f"wrote {args.out}")
 
 

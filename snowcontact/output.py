@@ -64,28 +64,38 @@ def write_csv(path: str | os.PathLike, columns: Mapping[str, np.ndarray]) -> Non
 
     Raises ``ValueError`` rather than writing a non-finite number.
     """
+    _check_finite_columns(columns)
     table = np.column_stack([np.asarray(v, dtype=float) for v in columns.values()])
-    if not np.all(np.isfinite(table)):
-        bad = [name for name, v in columns.items() if not np.all(np.isfinite(v))]
-        raise ValueError(f"refusing to write non-finite values in columns {bad}")
     with atomic_path(path) as temporary:
         np.savetxt(temporary, table, fmt="%.12g", delimiter=",", header=",".join(columns), comments="")
 
 
+def _check_finite_columns(columns: Mapping[str, np.ndarray]) -> None:
+    bad = [name for name, values in columns.items() if not np.all(np.isfinite(values))]
+    if bad:
+        raise ValueError(f"refusing to write non-finite values in columns {bad}")
+
+
+def _is_parquet(path: str | os.PathLike) -> bool:
+    return Path(path).suffix.lower() == ".parquet"
+
+
+def _write_parquet(path: str | os.PathLike, table) -> None:
+    import pyarrow.parquet as pq
+
+    with atomic_path(path) as temporary:
+        pq.write_table(table, temporary)
+
+
 def write_columns(path: str | os.PathLike, columns: Mapping[str, np.ndarray]) -> None:
     """Write a run's columns as CSV, or as Parquet for a ``.parquet`` path; never a non-finite value."""
-    if Path(path).suffix.lower() != ".parquet":
+    if not _is_parquet(path):
         write_csv(path, columns)
         return
     import pyarrow as pa
-    import pyarrow.parquet as pq
 
-    for name, values in columns.items():
-        if not np.all(np.isfinite(values)):
-            raise ValueError(f"refusing to write non-finite values in column {name}")
-    table = pa.table({name: np.asarray(values, dtype=float) for name, values in columns.items()})
-    with atomic_path(path) as temporary:
-        pq.write_table(table, temporary)
+    _check_finite_columns(columns)
+    _write_parquet(path, pa.table({name: np.asarray(values, dtype=float) for name, values in columns.items()}))
 
 
 def check_finite_rows(rows: Sequence[Mapping[str, object]]) -> None:
@@ -96,14 +106,19 @@ def check_finite_rows(rows: Sequence[Mapping[str, object]]) -> None:
 
 
 def write_rows(path: str | os.PathLike, rows: Sequence[Mapping[str, object]]) -> None:
-    """Write rows of mixed values as CSV with a header, atomically.
+    """Write rows of mixed values as CSV with a header, or as Parquet for a ``.parquet`` path, atomically.
 
-    Floats are written with ``repr`` so they read back exactly; a non-finite
+    CSV floats are written with ``repr`` so they read back exactly; a non-finite
     float is refused. Strings are quoted only where CSV needs it.
     """
     if not rows:
         raise ValueError("no rows to write")
     check_finite_rows(rows)
+    if _is_parquet(path):
+        import pyarrow as pa
+
+        _write_parquet(path, pa.Table.from_pylist(list(rows)))
+        return
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
     writer.writeheader()

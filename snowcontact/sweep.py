@@ -30,8 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from snowcontact.errors import ParameterError
-from snowcontact.output import atomic_path, check_finite_rows
-from snowcontact.output import write_rows as write_csv_rows
+from snowcontact.output import atomic_path, write_rows
 from snowcontact.quarter_car import simulate_quarter_car_batch
 from snowcontact.ride import CrossingMetrics, crossing_metrics
 from snowcontact.runs import SWEEP_FIELDS, RunSpec, check_model_options
@@ -384,16 +383,3 @@ def _run_dask(work, client, finished) -> None:
                 finished(index, row)
     finally:
         client.cancel(futures)
-
-
-def write_rows(path: Path, rows: Sequence[dict]) -> None:
-    """Write sweep rows as CSV, or as Parquet for a ``.parquet`` path, atomically; never a NaN."""
-    if path.suffix.lower() != ".parquet":
-        write_csv_rows(path, rows)
-        return
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    check_finite_rows(rows)
-    with atomic_path(path) as temporary:
-        pq.write_table(pa.Table.from_pylist(list(rows)), temporary)
