@@ -73,12 +73,21 @@ def parse_names(name: str, text: str) -> list[str]:
     return names
 
 
-def spec_key(spec: RunSpec) -> str:
-    """Hash of every input (a terrain file's contents too), so a journal entry is only reused for the same scenario."""
-    payload = json.dumps(asdict(spec), sort_keys=True).encode()
-    if spec.terrain_file is not None:
-        payload += Path(spec.terrain_file).read_bytes()
-    return hashlib.sha256(payload).hexdigest()[:16]
+def part_paths(journal: Path, specs: Sequence[RunSpec]) -> list[Path]:
+    """Each scenario's journal file: its grid index and a hash of every input, a terrain file's contents too.
+
+    A journal entry is so only reused for the same scenario; each terrain file is read once.
+    """
+    contents: dict[str, bytes] = {}
+    paths = []
+    for index, spec in enumerate(specs):
+        payload = json.dumps(asdict(spec), sort_keys=True).encode()
+        if spec.terrain_file is not None:
+            if spec.terrain_file not in contents:
+                contents[spec.terrain_file] = Path(spec.terrain_file).read_bytes()
+            payload += contents[spec.terrain_file]
+        paths.append(journal / f"{index:07d}-{hashlib.sha256(payload).hexdigest()[:16]}.json")
+    return paths
 
 
 def row_of(spec: RunSpec, result) -> dict:
@@ -130,10 +139,6 @@ def build_grid(base: RunSpec, values: dict[str, Sequence]) -> list[RunSpec]:
 
 def _journal_dir(out_path: Path) -> Path:
     return out_path.with_name(out_path.name + ".parts")
-
-
-def _part_path(journal: Path, index: int, spec: RunSpec) -> Path:
-    return journal / f"{index:07d}-{spec_key(spec)}.json"
 
 
 def _write_part(path: Path, row: dict) -> None:
@@ -212,12 +217,11 @@ def _interruptible() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
-def _journal_rows(journal: Path, specs: Sequence[RunSpec]) -> tuple[dict[int, dict], int]:
+def _journal_rows(parts: Sequence[Path]) -> tuple[dict[int, dict], int]:
     """The journalled rows by index, and how many entries were damaged (removed: they are recomputed)."""
     expected = {f.name for f in fields(RunSpec)} | set(METRIC_COLUMNS)
     rows, damaged = {}, 0
-    for index, spec in enumerate(specs):
-        path = _part_path(journal, index, spec)
+    for index, path in enumerate(parts):
         if not path.exists():
             continue
         try:
@@ -257,14 +261,15 @@ def run_sweep(
     client = _dask_client(scheduler) if scheduler is not None else None
     journal = _journal_dir(out_path)
     journal.mkdir(parents=True, exist_ok=True)
-    rows, damaged = _journal_rows(journal, specs)
+    parts = part_paths(journal, specs)
+    rows, damaged = _journal_rows(parts)
     if damaged and notice is not None:
         notice(f"{damaged} damaged journal entries in {journal} are recomputed")
     todo = [i for i in range(len(specs)) if i not in rows]
     bar = progress(len(specs), len(rows)) if progress else None
 
     def finished(index: int, row: dict) -> None:
-        _write_part(_part_path(journal, index, specs[index]), row)
+        _write_part(parts[index], row)
         rows[index] = row
         if bar is not None:
             bar.update(1)

@@ -236,9 +236,9 @@ def test_a_damaged_journal_entry_is_found_recomputed_and_reported(tmp_path, caps
     journal.mkdir()
     # A resumed sweep whose journal holds one whole entry and one cut short (a failing disk, say).
     specs = _sweep_specs()
-    from snowcontact.sweep import _part_path, run_case
+    from snowcontact.sweep import part_paths, run_case
 
-    good, bad = _part_path(journal, 0, specs[0]), _part_path(journal, 1, specs[1])
+    good, bad = part_paths(journal, specs)[:2]
     good.write_text(json.dumps(run_case(specs[0])))
     bad.write_text(json.dumps(run_case(specs[1]))[:40])
     assert main(["sweep", *argv]) == 0
