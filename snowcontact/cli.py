@@ -28,10 +28,10 @@ from snowcontact.runs import SWEEP_FIELDS, RunSpec, run_summary, simulate
 from snowcontact.sweep import SweepInterrupted, SweepWorkerFailed
 from snowcontact.validity import validity_warnings
 
-RUN_OUTPUTS = (".csv", ".parquet")
 TABLE_OUTPUTS = (".csv", ".parquet")
+"""What runs, sweeps and speed limits write: the extension picks the format."""
 DESCRIBE_FIELDS = ("vehicle", "ground_pressure_kpa", "snow_depth_m", "snow_density_gcc", "final_density")
-SPEC_TYPES = {name: hint for name, hint in typing.get_type_hints(RunSpec).items()}
+SPEC_TYPES = typing.get_type_hints(RunSpec)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -249,7 +249,7 @@ def _progress_bar(quiet: bool, unit: str):
 
 def _run(args: argparse.Namespace) -> None:
     if args.out is not None:
-        check_output("out", args.out, RUN_OUTPUTS)
+        check_output("out", args.out, TABLE_OUTPUTS)
     if args.rrd is not None:
         check_output("rrd", args.rrd, (".rrd",))
     spec = _spec(args)
@@ -269,10 +269,11 @@ def _run(args: argparse.Namespace) -> None:
             save_recording(args.rrd, runs)
         if args.spawn:
             spawn_recording(runs)
-    warnings = validity_warnings(result, crossing_metrics(result))
+    ride = crossing_metrics(result)
+    warnings = validity_warnings(result, ride)
     for warning in warnings:
         print(f"snowcontact: warning: {warning}", file=sys.stderr)
-    print(run_summary(spec, result, warnings))
+    print(run_summary(spec, result, ride, warnings))
     if args.compare_analytic:
         analytic = runs["analytic"].front["normal_force_n"]
         error = nrmse(result.front["normal_force_n"], analytic)

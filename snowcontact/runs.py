@@ -11,6 +11,7 @@ the ``run`` of the same spec.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -36,7 +37,7 @@ from snowcontact.params import (
 )
 from snowcontact.quarter_car import simulate_quarter_car
 from snowcontact.result import Result
-from snowcontact.ride import ABSORBED_POWER_LIMIT_W, SHOCK_LIMIT_G, crossing_metrics
+from snowcontact.ride import ABSORBED_POWER_LIMIT_W, SHOCK_LIMIT_G, CrossingMetrics
 from snowcontact.scenario import (
     DEFAULT_DT_S,
     SNOW_SURFACES,
@@ -267,7 +268,7 @@ SWEEP_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(RunSpec
 """The fields that take lists in ``sweep`` and ``speed-limit``, in grid order."""
 
 
-def run_summary(spec: RunSpec, result: Result, warnings: list[str] | None = None) -> str:
+def run_summary(spec: RunSpec, result: Result, ride: CrossingMetrics, warnings: Sequence[str] = ()) -> str:
     """What ran, each wheel's forces and rut, the ride measures that mean something for it, and its warnings.
 
     An obstacle crossing is rated by the NRMM shock; a road's steady part by absorbed
@@ -299,7 +300,6 @@ def run_summary(spec: RunSpec, result: Result, warnings: list[str] | None = None
             f"{label}normal force variation {np.ptp(force):.1f} N "
             f"(min {force.min():.1f} N{lift_off}), {label}max rut depth {series['sinkage_m'].max() * 100:.2f} cm"
         )
-    ride = crossing_metrics(result)
     vibration = ""
     if ride.absorbed_power_w is not None:
         vibration = (
@@ -318,4 +318,4 @@ def run_summary(spec: RunSpec, result: Result, warnings: list[str] | None = None
         f"peak acceleration {ride.peak_seat_accel_mps2:.3f} m/s^2 (unfiltered), "
         f"NRMM shock (30 Hz low-pass) {ride.peak_shock_g:.3f} g (limit {SHOCK_LIMIT_G:g} g){vibration}."
     )
-    return "\n".join([text, *(f"warning: {w}" for w in warnings or [])])
+    return "\n".join([text, *(f"warning: {w}" for w in warnings)])
