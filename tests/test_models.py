@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 
 from snowcontact import vehicle
-from snowcontact.multibody.mjcf import MODELS_DIR, generated_files, static_deflections_m, wheel_prefixes
+from snowcontact.multibody.mjcf import (
+    HOME_QACC_TOLERANCE,
+    MODELS_DIR,
+    generated_files,
+    home_keyframe_qpos,
+    static_deflections_m,
+    wheel_prefixes,
+)
 from snowcontact.params import FullCar, HalfCar
 
 SCENES = sorted(MODELS_DIR.glob("*/scene*.xml"))
@@ -25,6 +32,31 @@ def test_committed_models_equal_a_fresh_generation():
     assert sorted(committed) == sorted(fresh)
     stale = [name for name in fresh if fresh[name] != committed[name]]
     assert not stale, f"run `snowcontact generate-models`: stale {stale}"
+
+
+@pytest.mark.parametrize("folder", MODEL_FOLDERS, ids=lambda p: p.name)
+def test_home_keyframe_does_not_depend_on_the_round_off_of_its_solve(folder: Path):
+    """Another machine's linear algebra rounds the Newton solve differently (the committed keyframes differed
+    in their tenth digit between two machines); a different finite-difference step rounds it differently
+    here, and must write the same keyframe."""
+    vehicle_xml = (folder / f"{folder.name}.xml").read_text()
+    committed = mujoco.MjModel.from_xml_string(vehicle_xml).key("home").qpos
+    for step_m in (3e-8, 1e-7, 3e-7):
+        np.testing.assert_array_equal(home_keyframe_qpos(vehicle_xml, step_m=step_m), committed)
+    assert np.count_nonzero(committed) > 1  # not rounded away: the heave, at least, is resolved
+
+
+@pytest.mark.parametrize("folder", MODEL_FOLDERS, ids=lambda p: p.name)
+def test_home_keyframe_is_within_its_tolerance_and_writes_round_off_as_zero(folder: Path):
+    model = mujoco.MjModel.from_xml_path(str(folder / "scene.xml"))  # on flat bare ground
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_WARMSTART
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_forward(model, data)
+    assert np.max(np.abs(data.qacc)) < HOME_QACC_TOLERANCE
+    if folder.name == "hmmwv_full":  # a symmetric vehicle: its roll at rest is round-off
+        for joint in ("roll", "cab_roll"):
+            assert model.key("home").qpos[model.joint(joint).qposadr[0]] == 0.0
 
 
 @pytest.mark.parametrize("folder", MODEL_FOLDERS, ids=lambda p: p.name)

@@ -80,6 +80,22 @@ SWEEP_ARGS = [
 ]  # fmt: skip
 
 
+HANG_S = 120
+"""Bound on what should take a second or two (a sweep stopping, its workers exiting): a hang, not a speed
+limit, so generous enough for a loaded 2-core machine."""
+
+
+def _wait_for_parts(process, journal, count, deadline_s=10 * HANG_S):
+    """Until the sweep ``process`` has journalled ``count`` scenarios (its first start compiles the native
+    kernels, minutes on a loaded machine); fails, rather than going on with an idle sweep, if it ends first
+    or past the deadline."""
+    deadline = time.time() + deadline_s
+    while len(list(journal.glob("*.json"))) < count:
+        assert process.poll() is None, f"the sweep ended (status {process.returncode}) before {count} scenarios"
+        assert time.time() < deadline, f"fewer than {count} scenarios journalled in {deadline_s} s"
+        time.sleep(0.05)
+
+
 def _sweep_command(out, workers):
     return [sys.executable, "-m", "snowcontact.cli", *SWEEP_ARGS, "--out", str(out), "--workers", str(workers)]
 
@@ -92,9 +108,7 @@ def test_sweep_killed_mid_run_resumes_to_exactly_the_uninterrupted_rows(tmp_path
         _sweep_command(out, 1), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
     )
     journal = tmp_path / "killed.csv.parts"
-    deadline = time.time() + 60
-    while time.time() < deadline and len(list(journal.glob("*.json"))) < 5:
-        time.sleep(0.05)
+    _wait_for_parts(process, journal, 5)
     os.killpg(process.pid, signal.SIGKILL)
     process.wait()
     done = len(list(journal.glob("*.json")))
@@ -241,23 +255,17 @@ def _start_sweep(out, workers):
     )
 
 
-def _wait_for_parts(journal, count, deadline_s=60):
-    deadline = time.time() + deadline_s
-    while time.time() < deadline and len(list(journal.glob("*.json"))) < count:
-        time.sleep(0.05)
-
-
 def test_sigint_stops_a_two_worker_sweep_at_once_and_the_rerun_completes(tmp_path):
     reference = tmp_path / "reference.csv"
     subprocess.run(_sweep_command(reference, 2), check=True, capture_output=True)
     out = tmp_path / "stopped.csv"
     process = _start_sweep(out, 2)
-    _wait_for_parts(tmp_path / "stopped.csv.parts", 3)
+    _wait_for_parts(process, tmp_path / "stopped.csv.parts", 3)
     workers = _children(process.pid)
     assert workers, "the sweep should be running on worker processes"
     process.send_signal(signal.SIGINT)
     process.send_signal(signal.SIGINT)  # a second interrupt never hangs the clean-up
-    _, stderr = process.communicate(timeout=5)
+    _, stderr = process.communicate(timeout=HANG_S)
     assert process.returncode == 130
     assert "Traceback" not in stderr
     assert stderr.strip().splitlines()[-1].startswith("snowcontact: stopped: ")
@@ -270,21 +278,21 @@ def test_sigint_stops_a_two_worker_sweep_at_once_and_the_rerun_completes(tmp_pat
 def test_sigterm_stops_a_sweep_like_sigint(tmp_path):
     out = tmp_path / "terminated.csv"
     process = _start_sweep(out, 2)
-    _wait_for_parts(tmp_path / "terminated.csv.parts", 2)
+    _wait_for_parts(process, tmp_path / "terminated.csv.parts", 2)
     process.send_signal(signal.SIGTERM)
-    _, stderr = process.communicate(timeout=5)
+    _, stderr = process.communicate(timeout=HANG_S)
     assert process.returncode == 130 and "stopped: " in stderr and "Traceback" not in stderr
 
 
 def test_sigkill_of_the_sweep_leaves_no_worker_alive(tmp_path):
     out = tmp_path / "killed.csv"
     process = _start_sweep(out, 2)
-    _wait_for_parts(tmp_path / "killed.csv.parts", 2)
+    _wait_for_parts(process, tmp_path / "killed.csv.parts", 2)
     workers = _children(process.pid)
     assert workers
     process.kill()
     process.wait()
-    deadline = time.time() + 5
+    deadline = time.time() + HANG_S
     while time.time() < deadline and any(_alive(pid) for pid in workers):
         time.sleep(0.1)
     assert not any(_alive(pid) for pid in workers)
@@ -321,10 +329,10 @@ def test_a_worker_killed_by_the_system_is_reported_with_its_scenarios(tmp_path):
     command = _sweep_command(out, 2)
     command[command.index("4:16:2")] = "4:16:0.25"  # enough chunks that the victim is busy with one
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    _wait_for_parts(tmp_path / "oom.csv.parts", 2)
+    _wait_for_parts(process, tmp_path / "oom.csv.parts", 2)
     victim = min(_children(process.pid))
     os.kill(victim, signal.SIGKILL)  # as the kernel's out-of-memory killer would
-    _, stderr = process.communicate(timeout=30)
+    _, stderr = process.communicate(timeout=HANG_S)
     assert process.returncode == 1 and "Traceback" not in stderr
     line = stderr.strip().splitlines()[-1]
     assert line.startswith("snowcontact: error: ") and f"worker process {victim} died with exit code -9" in line
@@ -341,9 +349,9 @@ def test_interrupting_a_large_sweep_never_hangs(tmp_path):
     command = [*_sweep_command(out, 2)]
     command[command.index("4:16:2")] = "1:40:0.02"
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    _wait_for_parts(tmp_path / "large.csv.parts", 1)
+    _wait_for_parts(process, tmp_path / "large.csv.parts", 1)
     process.send_signal(signal.SIGINT)
-    _, stderr = process.communicate(timeout=10)
+    _, stderr = process.communicate(timeout=HANG_S)
     assert process.returncode == 130 and "stopped: " in stderr
 
 

@@ -60,6 +60,6 @@
     <framelinacc name="seat_acc" objtype="site" objname="seat"/>
   </sensor>
   <keyframe>
-    <key name="home" qpos="0 0.0006259884069 0.000400423288 9.605356469e-06 0 -1.031838631e-05 0"/>
+    <key name="home" qpos="0 0.0006259884069 0.00040042328797 9.60535644e-06 0 -1.03183863e-05 0"/>
   </keyframe>
 </mujoco>

@@ -43,6 +43,6 @@
     <framelinacc name="chassis_acc" objtype="body" objname="chassis"/>
   </sensor>
   <keyframe>
-    <key name="home" qpos="0 1.708527838e-10 -4.924481708e-12 0"/>
+    <key name="home" qpos="0 1.709e-10 -4.9e-12 0"/>
   </keyframe>
 </mujoco>
