@@ -39,9 +39,20 @@ import mujoco
 import numpy as np
 from scipy.optimize import brentq
 
-from snowcontact import RunSpec, RunTally, SnowCover, VehicleSetup, chirp_scenario, obstacle_scenario, simulate, vehicle
+from snowcontact import (
+    RunSpec,
+    RunTally,
+    SnowCover,
+    VehicleSetup,
+    chirp_scenario,
+    obstacle_scenario,
+    resolve_run,
+    simulate,
+    vehicle,
+)
+from snowcontact.multibody.contact import passive_callback
 from snowcontact.multibody.native_law import native_callback
-from snowcontact.multibody.simulation import passive_callback, prepare_run, run_steps
+from snowcontact.multibody.prepare import prepare_run, run_steps
 from snowcontact.quarter_car import simulate_quarter_car_batch
 from snowcontact.runs import lane_field
 from snowcontact.scenario import DEFAULT_DT_S
@@ -115,7 +126,7 @@ def bench_sinkage(states: int) -> dict:
 def _half_car_on_snow():
     snow = SnowCover(0.145, 0.25, memory="plastic")
     scenario = obstacle_scenario(vehicle("hmmwv"), "bump1", snow=snow, run_up_m=1.0, run_out_m=2.0)
-    run = prepare_run(scenario, "half-mujoco", "wong", setup=VehicleSetup.as_in_report())
+    run = prepare_run(resolve_run(scenario, "half-mujoco", "wong", VehicleSetup.as_in_report()))
     return run.mj_model, run.data, run.contact
 
 
@@ -152,7 +163,7 @@ def bench_plastic_run(run_out_m: float) -> dict:
     same model with contact off (``mujoco.rollout``, no callback)."""
     from mujoco import rollout
 
-    from snowcontact.multibody.simulation import _step_blocks
+    from snowcontact.multibody.stepping import _step_blocks
 
     snow = SnowCover(0.145, 0.25, memory="plastic")
     scenario = obstacle_scenario(vehicle("hmmwv"), "bump1", snow=snow, run_up_m=1.0, run_out_m=run_out_m)
@@ -161,7 +172,7 @@ def bench_plastic_run(run_out_m: float) -> dict:
         simulate(scenario, "half-mujoco", setup=setup)  # compile the kernels and warm the caches
         loop_s, whole_s = [], []
         for _ in range(3):
-            run = prepare_run(scenario, "half-mujoco", "wong", setup=setup)
+            run = prepare_run(resolve_run(scenario, "half-mujoco", "wong", setup))
             start = time.perf_counter()
             steps = sum(rows["time"].size for rows, _ in _step_blocks(run, "wong", "compiled")) - 1
             loop_s.append(time.perf_counter() - start)
@@ -170,7 +181,7 @@ def bench_plastic_run(run_out_m: float) -> dict:
             whole_s.append(time.perf_counter() - start)
         figures[f"steps_per_s_{name}"] = steps / min(loop_s)
         figures[f"whole_run_steps_per_s_{name}"] = steps / min(whole_s)
-    run = prepare_run(scenario, "half-mujoco", "wong", setup=VehicleSetup.as_in_report())
+    run = prepare_run(resolve_run(scenario, "half-mujoco", "wong", VehicleSetup.as_in_report()))
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     initial = np.empty(mujoco.mj_stateSize(run.mj_model, spec))
     mujoco.mj_getState(run.mj_model, run.data, initial, spec)
@@ -194,10 +205,10 @@ def _contact_seconds_per_step(scenario, model: str, setup: VehicleSetup, states:
     from numba import njit
 
     from snowcontact.multibody.native_law import kernels
-    from snowcontact.multibody.simulation import _step_blocks
+    from snowcontact.multibody.stepping import _step_blocks
 
     law = kernels().law
-    blocks = list(_step_blocks(prepare_run(scenario, model, "wong", setup=setup), "wong", "compiled"))
+    blocks = list(_step_blocks(prepare_run(resolve_run(scenario, model, "wong", setup)), "wong", "compiled"))
     qpos = np.concatenate([rows["qpos"] for rows, _ in blocks])
     qvel = np.concatenate([rows["qvel"] for rows, _ in blocks])
     picked = np.linspace(0, len(qpos) - 1, states).astype(int)
@@ -209,7 +220,7 @@ def _contact_seconds_per_step(scenario, model: str, setup: VehicleSetup, states:
                 law(slot, False, True)
 
     repeats = 20
-    fresh = prepare_run(scenario, model, "wong", setup=setup)
+    fresh = prepare_run(resolve_run(scenario, model, "wong", setup))
     with contextlib.ExitStack() as stack:
         slots = [stack.enter_context(native_callback(c, fresh.mj_model, fresh.data))[0] for c in fresh.contacts]
         numbers = np.array([slot.slot for slot in slots], dtype=np.int64)
@@ -236,14 +247,14 @@ def bench_full_car(run_out_m: float) -> dict:
     contact off (``mujoco.rollout``)."""
     from mujoco import rollout
 
-    from snowcontact.multibody.simulation import _step_blocks
+    from snowcontact.multibody.stepping import _step_blocks
 
     snow = SnowCover(0.145, 0.25, memory="plastic")
     scenario = obstacle_scenario(vehicle("hmmwv"), "bump1", snow=snow, run_up_m=1.0, run_out_m=run_out_m)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     figures, bare_s = {}, {}
     for model in ("half-mujoco", "full-mujoco"):
-        run = prepare_run(scenario, model, "wong", setup=VehicleSetup.as_in_report())
+        run = prepare_run(resolve_run(scenario, model, "wong", VehicleSetup.as_in_report()))
         initial = np.empty(mujoco.mj_stateSize(run.mj_model, spec))
         mujoco.mj_getState(run.mj_model, run.data, initial, spec)
         seconds = _best_of(
@@ -257,7 +268,7 @@ def bench_full_car(run_out_m: float) -> dict:
             seconds, steps = [], 0
             for _ in range(3):
                 field = lane_field(scenario, model) if on_field else None
-                run = prepare_run(scenario, model, "wong", setup=setup, field=field)
+                run = prepare_run(resolve_run(scenario, model, "wong", setup, field=field))
                 start = time.perf_counter()
                 steps = sum(rows["time"].size for rows, _ in _step_blocks(run, "wong", "compiled"))
                 seconds.append(time.perf_counter() - start)
@@ -442,7 +453,7 @@ def _bare_step_s(spec: RunSpec, steps: int = 2_000, repeats: int = 5) -> float:
     no Python between steps), s (best of several)."""
     from mujoco import rollout
 
-    run = prepare_run(spec.scenario(), spec.model, spec.ground_contact, setup=spec.setup)
+    run = prepare_run(spec.resolve())
     spec_state = mujoco.mjtState.mjSTATE_FULLPHYSICS
     initial = np.empty(mujoco.mj_stateSize(run.mj_model, spec_state))
     mujoco.mj_getState(run.mj_model, run.data, initial, spec_state)
@@ -455,7 +466,7 @@ def _phase_times_ms(specs: list[RunSpec], folder: Path) -> dict[str, list[float]
     phases = {"setup": [], "run_elastic": [], "run_plastic": [], "metrics": [], "journal": []}
     for index, spec in enumerate(specs):
         start = time.perf_counter()
-        prepare_run(spec.scenario(), spec.model, spec.ground_contact, setup=spec.setup)
+        prepare_run(spec.resolve())
         setup_s = time.perf_counter() - start
         start = time.perf_counter()
         result = spec.simulate()
@@ -495,7 +506,7 @@ def bench_sweep_10000(every: int = 1) -> dict:
     with tempfile.TemporaryDirectory() as folder:
         run_sweep(specs, Path(folder) / "sweep.csv", workers=SWEEP_10000_WORKERS)
         seconds = time.perf_counter() - start
-        steps = sum(run_steps(spec.scenario(), spec.model, spec.ground_contact, spec.setup) for spec in specs)
+        steps = sum(run_steps(spec.resolve()) for spec in specs)
         step_s = _bare_step_s(specs[len(specs) // 2])
         sample = [specs[i] for i in np.linspace(0, len(specs) - 1, min(BREAKDOWN_SAMPLE, len(specs))).astype(int)]
         phases = _phase_times_ms(sample, Path(folder))

@@ -8,11 +8,13 @@ routes of any length in constant memory (rate them with ``RunTally``, write them
 """
 
 from snowcontact.errors import ParameterError, SimulationDiverged
+from snowcontact.models import MODELS, Model
 from snowcontact.params import VEHICLES, FullCar, HalfCar, SnowCover, VehicleCorner, vehicle
 from snowcontact.quarter_car import state_space
 from snowcontact.result import Result, SnowFieldFrames
 from snowcontact.ride import CrossingMetrics, RunTally, crossing_metrics
-from snowcontact.runs import MODELS, RunSpec, simulate, simulate_blocks, simulate_passes
+from snowcontact.run_spec import RunSpec
+from snowcontact.runs import ResolvedRun, resolve_run, simulate, simulate_blocks, simulate_passes
 from snowcontact.scenario import Scenario, chirp_scenario, obstacle_scenario, road_scenario
 from snowcontact.snow import RutMemory, SnowField, WongSnowLaw, contact_law
 from snowcontact.terrain import (
@@ -35,7 +37,9 @@ __all__ = [
     "FlatGround",
     "FullCar",
     "HalfCar",
+    "Model",
     "ParameterError",
+    "ResolvedRun",
     "Result",
     "RunSpec",
     "RunTally",
@@ -53,6 +57,7 @@ __all__ = [
     "crossing_metrics",
     "iso_8608_road",
     "obstacle_scenario",
+    "resolve_run",
     "road_scenario",
     "simulate",
     "simulate_blocks",

@@ -1,7 +1,7 @@
 """``snowcontact``: command-line entry point.
 
 It only parses and calls: ``run``, ``sweep`` and ``speed-limit`` take their run
-options from one table, ``runs.RunSpec`` (lists in ``sweep`` and
+options from one table, ``run_spec.RunSpec`` (lists in ``sweep`` and
 ``speed-limit`` where the table says so). Bad input prints one line naming the
 option, its value and the valid range, and exits with status 2
 (DEVELOPERS.md, "Errors").
@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
-import math
 import os
 import sys
 import typing
@@ -20,16 +19,25 @@ from pathlib import Path
 
 import numpy as np
 
-from snowcontact.errors import ParameterError, SimulationDiverged, check_positive
+from snowcontact.errors import ParameterError, SimulationDiverged
+from snowcontact.models import MODELS
 from snowcontact.output import ColumnWriter, check_output, write_rows
 from snowcontact.params import SnowCover, vehicle
 from snowcontact.planner import DEFAULT_MAX_SPEED_KMH, DEFAULT_MIN_SPEED_KMH
 from snowcontact.quarter_car import describe_corner
 from snowcontact.result import Result, nrmse
 from snowcontact.ride import ABSORBED_POWER_LIMIT_W, SHOCK_LIMIT_G, RunTally
-from snowcontact.runs import SWEEP_FIELDS, RunSpec, lane_field, run_summary, simulate
-from snowcontact.scenario import Scenario
-from snowcontact.snow import SnowField
+from snowcontact.run_spec import SWEEP_FIELDS, RunSpec
+from snowcontact.runs import (
+    check_passes,
+    check_recorded_passes,
+    lane_field,
+    recorded_frame_interval_s,
+    recorded_run,
+    simulate,
+    simulate_passes,
+)
+from snowcontact.summary import run_summary
 from snowcontact.sweep import SweepInterrupted, SweepWorkerFailed
 from snowcontact.validity import validity_warnings
 
@@ -257,8 +265,9 @@ LONG_RUN_STEPS = 50_000
 
 
 @contextlib.contextmanager
-def _progress_bar(quiet: bool, unit: str):
-    """A ``progress(done, total)`` callback drawing a tqdm bar for long runs, or None when quiet."""
+def _progress_bar(quiet: bool, desc: str, unit: str, smallest: int = 0):
+    """The one progress protocol, ``progress(done, total)``, drawn as a tqdm bar once ``total`` reaches
+    ``smallest``; None when quiet."""
     if quiet:
         yield None
         return
@@ -268,10 +277,10 @@ def _progress_bar(quiet: bool, unit: str):
 
     def progress(done: int, total: int) -> None:
         nonlocal bar
-        if total < LONG_RUN_STEPS:
+        if total < smallest:
             return
         if bar is None:
-            bar = tqdm(total=total, desc="simulating", unit=unit, unit_scale=True, leave=False)
+            bar = tqdm(total=total, initial=done, desc=desc, unit=unit, unit_scale=unit == "steps", leave=False)
         bar.update(done - bar.n)
 
     try:
@@ -279,6 +288,10 @@ def _progress_bar(quiet: bool, unit: str):
     finally:
         if bar is not None:
             bar.close()
+
+
+def _warn(line: str) -> None:
+    print(f"snowcontact: warning: {line}", file=sys.stderr)
 
 
 def _run(args: argparse.Namespace) -> None:
@@ -289,21 +302,25 @@ def _run(args: argparse.Namespace) -> None:
     if args.decimate < 1:
         raise ParameterError("decimate", args.decimate, "an integer >= 1")
     spec = _spec(args)
-    if args.compare_analytic and spec.model == "quarter":
+    if args.compare_analytic and not MODELS[spec.model].multibody:
         raise ParameterError("compare_analytic", True, "only with --model quarter-mujoco or half-mujoco")
     if args.passes != 1 or args.convoy_offset_m != 0.0:
         _run_passes(args, spec)
         return
     # Recordings and the analytic comparison need the run held whole; a table and the summary do not: the blocks
     # are rated and written as they come, so a long route runs in constant memory.
-    whole = args.rrd is not None or args.spawn or args.compare_analytic
-    field, frame_interval_s = _recorded_field(spec) if args.rrd is not None or args.spawn else (None, None)
+    recorded = args.rrd is not None or args.spawn
+    whole = recorded or args.compare_analytic
+    run = spec.resolve("held" if whole else "streamed")
+    if recorded:
+        run, warning = recorded_run(run)
+        if warning is not None:
+            _warn(warning)
     blocks, tally, written = [], RunTally(), 0
     with contextlib.ExitStack() as stack:
-        progress = stack.enter_context(_progress_bar(args.quiet, "steps"))
+        progress = stack.enter_context(_progress_bar(args.quiet, "simulating", "steps", LONG_RUN_STEPS))
         writer = stack.enter_context(ColumnWriter(args.out)) if args.out is not None else None
-        outputs = "held" if whole else "streamed"
-        for block in spec.simulate_blocks(None, progress, field, frame_interval_s, outputs):
+        for block in run.blocks(progress):
             if writer is not None:
                 # Every decimate-th row of the run, wherever the blocks begin.
                 keep = (tally.rows + np.arange(block.time_s.size)) % args.decimate == 0
@@ -315,10 +332,10 @@ def _run(args: argparse.Namespace) -> None:
     ride = tally.metrics()
     warnings = validity_warnings(tally, ride)
     for warning in warnings:
-        print(f"snowcontact: warning: {warning}", file=sys.stderr)
+        _warn(warning)
     if whole:
         result = Result.concatenate(blocks)
-        runs = {"mujoco" if spec.model != "quarter" else "analytic": result}
+        runs = {"mujoco" if run.model.multibody else "analytic": result}
         if args.compare_analytic:
             runs["analytic"] = simulate(result.scenario)
         from snowcontact.recording import save_recording, spawn_recording
@@ -338,77 +355,26 @@ def _run(args: argparse.Namespace) -> None:
         print(f"wrote recording {args.rrd} (open with: rerun {args.rrd})")
 
 
-RECORDED_FIELD_MAX_M = 50.0
-"""Longest track whose snow field a recording shows as a height map, m: the field holds 2 mm by 2 cm nodes and
-its frames every 2 cm, which a longer route would not fit in memory (a recording then shows the wheels' ruts)."""
-RECORDED_FRAME_VALUES = 2e7
-"""Most values the recorded frames of a run's snow field may hold (160 MB): a longer run's frames are sparser."""
-
-
-def _frame_interval_s(scenario: Scenario, field: SnowField, runs: int = 1) -> float:
-    """Time between recorded frames of the field: ``simulation.FRAME_INTERVAL_S``, or sparser for a long run (or
-    ``runs`` of them in one recording)."""
-    from snowcontact.multibody.simulation import FRAME_INTERVAL_S, FRAME_NODE_STRIDE
-
-    strips, nodes = field.sinkage_m.shape
-    frames = max(RECORDED_FRAME_VALUES // (runs * strips * math.ceil(nodes / FRAME_NODE_STRIDE)), 2)
-    run_s = (field.x_m[-1] - field.x_m[0]) / scenario.speed_mps  # a run covers at most its field
-    return max(FRAME_INTERVAL_S, run_s / frames)
-
-
-def _recorded_field(spec: RunSpec) -> tuple[SnowField | None, float | None]:
-    """The snow field a recording of this run shows and the time between its frames, or (None, None): MuJoCo
-    models on plastic snow, tracks up to ``RECORDED_FIELD_MAX_M`` (longer ones are said in one warning line)."""
-    if spec.model == "quarter" or spec.ground_contact != "wong" or spec.snow_memory != "plastic":
-        return None, None
-    scenario = spec.scenario()
-    if scenario.distance_m > RECORDED_FIELD_MAX_M:
-        print(
-            f"snowcontact: warning: the recording shows the wheels' ruts, not the snow field: the track "
-            f"({scenario.distance_m:g} m) is longer than {RECORDED_FIELD_MAX_M:g} m",
-            file=sys.stderr,
-        )
-        return None, None
-    field = lane_field(scenario, spec.model)
-    return field, _frame_interval_s(scenario, field)
-
-
 def _run_passes(args: argparse.Namespace, spec: RunSpec) -> None:
     """``run --passes N``: the passes one after the other, each rated, the table with a pass column."""
-    from snowcontact.runs import simulate_passes
-
-    if args.passes < 1:
-        raise ParameterError("passes", args.passes, "an integer >= 1")
-    if args.passes < 2:
-        raise ParameterError("convoy_offset_m", args.convoy_offset_m, "0 unless --passes >= 2")
-    if spec.snow_memory != "plastic":
-        raise ParameterError("snow_memory", spec.snow_memory, "plastic for passes over the same snow")
     if args.compare_analytic:
         raise ParameterError("compare_analytic", True, "unset with --passes")
     recorded = args.rrd is not None or args.spawn
-    if recorded and spec.model == "quarter":
-        raise ParameterError("model", spec.model, "a MuJoCo model to record passes (their snow field)")
-    scenario = spec.scenario()
-    if recorded and scenario.distance_m > RECORDED_FIELD_MAX_M:
-        name = "rrd" if args.rrd is not None else "spawn"
-        raise ParameterError(name, getattr(args, name), f"unset for passes over more than {RECORDED_FIELD_MAX_M:g} m")
-    try:
-        field = lane_field(scenario, spec.model, args.passes, args.convoy_offset_m)
-    except ParameterError as error:  # the field's extent is the route's and the convoy's
-        if error.name != "end_m":
-            raise
-        raise ParameterError(
-            "passes", args.passes, f"a route and convoy whose snow field fits: {error.valid}"
-        ) from None
+    run = spec.resolve()
+    check_passes(run.scenario, args.passes, args.convoy_offset_m)
+    if recorded:
+        option = "rrd" if args.rrd is not None else "spawn"
+        check_recorded_passes(run, option, getattr(args, option))
+    field = lane_field(run.scenario, spec.model, args.passes, args.convoy_offset_m)
     # The recording holds every pass's frames: they share its frame budget.
-    frame_interval_s = _frame_interval_s(scenario, field, args.passes) if recorded else None
+    frame_interval_s = recorded_frame_interval_s(run.scenario, field, args.passes) if recorded else None
     results = simulate_passes(
-        scenario,
+        run.scenario,
         spec.model,
         args.passes,
         args.convoy_offset_m,
         spec.ground_contact,
-        setup=spec.setup,
+        setup=run.setup,
         frame_interval_s=frame_interval_s,
         field=field,
     )
@@ -424,12 +390,12 @@ def _run_passes(args: argparse.Namespace, spec: RunSpec) -> None:
     written = 0
     with ColumnWriter(args.out) if args.out is not None else contextlib.nullcontext() as writer:
         for number, result in enumerate(results, start=1):
-            run = RunTally.of(result)
-            ride = run.metrics()
-            warnings = validity_warnings(run, ride)
+            tally = RunTally.of(result)
+            ride = tally.metrics()
+            warnings = validity_warnings(tally, ride)
             for warning in warnings:
-                print(f"snowcontact: warning: pass {number}: {warning}", file=sys.stderr)
-            print(f"pass {number} of {args.passes}: " + run_summary(spec, run, ride, warnings))
+                _warn(f"pass {number}: {warning}")
+            print(f"pass {number} of {args.passes}: " + run_summary(spec, tally, ride, warnings))
             if writer is not None:
                 columns = {"pass": np.full(result.time_s.size, float(number)), **result.columns()}
                 writer.append({name: values[:: args.decimate] for name, values in columns.items()})
@@ -450,57 +416,40 @@ def _describe(args: argparse.Namespace) -> None:
 
 
 def _sweep(args: argparse.Namespace) -> None:
-    from tqdm import tqdm
-
     from snowcontact.sweep import run_sweep
 
     if args.out is None:
         raise ParameterError("out", None, "an output table path (.csv or .parquet)")
     out = check_output("out", args.out, TABLE_OUTPUTS)
-    if args.workers < 1:
-        raise ParameterError("workers", args.workers, ">= 1")
     specs = _grid(args)
-
-    def progress(total: int, done: int):
-        return tqdm(total=total, initial=done, desc="scenarios", unit="scenario", smoothing=0.1, disable=args.quiet)
 
     def notice(line: str) -> None:
         print(f"snowcontact: {line}", file=sys.stderr)
 
-    rows = run_sweep(specs, out, workers=args.workers, scheduler=args.scheduler, progress=progress, notice=notice)
+    with _progress_bar(args.quiet, "scenarios", "scenario") as progress:
+        rows = run_sweep(specs, out, workers=args.workers, scheduler=args.scheduler, progress=progress, notice=notice)
     print(f"wrote {len(rows)} scenarios to {out}")
 
 
 def _speed_limit(args: argparse.Namespace) -> None:
-    from tqdm import tqdm
-
-    from snowcontact.planner import speed_limit
+    from snowcontact.planner import check_search, speed_limits
 
     if args.out is not None:
         check_output("out", args.out, TABLE_OUTPUTS)
-    check_positive("accel_limit_g", args.accel_limit_g)
-    check_positive("min_speed_kmh", args.min_speed_kmh)
-    check_positive("max_speed_kmh", args.max_speed_kmh)
-    if args.max_speed_kmh <= args.min_speed_kmh:
-        raise ParameterError("max_speed_kmh", args.max_speed_kmh, f"> --min-speed-kmh = {args.min_speed_kmh:g}")
+    search = (args.accel_limit_g, args.min_speed_kmh, args.max_speed_kmh)
+    check_search(*search, absorbed_power_limit_w=args.absorbed_power_limit_w)
     args.speed_kmh = str(args.min_speed_kmh)
     specs = _grid(args)
-    for spec in specs:  # the fastest run searched must be a valid run too
-        try:
-            dataclasses.replace(spec, speed_kmh=args.max_speed_kmh).scenario("streamed")
-        except ParameterError as error:
-            raise ParameterError("max_speed_kmh", args.max_speed_kmh, f"a speed every case accepts: {error}") from None
-    limits = [
-        speed_limit(
-            spec,
+    with _progress_bar(args.quiet, "cases", "case") as progress:
+        limits = speed_limits(
+            specs,
             args.accel_limit_g,
             args.require_contact,
             args.min_speed_kmh,
             args.max_speed_kmh,
             absorbed_power_limit_w=args.absorbed_power_limit_w,
+            progress=progress,
         )
-        for spec in tqdm(specs, desc="cases", unit="case", disable=args.quiet)
-    ]
     rows = [limit.row(spec) for spec, limit in zip(specs, limits, strict=True)]
     contact = " with the wheels on the ground" if args.require_contact else ""
     print(f"speed limits for a seat shock under {args.accel_limit_g:g} g{contact}, body off the snow:")
@@ -517,17 +466,14 @@ def _speed_limit(args: argparse.Namespace) -> None:
 
 
 def _reproduce(args: argparse.Namespace) -> None:
-    from tqdm import tqdm
-
     from snowcontact import studies
 
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise ParameterError("out", args.out, "a directory (existing or new)")
     check_output("out", out / "summary.csv", (".csv",)) if out.is_dir() else check_output("out", out)
-    rows = studies.reproduce(
-        out, args.quick, progress=lambda items: tqdm(items, desc="studies", unit="study", disable=args.quiet)
-    )
+    with _progress_bar(args.quiet, "studies", "study") as progress:
+        rows = studies.reproduce(out, args.quick, progress=progress)
     print(f"{len(rows)} results from {len({r.measure.study for r in rows})} studies: {out / 'summary.md'}")
 
 

@@ -14,13 +14,14 @@ decreases when the acceleration limit is raised.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
 from snowcontact.errors import ParameterError, check_positive
 from snowcontact.ride import ABSORBED_POWER_LIMIT_W, SHOCK_LIMIT_G, CrossingMetrics
-from snowcontact.runs import RunSpec
+from snowcontact.run_spec import RunSpec
 from snowcontact.validity import validity_warnings
 
 SCAN_STEP_KMH = 2.0
@@ -79,6 +80,63 @@ def _failure(
     return None
 
 
+def check_search(
+    accel_limit_g: float,
+    min_speed_kmh: float,
+    max_speed_kmh: float,
+    resolution_kmh: float = RESOLUTION_KMH,
+    absorbed_power_limit_w: float = ABSORBED_POWER_LIMIT_W,
+) -> None:
+    """Refuse limits and a speed range a search cannot have."""
+    check_positive("accel_limit_g", accel_limit_g)
+    check_positive("absorbed_power_limit_w", absorbed_power_limit_w)
+    check_positive("min_speed_kmh", min_speed_kmh)
+    check_positive("max_speed_kmh", max_speed_kmh)
+    check_positive("resolution_kmh", resolution_kmh)
+    if max_speed_kmh <= min_speed_kmh:
+        raise ParameterError("max_speed_kmh", max_speed_kmh, f"> min_speed_kmh = {min_speed_kmh:g}")
+
+
+def speed_limits(
+    specs: Sequence[RunSpec],
+    accel_limit_g: float = SHOCK_LIMIT_G,
+    require_contact: bool = False,
+    min_speed_kmh: float = DEFAULT_MIN_SPEED_KMH,
+    max_speed_kmh: float = DEFAULT_MAX_SPEED_KMH,
+    resolution_kmh: float = RESOLUTION_KMH,
+    absorbed_power_limit_w: float = ABSORBED_POWER_LIMIT_W,
+    progress=None,
+) -> list[SpeedLimit]:
+    """The speed limit of each case (``speed_limit``), every case and both ends of the range checked before any
+    run; ``progress(done, total)`` after each case."""
+    check_search(accel_limit_g, min_speed_kmh, max_speed_kmh, resolution_kmh, absorbed_power_limit_w)
+    for spec in specs:  # the fastest run searched must be a valid run too
+        for speed_kmh in (min_speed_kmh, max_speed_kmh):
+            try:
+                replace(spec, speed_kmh=speed_kmh).resolve("streamed")
+            except ParameterError as error:
+                name = "max_speed_kmh" if speed_kmh == max_speed_kmh else "min_speed_kmh"
+                raise ParameterError(name, speed_kmh, f"a speed every case accepts: {error}") from None
+    limits = []
+    for spec in specs:
+        if progress is not None:
+            progress(len(limits), len(specs))
+        limits.append(
+            speed_limit(
+                spec,
+                accel_limit_g,
+                require_contact,
+                min_speed_kmh,
+                max_speed_kmh,
+                resolution_kmh,
+                absorbed_power_limit_w,
+            )
+        )
+    if progress is not None:
+        progress(len(limits), len(specs))
+    return limits
+
+
 def speed_limit(
     spec: RunSpec,
     accel_limit_g: float = SHOCK_LIMIT_G,
@@ -89,13 +147,7 @@ def speed_limit(
     absorbed_power_limit_w: float = ABSORBED_POWER_LIMIT_W,
 ) -> SpeedLimit:
     """Highest speed (within ``resolution_kmh``) keeping the run acceptable."""
-    check_positive("accel_limit_g", accel_limit_g)
-    check_positive("absorbed_power_limit_w", absorbed_power_limit_w)
-    check_positive("min_speed_kmh", min_speed_kmh)
-    check_positive("max_speed_kmh", max_speed_kmh)
-    check_positive("resolution_kmh", resolution_kmh)
-    if max_speed_kmh <= min_speed_kmh:
-        raise ParameterError("max_speed_kmh", max_speed_kmh, f"> min_speed_kmh = {min_speed_kmh:g}")
+    check_search(accel_limit_g, min_speed_kmh, max_speed_kmh, resolution_kmh, absorbed_power_limit_w)
 
     cache: dict[float, tuple[CrossingMetrics, tuple[str, ...]]] = {}
 

@@ -56,12 +56,6 @@ TRACK_Y_M = HMMWV_TRACK_WIDTH_M / 2
 """Lateral position of the full car's left wheel track (the right one's is -this), m: left is +y."""
 
 
-def wheel_track_sides(model: str) -> tuple[str, ...]:
-    """The sides of a model's wheel tracks as ``Scenario.on_side`` takes them: the full car's left and right,
-    one track along the centre (``both``) for the others."""
-    return ("left", "right") if model == "full-mujoco" else ("both",)
-
-
 def check_memory(
     name: str,
     value: float,
@@ -121,7 +115,8 @@ def max_time_step_s(corner: VehicleCorner) -> float:
 
 @dataclass(frozen=True)
 class Scenario:
-    """One constant-speed run from static equilibrium at x = 0 to x = ``distance_m``.
+    """One run from static equilibrium at x = 0 to x = ``distance_m``, at ``speed_kmh`` (a driven vehicle's
+    speed controller holds it where the ground lets it).
 
     Attributes:
         corner: the vehicle corner.
@@ -250,7 +245,8 @@ class Scenario:
 
     def surveyed_cover(self, sides: Sequence[str] = ("both",)) -> tuple[np.ndarray, np.ndarray] | None:
         """(virgin snow depth m, initial density g/cm^3) at the survey points of the lines the wheel tracks on
-        ``sides`` run on (``on_side``, ``wheel_track_sides``), one array each; None for a ground that is no survey."""
+        ``sides`` run on (``on_side``; a model's are ``models.Model.tracks``), one array each; None for a ground
+        that is no survey."""
         if not isinstance(self.ground, SurveyedTerrain | SurveyedField):
             return None
         covers = []

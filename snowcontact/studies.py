@@ -232,16 +232,18 @@ def run_experiment(module, out_dir: Path, quick: bool) -> list[Row]:
     return rows
 
 
-def reproduce(out_dir: Path, quick: bool, progress: Callable | None = None) -> list[Row]:
-    """Run every experiment, then write summary.csv, summary.md and the figure index."""
+def reproduce(out_dir: Path, quick: bool, progress: Callable[[int, int], None] | None = None) -> list[Row]:
+    """Run every experiment, then write summary.csv, summary.md and the figure index; ``progress(done, total)``
+    before each study and after the last."""
     out_dir.mkdir(parents=True, exist_ok=True)
     rows: list[Row] = []
     paths = experiment_paths()
-    iterator = progress(paths) if progress else paths
-    for path in iterator:
-        if progress and hasattr(iterator, "set_postfix_str"):
-            iterator.set_postfix_str(path.stem)
+    for done, path in enumerate(paths):
+        if progress is not None:
+            progress(done, len(paths))
         rows += run_experiment(load_experiment(path), out_dir, quick)
+    if progress is not None:
+        progress(len(paths), len(paths))
     write_rows_csv(out_dir / "summary.csv", rows)
     artefacts = sorted(p for p in out_dir.rglob("*") if p.suffix in (".png", ".rrd"))
     write_summary_markdown(out_dir / "summary.md", rows, artefacts, out_dir)

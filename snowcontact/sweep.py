@@ -23,18 +23,18 @@ import queue
 import shutil
 import signal
 import threading
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import fields, replace
 from pathlib import Path
 
 import numpy as np
 
 from snowcontact.errors import ParameterError
-from snowcontact.multibody.simulation import MUJOCO_MODELS, warm_up
+from snowcontact.models import MODELS
 from snowcontact.output import atomic_path, write_rows
 from snowcontact.quarter_car import simulate_quarter_car_batch
 from snowcontact.ride import CrossingMetrics, RunTally
-from snowcontact.runs import SWEEP_FIELDS, RunSpec, check_model_options
+from snowcontact.run_spec import SWEEP_FIELDS, RunSpec
 from snowcontact.validity import validity_warnings
 
 METRIC_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(CrossingMetrics))
@@ -113,7 +113,9 @@ def run_case(spec: RunSpec) -> dict:
 
 def run_cases(specs: Sequence[RunSpec]) -> list[dict]:
     """Rows of several scenarios: analytic quarter-cars on elastic snow go through one batch."""
-    batch = [i for i, spec in enumerate(specs) if spec.model == "quarter" and spec.snow_memory == "elastic"]
+    batch = [
+        i for i, spec in enumerate(specs) if MODELS[spec.model].batches_elastic_runs and spec.snow_memory == "elastic"
+    ]
     rows: dict[int, dict] = {}
     if batch:
         results = simulate_quarter_car_batch([specs[i].scenario() for i in batch])
@@ -137,8 +139,7 @@ def build_grid(base: RunSpec, values: dict[str, Sequence]) -> list[RunSpec]:
     specs = []
     for combination in itertools.product(*(values[name] for name in names)):
         spec = replace(base, **dict(zip(names, combination, strict=True)))
-        scenario = spec.scenario("streamed")  # a case is a tally (``run_case``): its rows are never held
-        check_model_options(scenario, spec.model, spec.ground_contact, spec.setup)
+        scenario = spec.resolve("streamed").scenario  # a case is a tally (``run_case``): its rows are never held
         resolved = {"speed_kmh": scenario.speed_kmh, "profile": scenario.profile}
         if spec.obstacle is None and not spec.chirp and spec.iso_road is None and spec.terrain_file is None:
             resolved["obstacle"] = "bump1"
@@ -250,14 +251,14 @@ def run_sweep(
     out_path: str | os.PathLike,
     workers: int = 1,
     scheduler: str | None = None,
-    progress: Callable[[int, int], Iterable] | None = None,
+    progress: Callable[[int, int], None] | None = None,
     notice: Callable[[str], None] | None = None,
 ) -> list[dict]:
     """Run the specs not yet in the journal, then write all rows to ``out_path`` (CSV or Parquet).
 
     Args:
-        progress: ``progress(total, done)`` returns an object with ``update(n)``
-            (a tqdm bar, for example), or None.
+        workers: local worker processes (>= 1), unless ``scheduler`` (a Dask scheduler's address) is given.
+        progress: ``progress(done, total)``, called as scenarios finish (the journal's first), or None.
         notice: called with one line for things the user should know (damaged
             journal entries found and recomputed).
 
@@ -266,6 +267,8 @@ def run_sweep(
             journal keeps what finished.
         SweepWorkerFailed: a worker died or raised, naming its scenarios.
     """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ParameterError("workers", workers, ">= 1")
     out_path = Path(out_path)
     client = _dask_client(scheduler) if scheduler is not None else None
     journal = _journal_dir(out_path)
@@ -275,13 +278,14 @@ def run_sweep(
     if damaged and notice is not None:
         notice(f"{damaged} damaged journal entries in {journal} are recomputed")
     todo = [i for i in range(len(specs)) if i not in rows]
-    bar = progress(len(specs), len(rows)) if progress else None
+    if progress is not None:
+        progress(len(rows), len(specs))
 
     def finished(index: int, row: dict) -> None:
         _write_part(parts[index], row)
         rows[index] = row
-        if bar is not None:
-            bar.update(1)
+        if progress is not None:
+            progress(len(rows), len(specs))
 
     size = max(1, min(CHUNK_SIZE, math.ceil(len(todo) / max(workers, 1))))  # small sweeps use every worker
     chunks = [todo[i : i + size] for i in range(0, len(todo), size)]
@@ -299,9 +303,6 @@ def run_sweep(
                         finished(index, row)
     except KeyboardInterrupt:
         raise SweepInterrupted(len(rows), len(specs)) from None
-    finally:
-        if bar is not None and hasattr(bar, "close"):
-            bar.close()
     ordered = [rows[i] for i in range(len(specs))]
     write_rows(out_path, ordered)
     shutil.rmtree(journal)
@@ -311,9 +312,11 @@ def run_sweep(
 def _warm_up(specs: Sequence[RunSpec]) -> None:
     """Compile here, once, what each forked worker would otherwise compile for itself before its first MuJoCo run
     (the native callback, each vehicle's solref): it inherits them. Seconds of every worker's CPU."""
+    from snowcontact.multibody.scenes import warm_up
+
     first_of = {(spec.model, spec.vehicle, spec.ground_pressure_kpa): spec for spec in specs}
     for spec in first_of.values():
-        if spec.model in MUJOCO_MODELS:
+        if MODELS[spec.model].multibody:
             warm_up(spec.model, spec.scenario().corner)
 
 

@@ -10,11 +10,10 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
-from typing import Literal, Protocol, get_args
+from typing import TYPE_CHECKING, Literal, Protocol, get_args
 
 import numpy as np
 import scipy.fft
-import trimesh
 from scipy.signal import chirp
 
 from snowcontact.errors import (
@@ -24,6 +23,9 @@ from snowcontact.errors import (
     check_non_negative,
     check_positive,
 )
+
+if TYPE_CHECKING:
+    import trimesh
 
 ProfileMode = Literal["point", "report", "envelope"]
 PROFILE_MODES: tuple[str, ...] = get_args(ProfileMode)
@@ -370,6 +372,8 @@ def wheel_following(
 
 def bump_mesh(bump: CircularBump, arc_segments: int = 48) -> trimesh.Trimesh:
     """A circular-chord prism centred on the bump centre, base at z = 0, across y."""
+    import trimesh  # MJCF meshes and recordings only: the analytic model does not load it
+
     half_angle = math.asin((bump.chord_m / 2) / bump.radius_m)
     angles = np.linspace(-half_angle, half_angle, arc_segments + 1)
     section_x = bump.radius_m * np.sin(angles)

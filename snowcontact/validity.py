@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from snowcontact.models import MODELS
 from snowcontact.ride import CrossingMetrics, RunTally
-from snowcontact.scenario import wheel_track_sides
 from snowcontact.terrain import ChirpGround
 
 TESTED_SPEEDS_KMH = (8.0, 16.0)
@@ -95,7 +95,7 @@ def validity_warnings(run: RunTally, metrics: CrossingMetrics) -> list[str]:
 def _cover_range(scenario, model: str) -> tuple[tuple[float, float], tuple[float, float]] | None:
     """(least, most) virgin snow depth where there is snow, and initial density, over the run: of a survey, over
     the lines the model's wheel tracks run on (None where they meet no snow)."""
-    surveyed = scenario.surveyed_cover(wheel_track_sides(model))
+    surveyed = scenario.surveyed_cover(MODELS[model].tracks)
     if surveyed is not None:
         depth, density = surveyed
         snowy = depth > 0.0

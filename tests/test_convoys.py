@@ -107,7 +107,7 @@ def test_the_full_cars_tracks_press_their_own_strips_symmetrically():
 
 def test_a_run_on_a_field_keeps_frames_whose_ruts_only_deepen_up_to_the_final_field():
     from snowcontact import SnowField, simulate
-    from snowcontact.multibody.simulation import FRAME_NODE_STRIDE
+    from snowcontact.multibody.results import FRAME_NODE_STRIDE
     from snowcontact.runs import lane_field
 
     short = obstacle_scenario(HMMWV, "bump1", snow=SnowCover(0.145, memory="plastic"), run_up_m=0.5, run_out_m=0.5)

@@ -23,9 +23,9 @@ from snowcontact.multibody.mjcf import (
     scene_xml,
     wheel_prefixes,
 )
-from snowcontact.multibody.simulation import simulate_mujoco
 from snowcontact.params import CAB_MOUNT_FREQUENCY_HZ, STANDARD_GRAVITY_MPS2, FullCar, HalfCar
 from snowcontact.result import nrmse
+from snowcontact.runs import simulate
 
 HALF = HalfCar.from_front_corner(vehicle("hmmwv"))
 FULL = FullCar.from_half_car(HALF)
@@ -295,7 +295,7 @@ def test_without_mounts_the_cab_is_welded_and_the_sensors_stay():
     assert rigid.site_bodyid[rigid.site("seat").id] == rigid.body("cab").id
 
 
-# -- runs of the full car on the snow contact (multibody.simulation) ------------------------------------
+# -- runs of the full car on the snow contact (multibody) ------------------------------------------------
 
 
 def _crossing(obstacle_side: str = "both", **options):
@@ -307,7 +307,7 @@ def _crossing(obstacle_side: str = "both", **options):
 
 @pytest.mark.parametrize("setup", [VehicleSetup.as_in_report(), VehicleSetup()], ids=["report", "default"])
 def test_a_symmetric_crossing_does_not_roll_and_loads_left_as_right(setup):
-    result = simulate_mujoco(_crossing(), "full-mujoco", setup=setup)
+    result = simulate(_crossing(), "full-mujoco", setup=setup)
     assert np.max(np.abs(result.body["roll_rad"])) < 1e-9
     for axle in ("front", "rear"):
         left, right = result.wheels[f"{axle}_left"], result.wheels[f"{axle}_right"]
@@ -320,7 +320,7 @@ def test_a_bump_under_the_left_track_rolls_the_body_left_side_up():
     """Hand argument: the left wheels climb first, their springs push the left of the body up; rolling about +x
     with +y to the left, that is positive roll. Only the left wheels meet the bump; the right ones stay on flat
     snow."""
-    result = simulate_mujoco(_crossing("left"), "full-mujoco", setup=VehicleSetup.as_in_report())
+    result = simulate(_crossing("left"), "full-mujoco", setup=VehicleSetup.as_in_report())
     roll = result.body["roll_rad"]
     first = np.argmax(np.abs(roll) > 1e-4)  # the first clear response
     assert roll[first] > 0.0
@@ -337,8 +337,8 @@ def test_with_a_rigid_cab_and_no_roll_the_full_car_is_the_half_car():
     half-car (the same corners, half the body's mass and pitch inertia)."""
     scenario = _crossing()
     setup = VehicleSetup.as_in_report()
-    half = simulate_mujoco(scenario, "half-mujoco", setup=setup)
-    full = simulate_mujoco(scenario, "full-mujoco", setup=dataclasses.replace(setup, cab_mounts=False))
+    half = simulate(scenario, "half-mujoco", setup=setup)
+    full = simulate(scenario, "full-mujoco", setup=dataclasses.replace(setup, cab_mounts=False))
     for axle in ("front", "rear"):
         assert nrmse(full.wheels[f"{axle}_left"]["normal_force_n"], half.wheels[axle]["normal_force_n"]) < 0.01
     assert nrmse(full.body["pitch_rad"], half.body["pitch_rad"]) < 0.01
@@ -367,5 +367,18 @@ def test_an_iso_road_gives_the_full_car_a_second_independent_track_of_its_class(
     assert np.std(right) == pytest.approx(np.std(left), rel=0.3)  # the same class
     assert abs(np.corrcoef(np.diff(left), np.diff(right))[0, 1]) < 0.1  # independent phases (slopes: short waves)
     short = road_scenario(vehicle("hmmwv"), "C", 15.0, seed=5, speed_kmh=20.0)
-    result = simulate_mujoco(short, "full-mujoco", setup=VehicleSetup.as_in_report())
+    result = simulate(short, "full-mujoco", setup=VehicleSetup.as_in_report())
     assert np.sqrt(np.mean(result.body["roll_rad"] ** 2)) > 1e-3  # the tracks differ: the body rolls
+
+
+def test_native_contact_reports_every_wheel_of_the_full_car_and_carries_its_weight():
+    """Native contact of the full car gives a normal force to each of its four wheels (it reported only the left
+    track's and failed); on flat bare ground at rest they carry the whole vehicle's weight."""
+    flat = obstacle_scenario(vehicle("hmmwv"), "flat", run_up_m=1.0, run_out_m=0.5, profile="point")
+    result = simulate(flat, "full-mujoco", "native")
+    assert set(result.wheels) == {"front_left", "front_right", "rear_left", "rear_right"}
+    total_n = sum(wheel["normal_force_n"][0] for wheel in result.wheels.values())
+    assert total_n == pytest.approx(FULL.weight_n, rel=0.01)
+    for axle in ("front", "rear"):
+        left, right = result.wheels[f"{axle}_left"], result.wheels[f"{axle}_right"]
+        np.testing.assert_allclose(left["normal_force_n"], right["normal_force_n"], rtol=1e-9)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from snowcontact import RutMemory, SnowCover, obstacle_scenario, simulate, vehicle
-from snowcontact.multibody.simulation import passive_callback
+from snowcontact.multibody.contact import passive_callback
 from snowcontact.params import HalfCar
 from snowcontact.result import nrmse
 from snowcontact.tire import VehicleSetup
@@ -181,11 +181,12 @@ def test_snow_field_passes_in_the_old_track_and_beside_it():
 def test_multithreaded_rollout_with_the_compiled_contact():
     from mujoco import rollout
 
+    from snowcontact import resolve_run
     from snowcontact.multibody.native_law import native_callback
-    from snowcontact.multibody.simulation import prepare_run
+    from snowcontact.multibody.prepare import prepare_run
 
     scenario = obstacle_scenario(HMMWV, "bump1", snow=SNOW, run_up_m=0.5, run_out_m=0.5)
-    run = prepare_run(scenario, "half-mujoco", setup=REPORT)
+    run = prepare_run(resolve_run(scenario, "half-mujoco", setup=REPORT))
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     initial = np.empty(mujoco.mj_stateSize(run.mj_model, spec))
     mujoco.mj_getState(run.mj_model, run.data, initial, spec)

@@ -15,7 +15,7 @@ import pytest
 
 from snowcontact import SnowCover, VehicleSetup, obstacle_scenario, vehicle
 from snowcontact.multibody import mjcf
-from snowcontact.multibody.simulation import build_model
+from snowcontact.multibody.scenes import build_model
 
 HMMWV = vehicle("hmmwv")
 SETTLE_S = 3.0

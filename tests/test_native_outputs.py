@@ -15,9 +15,12 @@ import numpy as np
 import pytest
 
 from snowcontact import RutMemory, SnowCover, VehicleSetup, obstacle_scenario, vehicle
+from snowcontact.models import BACKENDS
+from snowcontact.multibody.contact import WongContact
 from snowcontact.multibody.native_law import OUTPUT_NAMES, native_callback, rut_kernels
-from snowcontact.multibody.simulation import BACKENDS, WongContact, prepare_run, simulate_mujoco
+from snowcontact.multibody.prepare import prepare_run
 from snowcontact.params import ROLLING_RESISTANCE_COEFFICIENT
+from snowcontact.runs import resolve_run, simulate
 from tests.test_native_setups import EVERY_SETUP, MODELS, TOLERANCE, setup_id
 
 HMMWV = vehicle("hmmwv")
@@ -49,12 +52,12 @@ def test_recorded_outputs_are_evaluates(model, setup, snow_name):
     """At many states the recording law writes what ``evaluate`` returns (the report's setup bit for bit),
     and only when asked: the callback of ``mj_step``'s stages leaves the buffer alone."""
     snow = SNOWS[snow_name]
-    run = prepare_run(_scenario(snow), model, "wong", None, setup)
+    run = prepare_run(resolve_run(_scenario(snow), model, "wong", setup))
     mj_model, data, contact = run.mj_model, run.data, run.contact
-    if contact.rut is not None:
-        for rut in (contact.rut, *contact.met_ruts):  # an old rut the wheels meet: some of them press deeper
+    if contact.ruts.rut is not None:
+        for rut in (contact.ruts.rut, *contact.ruts.met_ruts):  # an old rut the wheels meet: some of them press deeper
             rut.commit(-3.0, 1.5, 0.005, 0.06)
-        contact.met_ruts[0].sinkage_nodes_m[:] *= 0.5  # the wheels meet ruts of their own
+        contact.ruts.met_ruts[0].sinkage_nodes_m[:] *= 0.5  # the wheels meet ruts of their own
     rng = np.random.default_rng(11)
     start = data.qpos.copy()
     travel, heave = mj_model.joint("travel").qposadr[0], mj_model.joint("heave").qposadr[0]
@@ -174,7 +177,7 @@ def test_compiled_plastic_run_records_and_ruts_as_the_python_run(model, setup_na
     setup = RUN_SETUPS[setup_name]
     scenario = _scenario(SnowCover(0.145, memory="plastic"))
     ruts = {backend: RutMemory(-5.0, 10.0) for backend in ("python", "compiled")}
-    python = simulate_mujoco(scenario, model, rut=ruts["python"], backend="python", setup=setup)
+    python = simulate(scenario, model, rut=ruts["python"], backend="python", setup=setup)
     calls = []
     evaluate = WongContact.evaluate
 
@@ -183,7 +186,7 @@ def test_compiled_plastic_run_records_and_ruts_as_the_python_run(model, setup_na
         return evaluate(self, *args, **kwargs)
 
     monkeypatch.setattr(WongContact, "evaluate", counted)
-    compiled = simulate_mujoco(scenario, model, rut=ruts["compiled"], backend="compiled", setup=setup)
+    compiled = simulate(scenario, model, rut=ruts["compiled"], backend="compiled", setup=setup)
     assert len(calls) < 100 < compiled.time_s.size  # the initial statics and the drive's start only
     np.testing.assert_array_equal(compiled.time_s, python.time_s)
     exact = setup_name == "report" and model == "quarter-mujoco"
@@ -210,7 +213,7 @@ def test_compiled_loop_stops_where_the_python_loop_stops():
         HMMWV, "bump1", 3.0, run_up_m=2.0, run_out_m=2.0, snow=SnowCover(0.3, 0.25), profile="point"
     )
     setup = VehicleSetup("point", "normal", "torque", wheel_torque_limit_nm=350.0)
-    runs = {backend: simulate_mujoco(scenario, "quarter-mujoco", backend=backend, setup=setup) for backend in BACKENDS}
+    runs = {backend: simulate(scenario, "quarter-mujoco", backend=backend, setup=setup) for backend in BACKENDS}
     python, compiled = runs["python"], runs["compiled"]
     assert python.stopped_at_m is not None
     assert compiled.stopped_at_m == pytest.approx(python.stopped_at_m, abs=1e-12)

@@ -16,8 +16,10 @@ import numpy as np
 import pytest
 
 from snowcontact import RutMemory, SnowCover, VehicleSetup, obstacle_scenario, vehicle
+from snowcontact.multibody.contact import WongContact, passive_callback
 from snowcontact.multibody.native_law import native_callback
-from snowcontact.multibody.simulation import WongContact, passive_callback, prepare_run, simulate_mujoco
+from snowcontact.multibody.prepare import prepare_run
+from snowcontact.runs import resolve_run, simulate
 from snowcontact.tire import rolling_resistance_n
 
 HMMWV = vehicle("hmmwv")
@@ -67,10 +69,10 @@ def test_compiled_generalised_forces_are_the_python_callbacks(model, setup, snow
     """At many states (on and off the bump, sunk and lifted, old ruts, any traction asked) both callbacks
     give the same qfrc_passive: the same forces at the wheel centres through the same joint chains."""
     snow = SNOWS[snow_name]
-    run = prepare_run(_scenario(snow), model, "wong", None, setup)
+    run = prepare_run(resolve_run(_scenario(snow), model, "wong", setup))
     mj_model, data, contact = run.mj_model, run.data, run.contact
-    if contact.rut is not None:
-        for rut in (contact.rut, *contact.met_ruts):  # an old rut the wheels meet: some of them press deeper
+    if contact.ruts.rut is not None:
+        for rut in (contact.ruts.rut, *contact.ruts.met_ruts):  # an old rut the wheels meet: some of them press deeper
             rut.commit(-3.0, 1.5, 0.005, 0.06)
     rng = np.random.default_rng(7)
     start = data.qpos.copy()
@@ -121,13 +123,13 @@ def test_compiled_run_gives_the_python_run(model, setup_name, snow_name, monkeyp
     setup, snow = SETUPS[setup_name], SNOWS[snow_name]
     scenario = _scenario(snow)
     ruts = {backend: RutMemory(-5.0, 10.0) if snow.memory == "plastic" else None for backend in ("python", "compiled")}
-    python = simulate_mujoco(scenario, model, rut=ruts["python"], backend="python", setup=setup)
+    python = simulate(scenario, model, rut=ruts["python"], backend="python", setup=setup)
 
     def refuse(self, model, data):
         raise AssertionError("the compiled run called the Python callback")
 
     monkeypatch.setattr(WongContact, "callback", refuse)
-    compiled = simulate_mujoco(scenario, model, rut=ruts["compiled"], backend="compiled", setup=setup)
+    compiled = simulate(scenario, model, rut=ruts["compiled"], backend="compiled", setup=setup)
     np.testing.assert_array_equal(compiled.time_s, python.time_s)
     for wheel in python.wheels:
         reference, native = python.wheels[wheel], compiled.wheels[wheel]

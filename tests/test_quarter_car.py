@@ -110,3 +110,29 @@ def test_plastic_single_pass_equals_elastic_and_second_pass_rides_the_rut():
 def test_too_large_dt_is_rejected():
     with pytest.raises(ParameterError, match="dt_s"):
         obstacle_scenario(HMMWV, "bump1", dt_s=0.01)
+
+
+def test_the_analytic_model_imports_neither_mujoco_nor_trimesh_nor_rerun():
+    """``import snowcontact`` and an analytic run load none of the multibody or recording libraries (seconds of
+    a fresh process's start); the MuJoCo glue does load MuJoCo, so the check can tell them apart."""
+    import subprocess
+    import sys
+
+    code = """
+import sys
+from snowcontact import SnowCover, obstacle_scenario, simulate, vehicle
+
+def loaded():
+    return ",".join(name for name in ("mujoco", "trimesh", "rerun") if name in sys.modules)
+
+scenario = obstacle_scenario(vehicle("hmmwv"), "bump1", run_up_m=0.5, run_out_m=0.5, snow=SnowCover(0.145))
+simulate(scenario, "quarter")
+print(loaded())
+import snowcontact.multibody.scenes
+print(loaded())
+"""
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    analytic, multibody = run.stdout.splitlines()
+    assert analytic == ""
+    assert "mujoco" in multibody.split(",")

@@ -16,9 +16,10 @@ import pytest
 
 from snowcontact import RunSpec, RunTally, SnowCover, VehicleSetup, crossing_metrics, road_scenario, vehicle
 from snowcontact.cli import main
-from snowcontact.multibody.simulation import WongContact, mujoco_blocks, simulate_mujoco
+from snowcontact.multibody.contact import WongContact
 from snowcontact.output import write_columns
 from snowcontact.result import Result
+from snowcontact.runs import resolve_run, simulate, simulate_blocks
 from snowcontact.terrain import SampledEnvelope, iso_8608_road
 
 HMMWV = vehicle("hmmwv")
@@ -59,9 +60,10 @@ def _moves(monkeypatch) -> list[float]:
 )
 def test_a_route_in_tiles_equals_the_route_held_whole(setup, backend, model, monkeypatch):
     scenario = _road()
-    whole = simulate_mujoco(scenario, model, backend=backend, setup=setup)
+    whole = simulate(scenario, model, backend=backend, setup=setup)
     moves = _moves(monkeypatch)
-    tiled = simulate_mujoco(scenario, model, backend=backend, setup=setup, window_ahead_m=SMALL_WINDOW_AHEAD_M)
+    tiled_run = resolve_run(scenario, model, setup=setup, backend=backend, window_ahead_m=SMALL_WINDOW_AHEAD_M)
+    tiled = Result.concatenate(list(tiled_run.blocks()))
     assert len(moves) >= 3  # the window moved on, the rut dropped what was behind it
     assert np.max(whole.front["sinkage_m"]) > 0.01  # the wheels pressed ruts: the rear wheel meets the front's
     for name, values in whole.columns().items():
@@ -72,7 +74,7 @@ def test_a_route_in_tiles_equals_the_route_held_whole(setup, backend, model, mon
 def test_the_blocks_of_a_run_rate_as_the_whole_run():
     """Filters carried over from block to block: shock, absorbed power and ISO r.m.s. of the road's steady part."""
     scenario = _road(snow=SnowCover(0.0))
-    blocks = list(mujoco_blocks(scenario, "half-mujoco", setup=REPORT))
+    blocks = list(simulate_blocks(scenario, "half-mujoco", setup=REPORT))
     assert len(blocks) > 1
     tally = RunTally()
     for block in blocks:

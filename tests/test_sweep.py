@@ -197,22 +197,22 @@ def test_a_run_on_a_cached_model_equals_a_run_on_a_freshly_compiled_one():
     model's options changes no later run."""
     import mujoco
 
-    from snowcontact.multibody import simulation
+    from snowcontact.multibody import scenes
 
     for spec in CACHED_MODEL_CASES:
-        simulation._compiled_model.cache_clear()
+        scenes._compiled_model.cache_clear()
         fresh = spec.simulate()
         cached = spec.simulate()
-        assert simulation._compiled_model.cache_info()[:2] == (1, 1), "compiled once, then from the cache"
+        assert scenes._compiled_model.cache_info()[:2] == (1, 1), "compiled once, then from the cache"
         assert fresh.columns().keys() == cached.columns().keys()
         for name, values in fresh.columns().items():
             np.testing.assert_array_equal(cached.columns()[name], values, err_msg=f"{spec.label}: {name}")
         assert row_of(spec, RunTally.of(fresh)) == row_of(spec, RunTally.of(cached))
     scenario = CACHED_MODEL_CASES[0].scenario()
-    changed = simulation.build_model(scenario, "half-mujoco", "wong", REPORT)
+    changed = scenes.build_model(scenario, "half-mujoco", "wong", REPORT)
     changed.opt.timestep *= 2
     changed.opt.disableflags = 0
-    again = simulation.build_model(scenario, "half-mujoco", "wong", REPORT)
+    again = scenes.build_model(scenario, "half-mujoco", "wong", REPORT)
     assert again.opt.timestep == scenario.dt_s and again.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
 
 
@@ -220,11 +220,12 @@ def test_a_run_on_a_cached_model_equals_a_run_on_a_freshly_compiled_one():
     "spec", CACHED_MODEL_CASES, ids=lambda spec: f"{spec.model}-{spec.snow_memory}-{spec.tire_model or 'default'}"
 )
 def test_run_steps_are_the_prepared_runs_steps(spec):
-    from snowcontact.multibody.simulation import prepare_run, run_steps
+    from snowcontact import resolve_run
+    from snowcontact.multibody.prepare import prepare_run, run_steps
 
     scenario = spec.scenario()
-    prepared = prepare_run(scenario, spec.model, spec.ground_contact, setup=spec.setup)
-    assert run_steps(scenario, spec.model, spec.ground_contact, spec.setup) == prepared.steps > 0
+    run = resolve_run(scenario, spec.model, spec.ground_contact, spec.setup)
+    assert run_steps(run) == prepare_run(run).steps > 0
 
 
 def _children(pid: int) -> set[int]:
@@ -358,13 +359,13 @@ def test_interrupting_a_large_sweep_never_hangs(tmp_path):
 def test_a_failed_compiled_contact_set_up_leaves_later_runs_intact():
     import mujoco
 
-    from snowcontact import obstacle_scenario, simulate, vehicle
+    from snowcontact import obstacle_scenario, resolve_run, simulate, vehicle
     from snowcontact.multibody.native_law import native_callback
-    from snowcontact.multibody.simulation import prepare_run
+    from snowcontact.multibody.prepare import prepare_run
 
     scenario = obstacle_scenario(vehicle("hmmwv"), "bump2", run_up_m=0.5, run_out_m=0.5)
     before = simulate(scenario, "quarter-mujoco", setup=REPORT).front["normal_force_n"]
-    run = prepare_run(scenario, "quarter-mujoco", setup=REPORT)
+    run = prepare_run(resolve_run(scenario, "quarter-mujoco", setup=REPORT))
     free = mujoco.MjModel.from_xml_string(
         "<mujoco><worldbody><body><freejoint/><geom size='0.1'/></body></worldbody></mujoco>"
     )

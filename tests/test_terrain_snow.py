@@ -112,7 +112,9 @@ def test_bad_terrain_files_are_one_line_errors(tmp_path, capsys, text, said):
 
 
 def test_a_terrain_file_of_a_builtin_bump_gives_the_builtin_half_car_run(tmp_path):
-    from snowcontact.multibody.simulation import SURFACE_SPACING_M, prepare_run
+    from snowcontact import resolve_run
+    from snowcontact.multibody.prepare import prepare_run
+    from snowcontact.multibody.track import SURFACE_SPACING_M
 
     spec = RunSpec(
         model="half-mujoco",
@@ -126,7 +128,7 @@ def test_a_terrain_file_of_a_builtin_bump_gives_the_builtin_half_car_run(tmp_pat
     )
     builtin = spec.scenario()
     # The survey holds the bump at the points the MuJoCo contact samples its track on.
-    grid = prepare_run(builtin, "half-mujoco", setup=REPORT).contact.surface_x_m
+    grid = prepare_run(resolve_run(builtin, "half-mujoco", setup=REPORT)).contact.window.surface_x_m
     assert grid[1] - grid[0] == pytest.approx(SURFACE_SPACING_M)
     x = grid[grid <= builtin.distance_m]
     x = np.append(x, builtin.distance_m) if x[-1] < builtin.distance_m else x

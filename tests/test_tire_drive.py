@@ -13,8 +13,10 @@ import numpy as np
 import pytest
 
 from snowcontact import SnowCover, VehicleSetup, obstacle_scenario, vehicle
-from snowcontact.multibody.simulation import WongContact, _static_height_m, simulate_mujoco
+from snowcontact.multibody.contact import WongContact
+from snowcontact.multibody.prepare import _static_height_m
 from snowcontact.params import ROLLING_RESISTANCE_COEFFICIENT
+from snowcontact.runs import simulate
 from snowcontact.snow import local_contact_law
 from snowcontact.tire import (
     flat_load_n,
@@ -59,7 +61,7 @@ def test_a_one_ray_radial_tyre_runs_as_the_point_tyre_bit_for_bit(depth_m, memor
     )
     one_ray = VehicleSetup("radial", "normal", drive, ray_count=1)
     point = VehicleSetup("point", "vertical", drive)
-    runs = [simulate_mujoco(scenario, "half-mujoco", setup=s, backend="python") for s in (one_ray, point)]
+    runs = [simulate(scenario, "half-mujoco", setup=s, backend="python") for s in (one_ray, point)]
     for wheel in ("front", "rear"):
         for name in ("normal_force_n", "sinkage_m", "wheel_z_m", "longitudinal_force_n", "motion_resistance_n"):
             assert np.array_equal(runs[0].wheels[wheel][name], runs[1].wheels[wheel][name]), (wheel, name)
@@ -71,13 +73,14 @@ def test_point_vertical_contact_is_the_report_law_bit_for_bit():
     contact = WongContact(scenario, VehicleSetup.as_in_report(), np.array([1]), None, -1.0, scenario.distance_m + 1)
     rng = np.random.default_rng(0)
     x = rng.uniform(0.0, scenario.distance_m, 500)
-    z = contact.surface_m(x) + HMMWV.tire_radius_m - rng.uniform(-0.01, 0.12, 500)
+    window = contact.window
+    z = window.surface_m(x) + HMMWV.tire_radius_m - rng.uniform(-0.01, 0.12, 500)
     forces = contact.evaluate(x[:, None], z[:, None])
     snow = tuple(
-        np.interp(x, contact.surface_x_m, v)
-        for v in (contact.track.max_sinkage_m, contact.track.kappa_per_m, contact.track.log_kappa_max_sinkage)
+        np.interp(x, window.surface_x_m, v)
+        for v in (window.track.max_sinkage_m, window.track.kappa_per_m, window.track.log_kappa_max_sinkage)
     )
-    overlap = contact.surface_m(x) - (z - HMMWV.tire_radius_m)
+    overlap = window.surface_m(x) - (z - HMMWV.tire_radius_m)
     force, sinkage = local_contact_law(overlap, np.zeros_like(x), snow, HMMWV.tire_stiffness_n_per_m, True)
     assert np.array_equal(forces.fz_n[:, 0], force)
     assert np.array_equal(forces.sinkage_m[:, 0], sinkage)
@@ -126,8 +129,8 @@ def test_radial_tyre_matches_native_contact_on_a_broad_bump():
     ground, also presses the bump's corner: two contacts, each a k_u spring, whose sum peaks there (10.95 kN
     at 6 cm before the edge, against the radial tyre's 10.38 kN on the arc)."""
     scenario = obstacle_scenario(HMMWV, "bump3", profile="point", run_up_m=1.0, run_out_m=1.0)
-    native = simulate_mujoco(scenario, "quarter-mujoco", "native", setup=VehicleSetup.as_in_report())
-    radial = simulate_mujoco(scenario, "quarter-mujoco", setup=RADIAL_CONSTANT_SPEED, backend="python")
+    native = simulate(scenario, "quarter-mujoco", "native", setup=VehicleSetup.as_in_report())
+    radial = simulate(scenario, "quarter-mujoco", setup=RADIAL_CONSTANT_SPEED, backend="python")
     on_bump = native.front["x_m"] >= scenario.ground.leading_edge_m
     native_peak = native.front["normal_force_n"][on_bump].max()
     radial_peak = radial.front["normal_force_n"][radial.front["x_m"] >= scenario.ground.leading_edge_m].max()
@@ -152,7 +155,7 @@ def test_steady_drive_on_flat_snow_balances_compaction_and_rolling_resistance():
     Bekker's closed form b P_w z_w (1 - u + u ln u) at the rut it leaves, plus rolling resistance."""
     snow = SnowCover(0.145, 0.25)
     scenario = obstacle_scenario(HMMWV, "flat", run_up_m=5.0, run_out_m=5.0, snow=snow, profile="point")
-    result = simulate_mujoco(scenario, "quarter-mujoco", setup=VehicleSetup(), backend="python")
+    result = simulate(scenario, "quarter-mujoco", setup=VehicleSetup(), backend="python")
     wheel = result.front
     steady = (wheel["x_m"] > 4.0) & (wheel["x_m"] < 9.0)
     rolling_radius = HMMWV.tire_radius_m - static_deflection_m(radial_tire(HMMWV), HMMWV.static_load_n)
@@ -173,13 +176,15 @@ def test_energy_balance_of_a_driven_crossing_in_snow():
     forces the run applied; the mechanical energy is MuJoCo's own (kinetic, gravity and joint springs)."""
     import mujoco
 
+    from snowcontact import resolve_run
     from snowcontact.drive import SpeedController
-    from snowcontact.multibody.simulation import passive_callback, prepare_run
+    from snowcontact.multibody.contact import passive_callback
+    from snowcontact.multibody.prepare import prepare_run
     from snowcontact.snow import compaction_work_j_per_m2
     from snowcontact.tire import rolling_resistance_n
 
     scenario = obstacle_scenario(HMMWV, "bump1", snow=SnowCover(0.145, 0.25), run_up_m=1.0, run_out_m=1.0)
-    run = prepare_run(scenario, "quarter-mujoco", setup=VehicleSetup())
+    run = prepare_run(resolve_run(scenario, "quarter-mujoco", setup=VehicleSetup()))
     model, data, contact = run.mj_model, run.data, run.contact
     model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
     wheel, travel = contact.wheel_body_ids[0], model.joint("travel").dofadr[0]
@@ -192,10 +197,10 @@ def test_energy_balance_of_a_driven_crossing_in_snow():
             x, z = contact.wheel_positions(data)
             forces = contact.evaluate(x, z)
             if previous is None:  # the snow under the tyre at rest was compacted before the run began
-                contact.commit(x, x, forces, forces)
-                rut_before = contact.rut.sinkage_nodes_m.copy()
+                contact.ruts.commit(x, x, forces, forces)
+                rut_before = contact.ruts.rut.sinkage_nodes_m.copy()
             else:
-                contact.commit(previous[0], x, previous[1], forces)
+                contact.ruts.commit(previous[0], x, previous[1], forces)
             previous = (x, forces)
             mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, wheel, velocity, 0)
             rolling_n = float(rolling_resistance_n(forces.normal_force_n)[0])
@@ -218,9 +223,9 @@ def test_energy_balance_of_a_driven_crossing_in_snow():
             mujoco.mj_step(model, data)
     drive_j, damper_j, rolling_j = (np.trapezoid(column, dx=model.opt.timestep) for column in np.array(powers).T)
     law = scenario.snow_law
-    pressed = compaction_work_j_per_m2(contact.rut.sinkage_nodes_m, law.max_sinkage_m, law.strength_pa)
+    pressed = compaction_work_j_per_m2(contact.ruts.rut.sinkage_nodes_m, law.max_sinkage_m, law.strength_pa)
     already = compaction_work_j_per_m2(rut_before, law.max_sinkage_m, law.strength_pa)
-    compaction_j = HMMWV.tire_width_m * contact.rut.spacing_m * float(np.sum(pressed - already))
+    compaction_j = HMMWV.tire_width_m * contact.ruts.rut.spacing_m * float(np.sum(pressed - already))
     terms = {
         "mechanical": energies[-1] - energies[0],
         "damper": damper_j,
@@ -239,8 +244,8 @@ def test_low_torque_in_deep_snow_sticks_at_bump1_and_double_the_torque_crosses()
     scenario = obstacle_scenario(
         HMMWV, "bump1", 3.0, run_up_m=2.0, run_out_m=2.0, snow=SnowCover(0.3, 0.25), profile="point"
     )
-    weak = simulate_mujoco(scenario, "quarter-mujoco", setup=VehicleSetup(wheel_torque_limit_nm=350.0))
-    strong = simulate_mujoco(scenario, "quarter-mujoco", setup=VehicleSetup(wheel_torque_limit_nm=700.0))
+    weak = simulate(scenario, "quarter-mujoco", setup=VehicleSetup(wheel_torque_limit_nm=350.0))
+    strong = simulate(scenario, "quarter-mujoco", setup=VehicleSetup(wheel_torque_limit_nm=700.0))
     bump = scenario.ground
     assert not weak.crossed
     assert bump.leading_edge_m - HMMWV.tire_radius_m < weak.stopped_at_m < bump.trailing_edge_m
@@ -260,7 +265,7 @@ def test_belly_in_deep_snow_adds_its_compaction_drag():
 
     scenario = obstacle_scenario(HMMWV, "flat", run_up_m=3.0, run_out_m=3.0, snow=SnowCover(1.2, 0.25))
     # The point tyre: the radial one's rays cover its lower half, less than this 60 cm sinkage (validity warns).
-    result = simulate_mujoco(scenario, "quarter-mujoco", setup=VehicleSetup("point", "normal", "torque"))
+    result = simulate(scenario, "quarter-mujoco", setup=VehicleSetup("point", "normal", "torque"))
     wheel = result.front
     steady = wheel["x_m"] > 2.0
     drive_n = float(np.mean(wheel["drive_torque_nm"][steady])) / (HMMWV.tire_radius_m - HMMWV.static_tire_deflection_m)
@@ -281,7 +286,7 @@ def test_the_belly_clears_flat_bare_ground_by_the_ground_clearance_with_the_radi
     from snowcontact.ride import belly_clearance_m
 
     scenario = obstacle_scenario(HMMWV, "flat", run_up_m=1.0, run_out_m=1.0)
-    result = simulate_mujoco(scenario, model, setup=VehicleSetup())
+    result = simulate(scenario, model, setup=VehicleSetup())
     assert belly_clearance_m(result)[0] == pytest.approx(HMMWV.ground_clearance_m, abs=1e-3)
 
 

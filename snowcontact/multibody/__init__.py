@@ -1,6 +1,11 @@
-"""Everything of snowcontact that imports MuJoCo.
+"""Everything of snowcontact that imports MuJoCo (``models.MODELS`` reaches it only when a run asks).
 
-- ``mjcf``: MJCF generation of the quarter- and half-car (``snowcontact generate-models``);
-- ``simulation``: the glue: snow-contact callback, run loop, rollout, results;
-- ``native_law``: the same contact law in native code (a numba cfunc without the GIL).
+- ``mjcf``: MJCF generation of the quarter-car, half-car and full car (``snowcontact generate-models``);
+- ``scenes``: the compiled scenes of runs, kept per process;
+- ``track``: what a wheel track's tyres ask of the terrain, in a window that moves on (pure numpy);
+- ``contact``: the snow contact of one wheel track: its ruts and the forces on its wheels, and MuJoCo's
+  passive callback of it (the Python reference);
+- ``prepare``, ``stepping``, ``results``: a run's set-up and static start, its step loops, the ``Result`` of
+  each block of rows;
+- ``native_law``: the same contact law and step loop in native code (numba, without the GIL).
 """

@@ -1,7 +1,7 @@
 """The Wong snow-contact law in native code: an ``mjcb_passive`` MuJoCo calls without the GIL.
 
 The same ground forces as ``WongContact.evaluate`` and ``WongContact.callback``
-(``multibody.simulation``) for every ``VehicleSetup``: the point tyre with its
+(``multibody.contact``) for every ``VehicleSetup``: the point tyre with its
 force vertical or along the surface normal, the radial tyre's rays, and with
 ``drive="torque"`` the traction, rolling resistance, (point tyre, plastic snow)
 compaction resistance and the belly's drag along the track. Compiled with numba and installed through
@@ -11,9 +11,9 @@ per-process context table that ``native_callback`` fills for one ``mjData``:
 several simulations may run at once on different threads, each finding its slot
 by its ``mjData`` address. A slot holds the addresses of that ``mjData``'s
 ``xpos``, ``xmat``, ``xaxis``, ``xanchor`` and ``qfrc_passive`` buffers, which MuJoCo
-allocates once per ``mjData`` and keeps for its lifetime (model-notes section
-12), so the callback reads nothing of the ``mjData`` struct itself and nothing
-outside MuJoCo's arrays and the contact's own arrays (sampled track, tyre, ruts,
+allocates once per ``mjData`` (``mj_makeData``) and keeps for its lifetime, so the
+callback reads nothing of the ``mjData`` struct itself and nothing outside
+MuJoCo's arrays and the contact's own arrays (sampled track, tyre, ruts,
 traction command), which the slot's owner keeps alive and which are only ever
 written in place. It writes only ``qfrc_passive`` and its slot's scratch array
 (each ray's forces, summed after the rays).
@@ -23,7 +23,7 @@ step ``mj_kinematics``, the contact's outputs at that state (``law`` recording:
 per wheel the values of ``WheelForces`` and the radial tyre's columns), the rut
 commit with compiled kernels of ``RutMemory.commit`` and ``RutMemory.press``,
 the speed controller, and ``mj_step``, which it calls through MuJoCo's C API.
-It does what ``simulation._step_loop``'s Python reference does, in the same
+It does what ``stepping._python_steps``, the Python reference, does, in the same
 order, so the callback sees one rut and one traction command through all the
 stages of a step.
 
@@ -492,9 +492,9 @@ class Slot:
 
     def refresh(self, contact) -> None:
         """After ``WongContact.follow``: the window's arrays changed in place, the ruts hold other nodes."""
-        self.block_top[:] = _block_tops(contact.virgin_surface_m)
-        if contact.rut is not None:
-            _CONTEXT_INT[self.slot, I_RUT_FIRST] = contact.rut.first_node
+        self.block_top[:] = _block_tops(contact.window.virgin_surface_m)
+        if contact.ruts.rut is not None:
+            _CONTEXT_INT[self.slot, I_RUT_FIRST] = contact.ruts.rut.first_node
 
 
 def _block_tops(surface_m: np.ndarray) -> np.ndarray:
@@ -558,16 +558,17 @@ def _check_float64(name: str, values: np.ndarray, size: int) -> int:
 def _fill_slot(slot: int, contact, mj_model: mujoco.MjModel, data: mujoco.MjData) -> tuple:
     """Fill one slot from a ``WongContact`` for ``data``; return (the arrays its addresses point into, its output
     buffer, its surface block tops)."""
-    track, tire, setup = contact.track, contact.tire, contact.setup
+    window, ruts, tire, setup = contact.window, contact.ruts, contact.tire, contact.setup
+    track = window.track
     wheels = len(contact.wheel_body_ids)
     # The native code reads surface_n float64s from each address: make sure that is what is there.
     for values in (
-        contact.surface_x_m,
-        contact.surface_slope,
-        contact.strength_pa,
+        window.surface_x_m,
+        window.surface_slope,
+        window.strength_pa,
         *(getattr(track, f.name) for f in dataclasses.fields(track)),
     ):
-        if values.dtype != np.float64 or not values.flags.c_contiguous or values.size != contact.surface_x_m.size:
+        if values.dtype != np.float64 or not values.flags.c_contiguous or values.size != window.surface_x_m.size:
             raise ValueError("the sampled track must be contiguous float64 arrays of one length")
     # The same numpy calls as evaluate's: the same values, bit for bit.
     ray_sin, ray_cos = np.sin(tire.angle_rad), np.cos(tire.angle_rad)
@@ -577,37 +578,37 @@ def _fill_slot(slot: int, contact, mj_model: mujoco.MjModel, data: mujoco.MjData
     ci[I_WHEELS] = wheels
     ci[I_XPOS], ci[I_XAXIS] = data.xpos.ctypes.data, data.xaxis.ctypes.data
     ci[I_XANCHOR], ci[I_QFRC] = data.xanchor.ctypes.data, data.qfrc_passive.ctypes.data
-    ci[I_SURFACE_X], ci[I_SURFACE_Z] = contact.surface_x_m.ctypes.data, contact.virgin_surface_m.ctypes.data
-    ci[I_SURFACE_N] = contact.surface_x_m.size
-    ci[I_SLOPE], ci[I_STRENGTH] = contact.surface_slope.ctypes.data, contact.strength_pa.ctypes.data
-    block_top = _block_tops(contact.virgin_surface_m)
+    ci[I_SURFACE_X], ci[I_SURFACE_Z] = window.surface_x_m.ctypes.data, window.virgin_surface_m.ctypes.data
+    ci[I_SURFACE_N] = window.surface_x_m.size
+    ci[I_SLOPE], ci[I_STRENGTH] = window.surface_slope.ctypes.data, window.strength_pa.ctypes.data
+    block_top = _block_tops(window.virgin_surface_m)
     ci[I_BLOCK_TOP] = block_top.ctypes.data
-    kept = [contact.surface_x_m, contact.surface_slope, contact.strength_pa, track, ray_sin, ray_cos, tire, block_top]
-    if contact.rut is not None:
-        rut = contact.rut
+    kept = [window.surface_x_m, window.surface_slope, window.strength_pa, track, ray_sin, ray_cos, tire, block_top]
+    if ruts.rut is not None:
+        rut = ruts.rut
         count = rut.sinkage_nodes_m.size
         ci[I_RUT], ci[I_RUT_N] = _check_float64("the rut's nodes", rut.sinkage_nodes_m, count), count
         cf[F_RUT_START], cf[F_RUT_SPACING] = rut.start_m, rut.spacing_m
         ci[I_RUT_FIRST] = rut.first_node
-        if len(contact.met_ruts) != wheels:
+        if len(ruts.met_ruts) != wheels:
             raise ValueError("one met rut per wheel")
-        for wheel, met in enumerate(contact.met_ruts):
+        for wheel, met in enumerate(ruts.met_ruts):
             if (met.start_m, met.spacing_m, met.first_node) != (rut.start_m, rut.spacing_m, rut.first_node):
                 raise ValueError("the met ruts must lie on the rut's nodes")
             ci[I_MET_RUT0 + wheel] = _check_float64("a met rut's nodes", met.sinkage_nodes_m, count)
-        kept += [rut, rut.sinkage_nodes_m, *contact.met_ruts, *(met.sinkage_nodes_m for met in contact.met_ruts)]
-        for strip in contact.field_strips:
+        kept += [rut, rut.sinkage_nodes_m, *ruts.met_ruts, *(met.sinkage_nodes_m for met in ruts.met_ruts)]
+        for strip in ruts.field_strips:
             if (strip.start_m, strip.spacing_m, strip.first_node) != (rut.start_m, rut.spacing_m, rut.first_node):
                 raise ValueError("the snow field's strips must lie on the rut's nodes")
-        addresses = [_check_float64("a strip's nodes", strip.sinkage_nodes_m, count) for strip in contact.field_strips]
+        addresses = [_check_float64("a strip's nodes", strip.sinkage_nodes_m, count) for strip in ruts.field_strips]
         # The strips under a track are consecutive rows of the field's grid: the native code reads them as one.
         if addresses and addresses != [addresses[0] + 8 * count * i for i in range(len(addresses))]:
             raise ValueError("the snow field's strips under a track must be consecutive rows of its grid")
         ci[I_FIELD_ROWS], ci[I_FIELD_N] = (addresses[0] if addresses else 0), len(addresses)
-        kept += [strip.sinkage_nodes_m for strip in contact.field_strips]
+        kept += [strip.sinkage_nodes_m for strip in ruts.field_strips]
         if addresses:
-            ci[I_FIELD_CAPS] = _check_float64("the strips' z_w", contact.field_caps_m, len(addresses) * count)
-            kept.append(contact.field_caps_m)
+            ci[I_FIELD_CAPS] = _check_float64("the strips' z_w", ruts.field_caps_m, len(addresses) * count)
+            kept.append(ruts.field_caps_m)
     ci[I_UNILATERAL] = int(contact.unilateral)
     ci[I_MAX_SINKAGE], ci[I_KAPPA] = track.max_sinkage_m.ctypes.data, track.kappa_per_m.ctypes.data
     ci[I_LOG_KAPPA_ZW] = track.log_kappa_max_sinkage.ctypes.data
@@ -631,11 +632,11 @@ def _fill_slot(slot: int, contact, mj_model: mujoco.MjModel, data: mujoco.MjData
     belly_body_id = getattr(contact, "belly_body_id", None)  # the belly drags in driven runs only
     if belly_body_id is not None:
         ci[I_BELLY_BODY] = belly_body_id
-        ci[I_SNOW_TOP] = _check_float64("the snow top", contact.snow_top_m, contact.surface_x_m.size)
+        ci[I_SNOW_TOP] = _check_float64("the snow top", window.snow_top_m, window.surface_x_m.size)
         offset = np.asarray(contact.belly_offset_m, dtype=float)
         cf[F_BELLY_OFFSET : F_BELLY_OFFSET + 3] = offset
         cf[F_BELLY_WIDTH] = contact.belly_width_m
-        kept.append(contact.snow_top_m)
+        kept.append(window.snow_top_m)
     for wheel, body_id in enumerate(contact.wheel_body_ids):
         base = I_WHEEL0 + wheel * WHEEL_STRIDE
         chain = _wheel_chain(mj_model, int(body_id))
@@ -724,7 +725,7 @@ def rut_kernels():
 RUNNING, ENDED, STUCK, WARNED, MOVE = range(5)
 """How ``step_kernel`` returned: its rows are full; the run reached its end or its vehicle stopped (the last row
 is the state it stopped at, not stepped from, and has no sensor values); an ``mj_step`` raised a MuJoCo warning;
-the front wheel passed ``F_MOVE_AT`` (``WongContact.move_at_m``): the track window must move before the next step."""
+the front wheel passed ``F_MOVE_AT`` (``TrackWindow.move_at_m``): the track window must move before the next step."""
 I_STEP, I_STEPS, I_LAST_STEP, I_TRAVEL_DOF, I_DRIVEN, I_HAS_PREVIOUS = range(6)
 """Layout of the loop's integer state."""
 F_TIME, F_DT, F_END, F_TARGET, F_PROPORTIONAL, F_INTEGRAL_GAIN, F_FORCE_LIMIT, F_INTEGRAL, F_MOVE_AT = range(9)
@@ -756,7 +757,7 @@ def step_kernel():
     It steps from the state in ``data`` until its rows are full or the run ends, keeping its state in ``ints``
     and ``floats`` (``I_*``, ``F_*``) and each wheel's last x and sinkage in ``previous`` (2, wheels), so that
     the next call goes on where it stopped. Per step, in the order of the Python reference: the contact's
-    outputs at the state (rows of ``simulation.OUTPUTS``: normal force, sinkage, fx, motion resistance,
+    outputs at the state (rows of ``results.OUTPUTS``: normal force, sinkage, fx, motion resistance,
     traction; shape (rows, 5, wheels)), the rut commit over the step
     just completed, the driver's next command, ``mj_step``, whose sensor values are those of the state it
     started from. Time advances as MuJoCo advances it (``time + timestep``).
@@ -793,7 +794,7 @@ def step_kernel():
 
     @njit
     def commit(ci, cf, wheels, previous, xpos, out):
-        """``WongContact.commit`` of the step just completed: each wheel presses the rut and the ruts the
+        """``TrackRuts.commit`` of the step just completed: each wheel presses the rut and the ruts the
         wheels behind it meet, or on a snow field the strips under it, whose mean those then take."""
         strips = ci[I_FIELD_N]
         if strips == 0:

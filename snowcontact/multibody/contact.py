@@ -1,0 +1,324 @@
+"""The snow contact of one wheel track: its window on the terrain, its ruts, and the forces on its wheels.
+
+``WongContact`` is what a MuJoCo model's wheels on one track meet: it asks its ``TrackWindow`` (the terrain
+sampled along the track) and its ``TrackRuts`` (the snow's memory under the track) and gives the ground's forces
+on the wheel centres (``evaluate``, pure: a function of the wheels' positions and the ruts); ``callback`` is its
+MuJoCo side, the reference of the compiled contact in ``native_law``. It reads, but never writes, the ruts:
+MuJoCo calls it inside every ``mj_forward`` and at each RK4 stage; the step loop commits them once per step
+(``TrackRuts.commit``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from snowcontact.multibody.track import TrackWindow
+from snowcontact.params import BELLY_WIDTH_M
+from snowcontact.scenario import Scenario
+from snowcontact.snow import RutMemory, compaction_resistance_n, compaction_work_j_per_m2, footprint_mean_m
+from snowcontact.tire import (
+    MIN_RAY_INCIDENCE,
+    VehicleSetup,
+    point_tire,
+    radial_tire,
+    ray_forces,
+    rolling_resistance_n,
+    tire_static_deflection_m,
+    traction_limit_n,
+)
+
+
+@contextlib.contextmanager
+def passive_callback(callback) -> Iterator[None]:
+    """Install a Python ``mjcb_passive`` for the block and always remove it.
+
+    The callback is process-wide: refuse to replace another one (a Python
+    callback serves one simulation at a time; concurrent runs use the compiled one).
+    """
+    previous = mujoco.get_mjcb_passive()
+    if previous is not None:
+        raise RuntimeError("an mjcb_passive callback is already installed: run concurrent simulations compiled")
+    mujoco.set_mjcb_passive(callback)
+    try:
+        yield
+    finally:
+        mujoco.set_mjcb_passive(previous)
+
+
+@dataclass(frozen=True)
+class WheelForces:
+    """What the ground does to each wheel at one state, each of shape (..., wheels).
+
+    Attributes:
+        fx_n, fz_n: the force applied at the wheel centre (ground reaction, traction
+            and resistance together), N.
+        normal_force_n: the ground's normal reaction (its rays' resultant for the radial tyre), N.
+        sinkage_m: rut depth under the wheel (the deepest column of the radial tyre), m.
+        longitudinal_force_n: ground force along the track, + forward (``fx_n``), N.
+        motion_resistance_n: rolling plus compaction resistance, N.
+        traction_n: tractive force of the ground on the driven wheel, N.
+        column_x_m, column_sinkage_m: the radial tyre's columns, shape (..., wheels, rays),
+            or None for the point tyre; a column not loaded carries NaN sinkage.
+        ray_force_n: the radial tyre's force along each ray, shape (..., wheels, rays), or None.
+    """
+
+    fx_n: np.ndarray
+    fz_n: np.ndarray
+    normal_force_n: np.ndarray
+    sinkage_m: np.ndarray
+    motion_resistance_n: np.ndarray
+    traction_n: np.ndarray
+    column_x_m: np.ndarray | None = None
+    column_sinkage_m: np.ndarray | None = None
+    ray_force_n: np.ndarray | None = None
+
+    @property
+    def longitudinal_force_n(self) -> np.ndarray:
+        return self.fx_n
+
+
+class TrackRuts:
+    """The snow's memory under one wheel track: the rut the track leaves and the ruts each of its wheels meets.
+
+    Args:
+        rut: plastic rut memory of the track, shared by its wheels, or None (elastic snow).
+        wheels: how many wheels run on the track, front to rear.
+        windowed: the rut is this run's own and holds the track window's nodes only (``RutMemory.advance``).
+
+    Attributes:
+        met_ruts: what each wheel meets: the rut before this run and the presses of the wheels ahead of it, not
+            its own (a point tyre's compaction resistance is the snow it compacts anew); None on elastic snow.
+        field_strips: on a snow field, the strips under the wheels' footprint, which they press (``press``).
+        field_caps_m: on a snow field, those strips' z_w per node, (strips, nodes), the deepest each can be
+            pressed, m.
+    """
+
+    def __init__(self, rut: RutMemory | None, wheels: int, windowed: bool = False) -> None:
+        self.rut = rut
+        self.windowed = windowed
+        self.met_ruts = None if rut is None else [rut.copy() for _ in range(wheels)]
+        self.field_strips: list[RutMemory] = []
+        self.field_caps_m: np.ndarray | None = None
+
+    def rut_m(self, x_m: np.ndarray, rut: RutMemory | None = None) -> np.ndarray:
+        """Depth of the rut (the track's, or ``rut``) at ``x_m``: 0 on elastic snow, m."""
+        rut = self.rut if rut is None else rut
+        if rut is None:
+            return np.zeros_like(x_m)
+        return rut.sinkage_at_m(x_m)
+
+    def advance(self, x_m: float) -> None:
+        """A windowed rut drops its nodes behind ``x_m``, as the track window does."""
+        if self.windowed:
+            for rut in (self.rut, *self.met_ruts):
+                rut.advance(x_m)
+
+    def commit(self, x0_m, x1_m, before: WheelForces, after: WheelForces) -> None:
+        """Press the rut under each wheel over one completed step, and into the ruts the wheels behind meet."""
+        if self.rut is None:
+            return
+        for wheel, values in enumerate(zip(x0_m, x1_m, before.sinkage_m, after.sinkage_m, strict=True)):
+            if after.column_x_m is None:
+                self.press(wheel, lambda rut, values=values: rut.commit(*values))
+            else:
+                loaded = np.flatnonzero(np.isfinite(after.column_sinkage_m[wheel]))
+                if loaded.size == 0:
+                    continue
+                footprint = slice(loaded[0], loaded[-1] + 1)
+                x, sinkage = after.column_x_m[wheel, footprint], after.column_sinkage_m[wheel, footprint]
+                keep = np.isfinite(sinkage)
+                self.press(wheel, lambda rut, x=x[keep], sinkage=sinkage[keep]: rut.press(x, sinkage))
+
+    def press(self, wheel: int, pressing) -> None:
+        """What a wheel leaves, ``pressing(rut) -> (first, last) nodes pressed or None``: it presses the rut and
+        the ruts the wheels behind it meet, not the one it meets itself. On a snow field it presses the strips
+        under its footprint instead, each at most to its own z_w, and those ruts take their new mean over the
+        nodes pressed."""
+        behind = [self.rut, *self.met_ruts[wheel + 1 :]]
+        if not self.field_strips:
+            for rut in behind:
+                pressing(rut)
+            return
+        spans = [pressing(strip) for strip in self.field_strips]
+        if spans[0] is None:
+            return
+        first, last = spans[0]
+        lo, hi = first - self.rut.first_node, last - self.rut.first_node + 1
+        for strip, cap in zip(self.field_strips, self.field_caps_m, strict=True):
+            np.minimum(strip.sinkage_nodes_m[lo:hi], cap[lo:hi], out=strip.sinkage_nodes_m[lo:hi])
+        mean = footprint_mean_m(self.field_strips, first, last)
+        for rut in behind:
+            rut.sinkage_nodes_m[first - rut.first_node : last - rut.first_node + 1] = mean
+
+
+class WongContact:
+    """Snow contact of one wheel track's wheels: the terrain window, the ruts, the tyre and the drive's command.
+
+    Args:
+        scenario: the track's one-track scenario (``Scenario.on_side``, ``at_y``): snow law, wheel-following
+            profile and contact side.
+        setup: tyre model, force direction and drive.
+        wheel_body_ids: MuJoCo body id of each wheel, front to rear, shape (n,).
+        rut: plastic rut memory shared by the wheels, or None (elastic snow).
+        start_m, end_m: track extent the wheels cover, m.
+        window_m: length of track held sampled at once, m (None: all of it); ``follow`` moves it on.
+        windowed_rut: the rut is this run's own and holds the window's nodes only (``RutMemory.advance``).
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        setup: VehicleSetup,
+        wheel_body_ids: np.ndarray,
+        rut: RutMemory | None,
+        start_m: float,
+        end_m: float,
+        window_m: float | None = None,
+        windowed_rut: bool = False,
+    ) -> None:
+        corner = scenario.corner
+        if setup.tire_model == "radial" and setup.ray_count == 1:  # one ray straight down: the point tyre
+            setup = dataclasses.replace(setup, tire_model="point", contact_force="vertical")
+        self.setup = setup
+        self.scenario = scenario
+        self.tire_stiffness_n_per_m = corner.tire_stiffness_n_per_m
+        self.contact_area_m2 = corner.contact_area_m2
+        self.tire_width_m = corner.tire_width_m
+        self.unilateral = scenario.unilateral
+        self.wheel_body_ids = np.asarray(wheel_body_ids, dtype=int)
+        self.tire = radial_tire(corner, setup.ray_count) if setup.tire_model == "radial" else point_tire(corner)
+        self.window = TrackWindow(scenario, start_m, end_m, self.tire.radius_m, window_m)
+        self.ruts = TrackRuts(rut, len(self.wheel_body_ids), windowed_rut)
+        self.scenario_speed_mps = scenario.speed_mps
+        self.rolling_radius_m = self.tire.radius_m - tire_static_deflection_m(corner, self.setup)
+        """Radius the wheel rolls on at the static load on flat rigid ground, m: drive torque = traction x this."""
+        self.traction_command_n = np.zeros(len(self.wheel_body_ids))
+        """Tractive force each wheel's drive asks for, N: an input set by the run loop before each step."""
+        self.belly_width_m = BELLY_WIDTH_M * len(self.wheel_body_ids) / 4
+        """The model's share of the belly's width (a quarter per corner), m."""
+        self.belly_body_id: int | None = None
+        self.belly_offset_m = np.zeros(3)
+        """The belly point in the body frame: under its middle at the static clearance, m (set by ``prepare_run``)."""
+
+    def follow(self, rear_x_m: float) -> None:
+        """Move the track window (and a windowed rut) on behind the rear wheel (``TrackWindow.advance``)."""
+        if self.window.advance(rear_x_m):
+            self.ruts.advance(float(self.window.surface_x_m[0]))
+
+    def belly_drag_n(self, belly_x_m, belly_z_m) -> np.ndarray:
+        """Drag of the snow on the belly at (x, z), N: Bekker compaction by a plate of ``belly_width_m``.
+
+        The belly compacts the virgin snow between the tracks that rises above it,
+        at most down to z_w. Its vertical support is not modelled (the run is
+        flagged high-centred once it happens).
+        """
+        penetration = np.maximum(self.window.sample(belly_x_m, self.window.snow_top_m) - belly_z_m, 0.0)
+        max_sinkage = self.window.sample(belly_x_m, self.window.track.max_sinkage_m)
+        pressed = np.minimum(penetration, max_sinkage)
+        work = compaction_work_j_per_m2(pressed, max_sinkage, self.window.sample(belly_x_m, self.window.strength_pa))
+        return self.belly_width_m * work
+
+    def belly_point(self, data: mujoco.MjData) -> tuple[float, float] | None:
+        """World (x, z) of the belly, m; None when the model has no body set (``prepare_run`` sets it)."""
+        if self.belly_body_id is None:
+            return None
+        point = data.xpos[self.belly_body_id] + data.xmat[self.belly_body_id].reshape(3, 3) @ self.belly_offset_m
+        return float(point[0]), float(point[2])
+
+    def evaluate(self, wheel_x_m: np.ndarray, wheel_z_m: np.ndarray, belly=None) -> WheelForces:
+        """The ground's forces on wheel centres at (x, z), shape (..., wheels), and on the belly at ``belly``
+        ((x, z), driven runs): pure."""
+        wheel_x_m, wheel_z_m = np.asarray(wheel_x_m, dtype=float), np.asarray(wheel_z_m, dtype=float)
+        tire, setup = self.tire, self.setup
+        columns = None
+        if setup.tire_model == "radial":
+            sin_angle, cos_angle = np.sin(tire.angle_rad), np.cos(tire.angle_rad)
+            tip_x = wheel_x_m[..., None] + tire.radius_m * sin_angle
+            overlap = self.window.surface_m(tip_x) - (wheel_z_m[..., None] - tire.radius_m * cos_angle)
+            slope = self.window.sample(tip_x, self.window.surface_slope)
+            incidence = np.maximum(cos_angle + slope * sin_angle, MIN_RAY_INCIDENCE)
+            column_x = tip_x - np.maximum(overlap, 0.0) / incidence * sin_angle
+            rays = ray_forces(
+                overlap,
+                cos_angle,
+                sin_angle,
+                slope,
+                tire.stiffness_n_per_m,
+                tire.column_area_m2,
+                self.window.snow(column_x),
+                self.ruts.rut_m(column_x),
+                self.tire_stiffness_n_per_m,
+                self.contact_area_m2,
+                self.unilateral,
+            )
+            ray_fx, fz = rays.fx_n.sum(axis=-1), rays.fz_n.sum(axis=-1)
+            normal = np.hypot(ray_fx, fz)
+            in_contact = rays.fz_n > 0.0
+            # The deepest loaded column; a wheel in the air stands over the rut under its centre.
+            loaded_sinkage = np.where(in_contact, rays.sinkage_m, -np.inf).max(axis=-1)
+            sinkage = np.where(np.isfinite(loaded_sinkage), loaded_sinkage, self.ruts.rut_m(wheel_x_m))
+            area = np.sum(in_contact * tire.column_area_m2, axis=-1)
+            columns = (column_x, np.where(in_contact, rays.sinkage_m, np.nan), rays.normal_force_n)
+        else:
+            overlap = self.window.surface_m(wheel_x_m) - (wheel_z_m - tire.radius_m)
+            if setup.contact_force == "normal":
+                angle = np.arctan(self.window.sample(wheel_x_m, self.window.surface_slope))
+                cos_angle, sin_angle, slope = np.cos(angle), np.sin(angle), np.tan(angle)
+            else:
+                cos_angle, sin_angle, slope = 1.0, 0.0, 0.0
+            rays = ray_forces(
+                overlap,
+                cos_angle,
+                sin_angle,
+                slope,
+                tire.stiffness_n_per_m[0],
+                tire.column_area_m2[0],
+                self.window.snow(wheel_x_m),
+                self.ruts.rut_m(wheel_x_m),
+                self.tire_stiffness_n_per_m,
+                self.contact_area_m2,
+                self.unilateral,
+            )
+            ray_fx, fz, normal, sinkage = rays.fx_n, rays.fz_n, rays.normal_force_n, rays.sinkage_m
+            area = np.where(fz > 0.0, self.contact_area_m2, 0.0)
+        max_sinkage = self.window.sample(wheel_x_m, self.window.track.max_sinkage_m)
+        resistance = rolling_resistance_n(normal)
+        if self.ruts.rut is not None:
+            met = np.stack(
+                [self.ruts.rut_m(wheel_x_m[..., i], rut) for i, rut in enumerate(self.ruts.met_ruts)], axis=-1
+            )
+            resistance = resistance + compaction_resistance_n(
+                self.tire_width_m, sinkage, met, max_sinkage, self.window.sample(wheel_x_m, self.window.strength_pa)
+            )
+        if setup.drive == "torque":
+            limit = traction_limit_n(normal, area, max_sinkage > 0.0)
+            traction = np.clip(self.traction_command_n, -limit, limit)
+            # The radial tyre's rays already push back on what they compact: only rolling resistance is added.
+            applied = resistance if setup.tire_model == "point" else rolling_resistance_n(normal)
+            if belly is not None:  # shared by the wheels, which carry the body
+                belly_share = self.belly_drag_n(*belly) / len(self.wheel_body_ids)
+                resistance, applied = resistance + belly_share, applied + belly_share
+            fx = ray_fx + traction - applied
+        else:
+            traction = np.zeros_like(fz)
+            fx = ray_fx
+        return WheelForces(fx, fz, normal, sinkage, resistance, traction, *(columns or ()))
+
+    def wheel_positions(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        centres = data.xpos[self.wheel_body_ids]
+        return centres[:, 0].copy(), centres[:, 2].copy()
+
+    def callback(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """mjcb_passive: add each wheel's ground force, applied at its centre, to qfrc_passive."""
+        x_m, z_m = self.wheel_positions(data)
+        forces = self.evaluate(x_m, z_m, self.belly_point(data))
+        for body_id, fx, fz in zip(self.wheel_body_ids, forces.fx_n, forces.fz_n, strict=True):
+            mujoco.mj_applyFT(
+                model, data, np.array([fx, 0.0, fz]), np.zeros(3), data.xpos[body_id], body_id, data.qfrc_passive
+            )
