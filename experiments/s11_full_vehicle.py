@@ -21,9 +21,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
-from snowcontact.multibody.results import FRAME_INTERVAL_S
 
 from snowcontact import SnowCover, VehicleSetup, obstacle_scenario, simulate, vehicle
+from snowcontact.multibody.results import FRAME_INTERVAL_S
 from snowcontact.recording import save_recording
 from snowcontact.runs import lane_field
 from snowcontact.scenario import TRACK_Y_M
