@@ -40,9 +40,9 @@ def _moves(monkeypatch) -> list[float]:
     follow = WongContact.follow
 
     def counted(self, rear_x_m):
-        first = self.first_sample
+        first = self.window.first_sample
         follow(self, rear_x_m)
-        if self.first_sample != first:
+        if self.window.first_sample != first:
             moves.append(rear_x_m)
 
     monkeypatch.setattr(WongContact, "follow", counted)
