@@ -4,12 +4,16 @@ Two masses: body m_s on the suspension spring k_s and damper c_s, wheel m_u on
 the tyre spring. The tyre force comes from ``snow.contact_law`` (rigid ground is
 snow of depth 0). Integration is classical fixed-step RK4: the ground is known
 in advance at every stage (constant speed), the rut memory is committed once per
-completed step, and the same scheme is what MuJoCo's RK4 does.
+completed step, every step is checked for divergence, and the same scheme is what
+MuJoCo's RK4 does. One loop (``_integrate_rk4``) steps one scenario in Python
+floats (``simulate_quarter_car``) and a batch of elastic-snow scenarios in arrays
+of shape (scenarios,) (``simulate_quarter_car_batch``).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -47,19 +51,36 @@ def state_space(corner: VehicleCorner) -> tuple[np.ndarray, np.ndarray]:
     return a, b
 
 
-def _result(scenario: Scenario, time_s: np.ndarray, surface_m: np.ndarray, outputs: np.ndarray) -> Result:
-    """The run's ``Result`` from its outputs (rows: steps; columns: force, sinkage, z_s, z_u, a_s, a_u)."""
+_OUTPUT_COLUMNS = ("normal_force_n", "sinkage_m", "body_z_m", "wheel_z_m", "body_accel_mps2", "wheel_accel_mps2")
+"""The integrator's row at each step, in order."""
+_PHYSICALLY_CHECKED = ("normal_force_n", "sinkage_m", "body_accel_mps2", "wheel_accel_mps2")
+"""The outputs ``check_physical`` checks once a run (one scenario or each of a batch) is done."""
+
+
+def _result(
+    scenario: Scenario, time_s: np.ndarray, sites: np.ndarray, outputs: np.ndarray, checked_as: str = ""
+) -> Result:
+    """The run's ``Result`` from its outputs, once ``check_physical`` passes them.
+
+    ``sites`` are the track's rows (surface, z_w, kappa, log) and ``outputs`` the integrator's rows
+    (``_OUTPUT_COLUMNS``) at this run's steps; ``checked_as`` starts the quantity an error names (which
+    batch scenario).
+    """
+    column = dict(zip(_OUTPUT_COLUMNS, outputs.T, strict=True))
+    check_physical(
+        time_s,
+        {checked_as + name: column[name] for name in _PHYSICALLY_CHECKED},
+        float(sites[:, 1].max()),  # the deepest z_w on the track this run met
+        scenario.unilateral,
+    )
     x_m = scenario.speed_mps * time_s
     wheel = {
         "x_m": x_m,
         "ground_m": scenario.ground.elevation_m(x_m),
-        "surface_m": surface_m - outputs[:, 1],
-        "normal_force_n": outputs[:, 0],
-        "sinkage_m": outputs[:, 1],
-        "wheel_z_m": outputs[:, 3],
-        "wheel_accel_mps2": outputs[:, 5],
+        "surface_m": sites[:, 0] - column["sinkage_m"],
+        **{name: column[name] for name in ("normal_force_n", "sinkage_m", "wheel_z_m", "wheel_accel_mps2")},
     }
-    body = {"body_z_m": outputs[:, 2], "body_accel_mps2": outputs[:, 4]}
+    body = {name: column[name] for name in ("body_z_m", "body_accel_mps2")}
     return Result("quarter", time_s, x_m, {"front": wheel}, body, scenario)
 
 
@@ -92,6 +113,22 @@ class _QuarterCarDynamics:
             return float(force), float(sinkage)  # Python floats keep the scalar loop fast
 
         return cls([scenario.corner], contact)
+
+    @classmethod
+    def of_batch(cls, scenarios: list[Scenario]) -> _QuarterCarDynamics:
+        tire_k = np.array([s.corner.tire_stiffness_n_per_m for s in scenarios])
+        unilateral = np.array([s.unilateral for s in scenarios])
+
+        def contact(overlap, rut, snow):
+            return local_contact_law(overlap, rut, snow, tire_k, unilateral)
+
+        return cls([s.corner for s in scenarios], contact)
+
+    def rest_state(self, surface_m, overlap_m, zero):
+        """State [z_s, z_u, v_s, v_u] at rest with the tyre ``overlap_m`` into the surface; ``zero`` is the
+        velocities' 0 (0.0 for one scenario, an array for a batch)."""
+        z_u = surface_m + self.tire_radius_m - overlap_m
+        return (z_u + self.ride_height_m, z_u, zero, zero)
 
     def suspension_force_n(self, z_s, z_u, v_s, v_u):
         """Force on the body, up; equal to the body weight at static equilibrium."""
@@ -130,6 +167,119 @@ PROGRESS_EVERY_STEPS = 5000
 """How often a step loop reports its progress."""
 
 
+@dataclass(frozen=True)
+class _Lanes:
+    """The shape of the integrator's state: one scenario in Python floats (``count`` None) or a batch of
+    ``count`` scenarios in arrays of shape (count,).
+
+    One scenario stays in floats, not a 1-element array: its scalar contact law is faster, and numpy's
+    vectorised exp and log may round differently from the scalar path in the last bit.
+    """
+
+    count: int | None = None
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return () if self.count is None else (self.count,)
+
+    def zeros(self) -> float | np.ndarray:
+        return 0.0 if self.count is None else np.zeros(self.count)
+
+    def first_diverged(self, state, force_n, body_accel_mps2) -> int | None:
+        """The first lane whose state or force is not finite or whose body accelerates beyond
+        ``MAX_PLAUSIBLE_ACCEL_MPS2`` (an unstable integration is caught before it overflows), or None."""
+        isfinite = math.isfinite if self.count is None else np.isfinite
+        healthy = abs(body_accel_mps2) <= MAX_PLAUSIBLE_ACCEL_MPS2
+        for value in (*state, force_n):
+            healthy = healthy & isfinite(value)  # & not `and`: elementwise on a batch's arrays
+        if self.count is None:
+            return None if healthy else 0
+        return None if healthy.all() else int(np.argmin(healthy))
+
+    def diverged(self, time_s: float, step: int, lane: int, state) -> SimulationDiverged:
+        """The error naming the lane's state and, in a batch, which scenario it is."""
+        quantity = "quarter-car state (z_s, z_u, v_s, v_u)"
+        if self.count is None:
+            return SimulationDiverged(time_s, step, quantity, state)
+        lane_state = tuple(float(value[lane]) for value in state)
+        return SimulationDiverged(time_s, step, f"batch scenario {lane} {quantity}", lane_state)
+
+
+@dataclass(frozen=True)
+class _RutUnderWheel:
+    """A plastic rut as the wheel meets it in time: at x = speed t."""
+
+    memory: RutMemory
+    speed_mps: float
+
+    def sinkage_m(self, time_s: float) -> float:
+        return self.memory.sinkage_m(self.speed_mps * time_s)
+
+    def commit(self, start_s: float, end_s: float, start_sinkage_m: float, end_sinkage_m: float) -> None:
+        self.memory.commit(self.speed_mps * start_s, self.speed_mps * end_s, start_sinkage_m, end_sinkage_m)
+
+
+def _integrate_rk4(
+    dynamics: _QuarterCarDynamics,
+    lanes: _Lanes,
+    state,
+    site_at_step,
+    site_at_half,
+    time_s: np.ndarray,
+    dt_s: float,
+    rut: _RutUnderWheel | None = None,
+    progress=None,
+) -> np.ndarray:
+    """Classical fixed-step RK4 of the quarter-car from ``state`` at every ``time_s``, ``dt_s`` apart.
+
+    The one loop of one scenario and of a batch (``lanes``). ``site_at_step[k]`` and ``site_at_half[k]``
+    are the track's (surface, z_w, kappa, log) at step k and half a step later: at constant speed the
+    ground under every stage is known in advance. The rut, if any, is read at the stages and committed once
+    per completed step. Every completed step is checked (``_Lanes.first_diverged``) so that an unstable run
+    stops where it went wrong. ``progress(steps_done, steps)`` is called every ``PROGRESS_EVERY_STEPS``.
+
+    Returns:
+        the rows ``_OUTPUT_COLUMNS`` at every time: shape (steps + 1, 6), or (steps + 1, 6, count) for a batch.
+
+    Raises:
+        SimulationDiverged: at the first step that diverged, naming the lane.
+    """
+    steps, h = len(time_s) - 1, dt_s / 2
+
+    def rut_m(t: float) -> float:
+        return 0.0 if rut is None else rut.sinkage_m(t)
+
+    outputs = np.empty((steps + 1, len(_OUTPUT_COLUMNS), *lanes.shape))
+    rate, force, sinkage = dynamics.derivative(state, site_at_step[0], rut_m(time_s[0]))
+    for step in range(steps):
+        if progress is not None and step % PROGRESS_EVERY_STEPS == 0:
+            progress(step, steps)
+        outputs[step] = (force, sinkage, state[0], state[1], rate[2], rate[3])
+        t = time_s[step]
+        half, end = site_at_half[step], site_at_step[step + 1]
+        rut_half, rut_end = rut_m(t + h), rut_m(t + dt_s)
+        k1 = rate
+        k2, _, _ = dynamics.derivative(_advance(state, k1, h), half, rut_half)
+        k3, _, _ = dynamics.derivative(_advance(state, k2, h), half, rut_half)
+        k4, _, _ = dynamics.derivative(_advance(state, k3, dt_s), end, rut_end)
+        state = tuple(
+            s + dt_s / 6 * (a + 2 * b + 2 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True)
+        )
+        new_rate, new_force, new_sinkage = dynamics.derivative(state, end, rut_end)
+        lane = lanes.first_diverged(state, new_force, new_rate[2])
+        if lane is not None:
+            raise lanes.diverged(t + dt_s, step + 1, lane, state)
+        if rut is not None:
+            rut.commit(t, t + dt_s, sinkage, new_sinkage)
+        rate, force, sinkage = new_rate, new_force, new_sinkage
+    outputs[steps] = (force, sinkage, state[0], state[1], rate[2], rate[3])
+    return outputs
+
+
+def _advance(state, rate, h):
+    return tuple(s + h * r for s, r in zip(state, rate, strict=True))
+
+
 def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None, progress=None) -> Result:
     """Run the analytic quarter-car over a scenario.
 
@@ -140,66 +290,27 @@ def simulate_quarter_car(scenario: Scenario, rut: RutMemory | None = None, progr
         progress: ``progress(steps_done, steps)`` is called now and then, or None.
 
     Raises:
-        SimulationDiverged: a state or force stopped being finite.
+        SimulationDiverged: a state or force stopped being finite or the body accelerated beyond
+            ``MAX_PLAUSIBLE_ACCEL_MPS2`` (at that step), or the finished run left the physical range of
+            its normal force, sinkage, body or wheel acceleration (``check_physical``).
     """
-    corner = scenario.corner
     if scenario.snow.memory == "plastic" and rut is None:
         rut = RutMemory(0.0, scenario.distance_m)
     elif scenario.snow.memory == "elastic":
         rut = None
-    dynamics = _QuarterCarDynamics.of(scenario)
-    dt, steps, speed = scenario.dt_s, scenario.step_count, scenario.speed_mps
-
-    time_s = dt * np.arange(steps + 1)
-    half_time_s = time_s[:-1] + dt / 2
+    dt, speed = scenario.dt_s, scenario.speed_mps
+    time_s = dt * np.arange(scenario.step_count + 1)
     sites = _sites(scenario, speed * time_s)
-    site_at_step, site_at_half = sites.tolist(), _sites(scenario, speed * half_time_s).tolist()
+    # Lists of Python floats: the scalar loop runs faster on them than on numpy scalars.
+    site_at_step, site_at_half = sites.tolist(), _sites(scenario, speed * (time_s[:-1] + dt / 2)).tolist()
 
-    def rut_at(time: float) -> float:
-        return 0.0 if rut is None else rut.sinkage_m(speed * time)
-
-    overlap0 = static_overlap_m(scenario.snow_law_at(0.0), corner, rut_at(0.0))
-    z_u = site_at_step[0][0] + corner.tire_radius_m - overlap0
-    state = (z_u + corner.ride_height_m, z_u, 0.0, 0.0)
-
-    outputs = np.empty((steps + 1, 6))  # force, sinkage, z_s, z_u, a_s, a_u
-    rate, force, sinkage = dynamics.derivative(state, site_at_step[0], rut_at(0.0))
-    for step in range(steps):
-        if progress is not None and step % PROGRESS_EVERY_STEPS == 0:
-            progress(step, steps)
-        outputs[step] = (force, sinkage, state[0], state[1], rate[2], rate[3])
-        t = time_s[step]
-        half, h = site_at_half[step], dt / 2
-        rut_half, rut_end = rut_at(t + h), rut_at(t + dt)
-        k1 = rate
-        k2, _, _ = dynamics.derivative(_advance(state, k1, h), half, rut_half)
-        k3, _, _ = dynamics.derivative(_advance(state, k2, h), half, rut_half)
-        k4, _, _ = dynamics.derivative(_advance(state, k3, dt), site_at_step[step + 1], rut_end)
-        state = tuple(s + dt / 6 * (a + 2 * b + 2 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True))
-        new_rate, new_force, new_sinkage = dynamics.derivative(state, site_at_step[step + 1], rut_end)
-        if not all(math.isfinite(v) for v in (*state, new_force)) or abs(new_rate[2]) > MAX_PLAUSIBLE_ACCEL_MPS2:
-            raise SimulationDiverged(t + dt, step + 1, "quarter-car state (z_s, z_u, v_s, v_u)", state)
-        if rut is not None:
-            rut.commit(speed * t, speed * (t + dt), sinkage, new_sinkage)
-        rate, force, sinkage = new_rate, new_force, new_sinkage
-    outputs[steps] = (force, sinkage, state[0], state[1], rate[2], rate[3])
-
-    check_physical(
-        time_s,
-        {
-            "normal_force_n": outputs[:, 0],
-            "sinkage_m": outputs[:, 1],
-            "body_accel_mps2": outputs[:, 4],
-            "wheel_accel_mps2": outputs[:, 5],
-        },
-        float(sites[:, 1].max()),  # the deepest z_w on the track this run met
-        scenario.unilateral,
-    )
-    return _result(scenario, time_s, sites[:, 0], outputs)
-
-
-def _advance(state, rate, h):
-    return tuple(s + h * r for s, r in zip(state, rate, strict=True))
+    dynamics, lanes = _QuarterCarDynamics.of(scenario), _Lanes()
+    rut_at_start_m = 0.0 if rut is None else rut.sinkage_m(0.0)
+    overlap_m = static_overlap_m(scenario.snow_law_at(0.0), scenario.corner, rut_at_start_m)
+    state = dynamics.rest_state(site_at_step[0][0], overlap_m, lanes.zeros())
+    under_wheel = None if rut is None else _RutUnderWheel(rut, speed)
+    outputs = _integrate_rk4(dynamics, lanes, state, site_at_step, site_at_half, time_s, dt, under_wheel, progress)
+    return _result(scenario, time_s, sites, outputs)
 
 
 def simulate_quarter_car_batch(scenarios: list[Scenario]) -> list[Result]:
@@ -208,6 +319,9 @@ def simulate_quarter_car_batch(scenarios: list[Scenario]) -> list[Result]:
     Scenarios may differ in vehicle, ground, snow, speed and length but share
     ``dt_s``; each result is cut to its own length and equals the one of
     ``simulate_quarter_car`` to round-off.
+
+    Raises:
+        SimulationDiverged: as ``simulate_quarter_car``, naming the batch scenario (its index in ``scenarios``).
     """
     if not scenarios:
         return []
@@ -217,57 +331,25 @@ def simulate_quarter_car_batch(scenarios: list[Scenario]) -> list[Result]:
             raise ParameterError("dt_s", scenario.dt_s, f"the batch's common dt_s = {dt}")
         if scenario.snow.memory != "elastic":
             raise ParameterError("snow_memory", scenario.snow.memory, "elastic in a batch (ruts need one run each)")
-    steps = np.array([s.step_count for s in scenarios])
-    total = int(steps.max())
-    time_s = dt * np.arange(total + 1)
+    step_counts = [s.step_count for s in scenarios]
+    time_s = dt * np.arange(max(step_counts) + 1)
 
-    corners = [s.corner for s in scenarios]
-    k_u = np.array([c.tire_stiffness_n_per_m for c in corners])
-    unilateral = np.array([s.unilateral for s in scenarios])
+    # Track sites at every step and half step; a scenario that has run its own steps waits at its end.
+    site_at_step = np.empty((len(time_s), 4, len(scenarios)))
+    site_at_half = np.empty((len(time_s) - 1, 4, len(scenarios)))
+    for i, (scenario, steps) in enumerate(zip(scenarios, step_counts, strict=True)):
+        end_s = steps * dt
+        site_at_step[:, :, i] = _sites(scenario, scenario.speed_mps * np.minimum(time_s, end_s))
+        site_at_half[:, :, i] = _sites(scenario, scenario.speed_mps * np.minimum(time_s[:-1] + dt / 2, end_s))
 
-    def contact(overlap, rut, snow):
-        return local_contact_law(overlap, rut, snow, k_u, unilateral)
-
-    dynamics = _QuarterCarDynamics(corners, contact)
-
-    # Track sites (surface, z_w, kappa, log) at every step and half step, held past a scenario's end.
-    site_at_step = np.empty((total + 1, 4, len(scenarios)))
-    site_at_half = np.empty((total, 4, len(scenarios)))
-    for i, scenario in enumerate(scenarios):
-        t_step = np.minimum(time_s, steps[i] * dt)
-        t_half = np.minimum(time_s[:-1] + dt / 2, steps[i] * dt)
-        site_at_step[:, :, i] = _sites(scenario, scenario.speed_mps * t_step)
-        site_at_half[:, :, i] = _sites(scenario, scenario.speed_mps * t_half)
-
-    overlap0 = np.array([static_overlap_m(s.snow_law_at(0.0), s.corner) for s in scenarios])
-    z_u = site_at_step[0, 0] + dynamics.tire_radius_m - overlap0
-    state = (z_u + dynamics.ride_height_m, z_u, np.zeros_like(z_u), np.zeros_like(z_u))
-    outputs = np.empty((total + 1, 6, len(scenarios)))
-    rate, force, sinkage = dynamics.derivative(state, site_at_step[0], 0.0)
-    h = dt / 2
-    for step in range(total):
-        outputs[step] = (force, sinkage, state[0], state[1], rate[2], rate[3])
-        k1 = rate
-        k2, _, _ = dynamics.derivative(_advance(state, k1, h), site_at_half[step], 0.0)
-        k3, _, _ = dynamics.derivative(_advance(state, k2, h), site_at_half[step], 0.0)
-        k4, _, _ = dynamics.derivative(_advance(state, k3, dt), site_at_step[step + 1], 0.0)
-        state = tuple(s + dt / 6 * (a + 2 * b + 2 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True))
-        rate, force, sinkage = dynamics.derivative(state, site_at_step[step + 1], 0.0)
-        if not np.all(np.isfinite(force)):
-            bad = int(np.argmax(~np.isfinite(force)))
-            raise SimulationDiverged(time_s[step + 1], step + 1, f"batch scenario {bad} normal force", float("nan"))
-    outputs[total] = (force, sinkage, state[0], state[1], rate[2], rate[3])
-
+    dynamics, lanes = _QuarterCarDynamics.of_batch(scenarios), _Lanes(len(scenarios))
+    overlap_m = np.array([static_overlap_m(s.snow_law_at(0.0), s.corner) for s in scenarios])
+    state = dynamics.rest_state(site_at_step[0, 0], overlap_m, lanes.zeros())
+    outputs = _integrate_rk4(dynamics, lanes, state, site_at_step, site_at_half, time_s, dt)
     results = []
-    for i, scenario in enumerate(scenarios):
-        n = steps[i] + 1
-        check_physical(
-            time_s[:n],
-            {"normal_force_n": outputs[:n, 0, i], "sinkage_m": outputs[:n, 1, i], "body_accel_mps2": outputs[:n, 4, i]},
-            float(site_at_step[:n, 1, i].max()),
-            bool(unilateral[i]),
-        )
-        results.append(_result(scenario, time_s[:n], site_at_step[:n, 0, i], outputs[:n, :, i]))
+    for i, (scenario, steps) in enumerate(zip(scenarios, step_counts, strict=True)):
+        n = steps + 1  # this scenario's own rows; the rest waited at its end
+        results.append(_result(scenario, time_s[:n], site_at_step[:n, :, i], outputs[:n, :, i], f"batch scenario {i} "))
     return results
 
 

@@ -9,13 +9,16 @@ from scipy import signal
 from snowcontact import (
     ParameterError,
     RutMemory,
+    SimulationDiverged,
     SnowCover,
     obstacle_scenario,
     simulate,
     state_space,
     vehicle,
 )
+from snowcontact.quarter_car import simulate_quarter_car_batch
 from snowcontact.result import nrmse
+from snowcontact.scenario import STEPS_PER_WHEEL_HOP_PERIOD
 from snowcontact.terrain import SampledGround
 
 HMMWV = vehicle("hmmwv")
@@ -110,3 +113,42 @@ def test_plastic_single_pass_equals_elastic_and_second_pass_rides_the_rut():
 def test_too_large_dt_is_rejected():
     with pytest.raises(ParameterError, match="dt_s"):
         obstacle_scenario(HMMWV, "bump1", dt_s=0.01)
+
+
+RK4_REAL_AXIS_STABILITY_LIMIT = 2.785
+"""RK4 is stable for a decaying mode exp(-lambda t) only while lambda dt stays below this."""
+
+
+def test_a_batch_scenario_going_unstable_stops_the_batch_at_its_step_naming_it():
+    """A 10 g body on the HMMWV's damper decays at c_s / m_s = 4e5 /s: far past RK4's stability at the default
+    step, which Scenario bounds by the wheel hop alone. The body passes 1000 g within steps, long before any
+    value overflows, and the batch stops there as the scenario alone does."""
+    feather_body = dataclasses.replace(HMMWV, sprung_mass_kg=0.01)
+    elastic = SnowCover(memory="elastic")
+    scenarios = [obstacle_scenario(corner, "bump1", snow=elastic) for corner in (HMMWV, feather_body, vehicle("lgp"))]
+    decay_per_s = feather_body.damping_n_s_per_m / feather_body.sprung_mass_kg
+    assert decay_per_s * scenarios[1].dt_s > RK4_REAL_AXIS_STABILITY_LIMIT
+    with pytest.raises(SimulationDiverged, match=r"quarter-car state \(z_s, z_u, v_s, v_u\) = \(") as alone:
+        simulate(scenarios[1])
+    with pytest.raises(SimulationDiverged, match=r"batch scenario 1 quarter-car state") as batched:
+        simulate_quarter_car_batch(scenarios)
+    assert (batched.value.step, batched.value.time_s) == (alone.value.step, alone.value.time_s)
+    assert "nan" not in str(batched.value) and "inf" not in str(batched.value)  # caught before it overflowed
+
+
+def test_the_batch_checks_wheel_acceleration_as_one_scenario_does():
+    """An undamped 0.3 kg wheel on the HMMWV's tyre bounces off bump 1's edge at 30 km/h at over 1000 g while the
+    body stays near 1 g: the finished run's physical check names the wheel, alone and as scenario 1 of a batch
+    (the body's acceleration is checked before the wheel's, so it passed)."""
+    feather_wheel = dataclasses.replace(HMMWV, unsprung_mass_kg=0.3, damping_n_s_per_m=0.0)
+    options = {"snow": SnowCover(memory="elastic"), "profile": "point", "dt_s": 1e-4}
+    scenarios = [obstacle_scenario(corner, "bump1", 30.0, 0.5, 0.5, **options) for corner in (HMMWV, feather_wheel)]
+    hop_period_s = 2 * np.pi * np.sqrt(feather_wheel.unsprung_mass_kg / feather_wheel.tire_stiffness_n_per_m)
+    assert hop_period_s / options["dt_s"] > 2 * STEPS_PER_WHEEL_HOP_PERIOD  # resolved: the wheel's 1000 g is physics
+    with pytest.raises(SimulationDiverged, match=r"\): wheel_accel_mps2 = ") as alone:
+        simulate(scenarios[1])
+    with pytest.raises(SimulationDiverged, match=r"batch scenario 1 wheel_accel_mps2 = ") as batched:
+        simulate_quarter_car_batch(scenarios)
+    assert (batched.value.step, batched.value.time_s) == (alone.value.step, alone.value.time_s)
+    assert batched.value.quantity.endswith(alone.value.quantity)
+    simulate_quarter_car_batch(scenarios[:1])  # the HMMWV's own wheel passes the same crossing
