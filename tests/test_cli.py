@@ -1,5 +1,6 @@
 """The command line: the newcomer's run, the CSV contract, one-line errors."""
 
+import re
 import subprocess
 import sys
 
@@ -124,12 +125,21 @@ BAD_INPUTS = [
 NO_BAD_VALUE = {"--chirp", "--out", "--spawn", "--quiet"}  # flags, and --out, tested on its own below
 
 
+def _flags(text: str) -> set[str]:
+    """The options a text names, as whole tokens: "--chirp-f1-hz = 0" names --chirp-f1-hz, not --chirp."""
+    return set(re.findall(r"(?<![\w-])--[a-z0-9]+(?:-[a-z0-9]+)*(?![\w-])", text))
+
+
 def test_the_bad_input_table_covers_every_option_of_run():
     from snowcontact.cli import build_parser
 
     _, commands = build_parser()
-    options = {"--" + name.replace("_", "-") for name in commands["run"].types}
-    covered = {token for tokens, _ in BAD_INPUTS for token in tokens if token.startswith("--")}
+    options = _flags(commands["run"].parser.format_usage()) - {"--help"}  # usage lists every option, no prose
+    assert options == {"--" + name.replace("_", "-") for name in commands["run"].types}
+    # An option is covered by a row whose error must name it, not by appearing in a row as context
+    # (--final-density in the --snow-density-gcc row, --chirp before every --chirp-* option).
+    covered = {option for _, option in BAD_INPUTS}
+    assert covered <= options, sorted(covered - options)
     assert options - NO_BAD_VALUE <= covered, sorted(options - NO_BAD_VALUE - covered)
 
 
@@ -144,7 +154,7 @@ def test_bad_input_is_one_line_exit_2_and_no_output(tmp_path, capsys, options, o
     assert status == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1
-    assert option in lines[0]
+    assert option in _flags(lines[0]), lines[0]
     assert list(tmp_path.iterdir()) == []
 
 

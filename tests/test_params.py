@@ -28,17 +28,24 @@ def test_lgp_has_hmmwv_vibration_and_13p8_kpa():
 
 
 FIELDS = [f.name for f in dataclasses.fields(VehicleCorner)]
+MAY_BE_ZERO = {"damping_n_s_per_m"}
+"""An undamped corner is valid; every mass, stiffness, length and area of a corner is > 0."""
 
 
 @pytest.mark.parametrize("field", FIELDS)
 @pytest.mark.parametrize("value", [0.0, -1.0, math.nan, math.inf])
 def test_bad_corner_values_name_the_field(field, value):
-    if field == "damping_n_s_per_m" and value == 0.0:
+    if field in MAY_BE_ZERO and value == 0.0:
         pytest.skip("an undamped corner is valid")
     with pytest.raises(ParameterError) as raised:
         dataclasses.replace(VEHICLES["hmmwv"], **{field: value})
     assert raised.value.name == field
-    assert str(raised.value) == f"{field} = {value!r} is invalid: valid range is {raised.value.valid}"
+    # The range a physical quantity has, not the one the error carries: non-finite values are no
+    # number, a damper may be absent (>= 0), everything else must be positive.
+    positive = ">= 0" if field in MAY_BE_ZERO else "> 0"
+    valid = positive if math.isfinite(value) else "a finite number"
+    # DEVELOPERS.md, "Errors": one line naming the parameter, the value given and the valid range.
+    assert str(raised.value) == f"{field} = {value!r} is invalid: valid range is {valid}"
 
 
 def test_unknown_vehicle_and_bad_pressure():

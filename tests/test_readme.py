@@ -25,10 +25,22 @@ def _commands():
 
 
 @pytest.mark.parametrize("argv", list(_commands()), ids=lambda argv: " ".join(argv)[:60])
-def test_readme_command_parses(argv):
-    if "--help" in argv:
+def test_readme_command_parses(argv, capsys):
+    parser, commands = build_parser()
+    if "--help" not in argv:
+        parser.parse_args(argv)
         return
-    build_parser()[0].parse_args(argv)
+    # A help line prints its subcommand's help, every option of it, and exits 0 (a bad subcommand exits 2).
+    with pytest.raises(SystemExit) as exit_:
+        parser.parse_args(argv)
+    assert exit_.value.code == 0
+    printed = capsys.readouterr().out
+    subcommand = next((word for word in argv if not word.startswith("-")), None)
+    assert printed.startswith(f"usage: snowcontact {subcommand or ''}".rstrip() + " "), printed[:80]
+    if subcommand is not None:
+        named = set(re.findall(r"(?<![\w-])--[a-z0-9]+(?:-[a-z0-9]+)*(?![\w-])", printed))
+        options = {"--" + name.replace("_", "-") for name in commands[subcommand].types}
+        assert options <= named, sorted(options - named)
 
 
 @pytest.mark.parametrize("code", [code for kind, code in BLOCKS if kind == "python"])

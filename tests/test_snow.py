@@ -1,6 +1,8 @@
 """The modified Wong law: closed-form equilibrium, limits, memory, validation."""
 
+import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
@@ -8,8 +10,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
-from snowcontact import ParameterError, RutMemory, SnowCover, WongSnowLaw, contact_law, vehicle
-from snowcontact.params import FINAL_DENSITY_GCC, FINAL_DENSITY_WIDTH_M, ICE_DENSITY_GCC, VehicleCorner
+from snowcontact import ParameterError, RunSpec, RutMemory, SnowCover, WongSnowLaw, contact_law, vehicle
+from snowcontact.params import (
+    FINAL_DENSITY_GCC,
+    FINAL_DENSITY_READINGS,
+    FINAL_DENSITY_WIDTH_M,
+    GROUND_PRESSURE_RANGE_KPA,
+    ICE_DENSITY_GCC,
+    VehicleCorner,
+)
 
 HMMWV = vehicle("hmmwv")
 
@@ -113,9 +122,33 @@ def test_crrel_final_density_follows_contact_pressure_and_stays_below_ice():
     pressures_kpa = (1.0, 55.0, 210.0, 210.1, 350.0, 351.0, 700.0, 700.1, 1000.0)
     values = [snow.effective_final_density_gcc(0.33, p * 1e3) for p in pressures_kpa]
     assert values == [0.50, 0.50, 0.50, 0.55, 0.55, 0.60, 0.60, 0.65, 0.65]
-    assert max(values) < ICE_DENSITY_GCC
     # HMMWV at 55 kPa: z_w = 0.145 (1 - 0.25 / 0.50) = 0.0725 m.
     assert WongSnowLaw.for_corner(snow, HMMWV).max_sinkage_m == pytest.approx(0.0725, rel=1e-12)
+    # Below ice, as physics: a column of snow h deep at rho_0 pressed down by z_w keeps its mass, so it
+    # reaches rho_0 h / (h - z_w) (= rho_eff, as z_w = h (1 - rho_0 / rho_eff)). For every reading, every
+    # accepted static ground pressure and tyres from a car's 0.15 m to a 0.60 m flotation tyre, the snow the
+    # law builds either stays below ice or is the report's literal reading, which the code flags: never a
+    # default, and said to be above ice where it is offered. By hand, rho_f (1 + b_s/b) crosses ice at
+    # b = b_s / (0.917 / rho_f - 1) = 0.512 m (1.19 g/cm^3 at 0.33 m); rho_f (1 + b/b_s) stays under
+    # 0.823 g/cm^3 up to 0.60 m (it would reach ice at b = b_s (0.917 / rho_f - 1) = 0.738 m).
+    low_kpa, high_kpa = GROUND_PRESSURE_RANGE_KPA
+    sweep_kpa = np.union1d(np.geomspace(low_kpa, high_kpa, 25), [209.9, 210.1, 349.9, 350.1, 699.9, 700.1])
+    above_ice = set()
+    for reading in FINAL_DENSITY_READINGS:
+        cover = SnowCover(0.145, 0.25, final_density=reading)
+        for width_m in np.linspace(0.15, 0.60, 10):
+            for pressure_kpa in sweep_kpa:
+                corner = dataclasses.replace(HMMWV, tire_width_m=float(width_m)).with_ground_pressure(pressure_kpa)
+                law = WongSnowLaw.for_corner(cover, corner)
+                compacted_gcc = cover.density_gcc * cover.depth_m / (cover.depth_m - law.max_sinkage_m)
+                assert compacted_gcc == pytest.approx(law.final_density_gcc, rel=1e-12)
+                if compacted_gcc >= ICE_DENSITY_GCC:
+                    above_ice.add(reading)
+    assert above_ice == {"literal"}
+    assert WongSnowLaw.for_corner(SnowCover.as_in_report(0.145, 0.25), HMMWV).final_density_gcc > ICE_DENSITY_GCC
+    assert SnowCover().final_density != "literal" and RunSpec().final_density != "literal"
+    help_text = next(f.metadata["help"] for f in dataclasses.fields(RunSpec) if f.name == "final_density")
+    assert re.search(r"literal\w*, rho_f \(1 \+ b_s/b\) = [\d.]+ g/cm\^3 \(above ice", help_text), help_text
 
 
 def test_alternative_final_density_reading():
