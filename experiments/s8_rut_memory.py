@@ -19,9 +19,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from snowcontact import RutMemory, SnowCover, VehicleSetup, obstacle_scenario, simulate, vehicle
-from snowcontact.params import HalfCar
 from snowcontact.recording import save_recording
 from snowcontact.studies import Measure, experiment_main, save_figure, save_run
+from snowcontact.vehicles import HalfCar
 
 STUDY = "S8"
 STUDY_DIR = "s8_rut_memory"

@@ -8,13 +8,12 @@ routes of any length in constant memory (rate them with ``RunTally``, write them
 """
 
 from snowcontact.errors import ParameterError, SimulationDiverged
-from snowcontact.params import VEHICLES, FullCar, HalfCar, SnowCover, VehicleCorner, vehicle
 from snowcontact.quarter_car import state_space
 from snowcontact.result import Result, SnowFieldFrames
 from snowcontact.ride import CrossingMetrics, RunTally, crossing_metrics
 from snowcontact.runs import MODELS, RunSpec, simulate, simulate_blocks, simulate_passes
 from snowcontact.scenario import Scenario, chirp_scenario, obstacle_scenario, road_scenario
-from snowcontact.snow import RutMemory, SnowField, WongSnowLaw, contact_law
+from snowcontact.snow import RutMemory, SnowCover, SnowField, WongSnowLaw, contact_law
 from snowcontact.terrain import (
     OBSTACLES,
     ChirpGround,
@@ -24,6 +23,7 @@ from snowcontact.terrain import (
     wheel_following,
 )
 from snowcontact.tire import VehicleSetup
+from snowcontact.vehicles import VEHICLES, FullCar, HalfCar, VehicleCorner, vehicle
 
 __all__ = [
     "MODELS",

@@ -22,16 +22,16 @@ import numpy as np
 
 from snowcontact.errors import ParameterError, SimulationDiverged, check_positive
 from snowcontact.output import ColumnWriter, check_output, write_rows
-from snowcontact.params import SnowCover, vehicle
 from snowcontact.planner import DEFAULT_MAX_SPEED_KMH, DEFAULT_MIN_SPEED_KMH
 from snowcontact.quarter_car import describe_corner
 from snowcontact.result import Result, nrmse
 from snowcontact.ride import ABSORBED_POWER_LIMIT_W, SHOCK_LIMIT_G, RunTally
 from snowcontact.runs import SWEEP_FIELDS, RunSpec, lane_field, run_summary, simulate
 from snowcontact.scenario import Scenario
-from snowcontact.snow import SnowField
+from snowcontact.snow import SnowCover, SnowField
 from snowcontact.sweep import SweepInterrupted, SweepWorkerFailed
 from snowcontact.validity import validity_warnings
+from snowcontact.vehicles import vehicle
 
 TABLE_OUTPUTS = (".csv", ".parquet")
 """What runs, sweeps and speed limits write: the extension picks the format."""
@@ -552,7 +552,7 @@ def _bench(args: argparse.Namespace) -> None:
 
 
 def _generate_models(args: argparse.Namespace) -> None:
-    from snowcontact.multibody.mjcf import MODELS_DIR, in_source_tree, write_models
+    from snowcontact.multibody.publish import MODELS_DIR, in_source_tree, write_models
 
     if args.out is None and not in_source_tree():
         raise ParameterError("out", None, "a folder to write the models to (this installation has no source tree)")

@@ -14,10 +14,10 @@ import math
 import numpy as np
 
 from snowcontact.errors import MAX_PLAUSIBLE_ACCEL_MPS2, ParameterError, SimulationDiverged, check_physical
-from snowcontact.params import HMMWV_WHEEL_TORQUE_LIMIT_NM, STANDARD_GRAVITY_MPS2, SnowCover, VehicleCorner
+from snowcontact.params import HMMWV_WHEEL_TORQUE_LIMIT_NM, STANDARD_GRAVITY_MPS2
 from snowcontact.result import Result
 from snowcontact.scenario import Scenario
-from snowcontact.snow import RutMemory, WongSnowLaw, local_contact_law
+from snowcontact.snow import RutMemory, SnowCover, WongSnowLaw, local_contact_law
 from snowcontact.tire import (
     radial_tire,
     rolling_resistance_n,
@@ -25,6 +25,7 @@ from snowcontact.tire import (
     static_stiffness_n_per_m,
     traction_limit_n,
 )
+from snowcontact.vehicles import VehicleCorner
 
 
 def state_space(corner: VehicleCorner) -> tuple[np.ndarray, np.ndarray]:

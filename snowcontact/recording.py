@@ -38,9 +38,10 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from snowcontact.output import atomic_path
-from snowcontact.params import HMMWV_TRACK_WIDTH_M, HalfCar
+from snowcontact.params import HMMWV_TRACK_WIDTH_M
 from snowcontact.result import ALONG_TRACK_COLUMNS, Result, SnowFieldFrames
 from snowcontact.terrain import CircularBump, bump_mesh
+from snowcontact.vehicles import HalfCar
 
 APPLICATION_ID = "snowcontact"
 FRAMES_PER_SECOND_3D = 100

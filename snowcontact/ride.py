@@ -21,9 +21,10 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy import signal
 
-from snowcontact.params import STANDARD_GRAVITY_MPS2, HalfCar
+from snowcontact.params import STANDARD_GRAVITY_MPS2
 from snowcontact.result import Result
 from snowcontact.tire import tire_static_deflection_m
+from snowcontact.vehicles import HalfCar
 
 SHOCK_FILTER_POLES = 4
 SHOCK_FILTER_CUTOFF_HZ = 30.0

@@ -24,17 +24,7 @@ from snowcontact.multibody.simulation import (
     check_ground_contact,
     mujoco_blocks,
 )
-from snowcontact.params import (
-    FINAL_DENSITY_READINGS,
-    HMMWV_WHEEL_TORQUE_LIMIT_NM,
-    HMMWV_WHEELBASE_M,
-    SNOW_MEMORIES,
-    VEHICLES,
-    FinalDensityReading,
-    SnowCover,
-    SnowMemory,
-    vehicle,
-)
+from snowcontact.params import HMMWV_WHEEL_TORQUE_LIMIT_NM, HMMWV_WHEELBASE_M
 from snowcontact.quarter_car import simulate_quarter_car
 from snowcontact.result import Result
 from snowcontact.ride import ABSORBED_POWER_LIMIT_W, SHOCK_LIMIT_G, CrossingMetrics, RunTally
@@ -54,7 +44,15 @@ from snowcontact.scenario import (
     survey_scenario,
     wheel_track_sides,
 )
-from snowcontact.snow import RutMemory, SnowField
+from snowcontact.snow import (
+    FINAL_DENSITY_READINGS,
+    SNOW_MEMORIES,
+    FinalDensityReading,
+    RutMemory,
+    SnowCover,
+    SnowField,
+    SnowMemory,
+)
 from snowcontact.terrain import (
     ISO_8608_CLASSES,
     OBSTACLES,
@@ -65,6 +63,7 @@ from snowcontact.terrain import (
     read_terrain_file,
 )
 from snowcontact.tire import CONTACT_FORCES, DRIVES, TIRE_MODELS, ContactForce, Drive, TireModel, VehicleSetup
+from snowcontact.vehicles import VEHICLES, vehicle
 
 ModelKind = Literal["quarter", "quarter-mujoco", "half-mujoco", "full-mujoco"]
 MODELS: tuple[str, ...] = ("quarter", *MUJOCO_MODELS)

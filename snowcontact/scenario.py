@@ -12,8 +12,8 @@ from typing import Literal, get_args
 import numpy as np
 
 from snowcontact.errors import ParameterError, check_choice, check_non_negative, check_positive
-from snowcontact.params import HMMWV_TRACK_WIDTH_M, SnowCover, VehicleCorner, snow_strength_pa
-from snowcontact.snow import WongSnowLaw, wong_kappa_per_m, wong_max_sinkage_m
+from snowcontact.params import HMMWV_TRACK_WIDTH_M, snow_strength_pa
+from snowcontact.snow import SnowCover, WongSnowLaw, wong_kappa_per_m, wong_max_sinkage_m
 from snowcontact.terrain import (
     OBSTACLES,
     ChirpGround,
@@ -26,6 +26,7 @@ from snowcontact.terrain import (
     iso_8608_road,
     wheel_following,
 )
+from snowcontact.vehicles import VehicleCorner
 
 SnowSurface = Literal["uniform", "level"]
 SNOW_SURFACES: tuple[str, ...] = get_args(SnowSurface)

@@ -1,6 +1,6 @@
-"""The modified Wong snow-sinkage law and the tyre-snow contact law.
+"""The snow: its cover (``SnowCover``), the modified Wong snow-sinkage law and the tyre-snow contact law.
 
-Report eqs. 4-10 ([R] in ``params``), restated in ``model-notes.md`` sections 3-4.
+Report eqs. 4-10 ([R], [C] and [N] in ``params``), restated in ``model-notes.md`` sections 3-4.
 A tyre spring k_u on a constant contact area A_c presses on snow of strength
 P_w = C_r rho_0 and maximum sinkage z_w = h (1 - rho_0 / rho_eff). With overlap
 delta of the undeformed tyre into the virgin snow surface and sinkage d, eq. 9
@@ -21,16 +21,85 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
 from scipy.special import wrightomega, xlogy
 
-from snowcontact.errors import ParameterError, check_below, check_positive
+from snowcontact.errors import ParameterError, check_below, check_choice, check_non_negative, check_positive
+from snowcontact.params import CRREL_FINAL_DENSITY_GCC, FINAL_DENSITY_GCC, FINAL_DENSITY_WIDTH_M, snow_strength_pa
 
 if TYPE_CHECKING:
     from snowcontact.scenario import Scenario
-from snowcontact.params import SnowCover, VehicleCorner, snow_strength_pa
+    from snowcontact.vehicles import VehicleCorner
+
+
+FinalDensityReading = Literal["crrel", "literal", "alternative"]
+FINAL_DENSITY_READINGS: tuple[str, ...] = get_args(FinalDensityReading)
+SnowMemory = Literal["plastic", "elastic"]
+SNOW_MEMORIES: tuple[str, ...] = get_args(SnowMemory)
+
+
+@dataclass(frozen=True)
+class SnowCover:
+    """A snow cover over the ground, bumps included ([N] section 3).
+
+    The defaults are the physical readings; ``SnowCover.as_in_report`` gives the
+    report's, which reproduce it.
+
+    Attributes:
+        depth_m: snow depth h, m; 0 is bare ground.
+        density_gcc: initial snow density rho_0, g/cm^3 (the unit of [R] and of
+            users; ``density_kg_m3`` gives SI).
+        final_density: the density the snow compacts to under the tyre:
+            ``crrel`` (default) the CRREL value for the tyre's contact pressure,
+            0.50-0.65 g/cm^3 [C]; or a reading of [R] eq. 6's garbled effective
+            final density, ``literal`` rho_f (1 + b_s/b) (1.19 g/cm^3 for the
+            HMMWV: above ice, the report's reading) or ``alternative`` rho_f (1 +
+            b/b_s) ([N] section 3).
+        memory: ``plastic`` (default: compacted snow keeps its rut, [N] section 4)
+            or ``elastic`` (the report's memoryless law).
+    """
+
+    depth_m: float = 0.0
+    density_gcc: float = 0.25
+    final_density: FinalDensityReading = "crrel"
+    memory: SnowMemory = "plastic"
+
+    @classmethod
+    def as_in_report(cls, depth_m: float = 0.0, density_gcc: float = 0.25) -> SnowCover:
+        """The report's readings: literal final density, elastic snow (what reproduces it)."""
+        return cls(depth_m, density_gcc, final_density="literal", memory="elastic")
+
+    def __post_init__(self) -> None:
+        check_non_negative("snow_depth_m", self.depth_m)
+        check_positive("snow_density_gcc", self.density_gcc)
+        check_choice("final_density", self.final_density, FINAL_DENSITY_READINGS)
+        check_choice("snow_memory", self.memory, SNOW_MEMORIES)
+
+    @property
+    def density_kg_m3(self) -> float:
+        return self.density_gcc * 1e3
+
+    @property
+    def is_bare(self) -> bool:
+        return self.depth_m == 0.0
+
+    def effective_final_density_gcc(self, tire_width_m: float, ground_pressure_pa: float) -> float:
+        """The density the snow compacts to under a tyre of this width and static ground pressure, g/cm^3.
+
+        ``crrel``: [C]'s value for the pressure; ``literal``, ``alternative``: [R] eq. 6's rho_eff.
+        """
+        if self.final_density == "crrel":
+            return next(rho for above_pa, rho in reversed(CRREL_FINAL_DENSITY_GCC) if ground_pressure_pa > above_pa)
+        ratio = FINAL_DENSITY_WIDTH_M / tire_width_m
+        if self.final_density == "alternative":
+            ratio = 1.0 / ratio
+        return FINAL_DENSITY_GCC * (1.0 + ratio)
+
+    def strength_pa(self) -> float:
+        """P_w = C_r rho_0 ([R] eq. 5), Pa."""
+        return snow_strength_pa(self.density_gcc)
 
 
 @dataclass(frozen=True)

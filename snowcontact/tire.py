@@ -57,9 +57,9 @@ from snowcontact.params import (
     ROLLING_RESISTANCE_COEFFICIENT,
     SNOW_COHESION_PA,
     SNOW_FRICTION_ANGLE_DEG,
-    VehicleCorner,
 )
 from snowcontact.snow import equilibrium_depth_m
+from snowcontact.vehicles import VehicleCorner
 
 TireModel = Literal["radial", "point"]
 TIRE_MODELS: tuple[str, ...] = get_args(TireModel)

@@ -13,19 +13,20 @@ import numpy as np
 import pytest
 
 from snowcontact import ParameterError, SnowCover, VehicleSetup, obstacle_scenario, road_scenario, vehicle
+from snowcontact.multibody.calibration import home_keyframe_qpos
 from snowcontact.multibody.mjcf import (
     CAB_JOINTS,
     FULL_CAR_WHEELS,
-    MODELS_DIR,
     compile_scene,
     full_car_xml,
-    home_keyframe_qpos,
     scene_xml,
     wheel_prefixes,
 )
+from snowcontact.multibody.publish import MODELS_DIR
 from snowcontact.multibody.simulation import simulate_mujoco
-from snowcontact.params import CAB_MOUNT_FREQUENCY_HZ, STANDARD_GRAVITY_MPS2, FullCar, HalfCar
+from snowcontact.params import CAB_MOUNT_FREQUENCY_HZ, STANDARD_GRAVITY_MPS2
 from snowcontact.result import nrmse
+from snowcontact.vehicles import FullCar, HalfCar
 
 HALF = HalfCar.from_front_corner(vehicle("hmmwv"))
 FULL = FullCar.from_half_car(HALF)

@@ -8,15 +8,10 @@ import numpy as np
 import pytest
 
 from snowcontact import vehicle
-from snowcontact.multibody.mjcf import (
-    HOME_QACC_TOLERANCE,
-    MODELS_DIR,
-    generated_files,
-    home_keyframe_qpos,
-    static_deflections_m,
-    wheel_prefixes,
-)
-from snowcontact.params import FullCar, HalfCar
+from snowcontact.multibody.calibration import HOME_QACC_TOLERANCE, home_keyframe_qpos, static_deflections_m
+from snowcontact.multibody.mjcf import wheel_prefixes
+from snowcontact.multibody.publish import MODELS_DIR, generated_files
+from snowcontact.vehicles import FullCar, HalfCar
 
 SCENES = sorted(MODELS_DIR.glob("*/scene*.xml"))
 MODEL_FOLDERS = sorted(p for p in MODELS_DIR.iterdir() if p.is_dir())

@@ -6,9 +6,9 @@ import pytest
 
 from snowcontact import RutMemory, SnowCover, obstacle_scenario, simulate, vehicle
 from snowcontact.multibody.simulation import passive_callback
-from snowcontact.params import HalfCar
 from snowcontact.result import nrmse
 from snowcontact.tire import VehicleSetup
+from snowcontact.vehicles import HalfCar
 
 REPORT = VehicleSetup.as_in_report()
 """The report's tyre and drive: these tests check the report's model in MuJoCo."""

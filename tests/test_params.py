@@ -6,7 +6,7 @@ import math
 import pytest
 
 from snowcontact import ParameterError, VehicleCorner, vehicle
-from snowcontact.params import VEHICLES
+from snowcontact.vehicles import VEHICLES
 
 
 def test_hmmwv_preset_reproduces_the_reports_derived_numbers():

@@ -9,7 +9,8 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 from snowcontact import ParameterError, RutMemory, SnowCover, WongSnowLaw, contact_law, vehicle
-from snowcontact.params import FINAL_DENSITY_GCC, FINAL_DENSITY_WIDTH_M, ICE_DENSITY_GCC, VehicleCorner
+from snowcontact.params import FINAL_DENSITY_GCC, FINAL_DENSITY_WIDTH_M, ICE_DENSITY_GCC
+from snowcontact.vehicles import VehicleCorner
 
 HMMWV = vehicle("hmmwv")
 

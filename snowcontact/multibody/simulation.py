@@ -35,19 +35,20 @@ from scipy.optimize import brentq
 
 from snowcontact.drive import SpeedController
 from snowcontact.errors import ParameterError, SimulationDiverged, check_choice, check_physical, check_positive
-from snowcontact.multibody import mjcf
-from snowcontact.params import BELLY_WIDTH_M, FullCar, HalfCar, SnowCover, VehicleCorner, snow_strength_pa
+from snowcontact.multibody import calibration, mjcf
+from snowcontact.params import BELLY_WIDTH_M, snow_strength_pa
 from snowcontact.quarter_car import PROGRESS_EVERY_STEPS, static_overlap_m
 from snowcontact.result import Result, SnowFieldFrames
 from snowcontact.scenario import Scenario, TrackSamples
 from snowcontact.snow import (
     RutMemory,
+    SnowCover,
     SnowField,
     compaction_resistance_n,
     compaction_work_j_per_m2,
     footprint_mean_m,
 )
-from snowcontact.terrain import CircularBump, FlatGround
+from snowcontact.terrain import CircularBump, FlatGround, bump_mesh
 from snowcontact.tire import (
     MIN_RAY_INCIDENCE,
     VehicleSetup,
@@ -58,6 +59,7 @@ from snowcontact.tire import (
     tire_static_deflection_m,
     traction_limit_n,
 )
+from snowcontact.vehicles import FullCar, HalfCar, VehicleCorner
 
 MUJOCO_MODELS: tuple[str, ...] = ("quarter-mujoco", "half-mujoco", "full-mujoco")
 GroundContact = Literal["wong", "native"]
@@ -401,11 +403,11 @@ class WongContact:
 @functools.lru_cache(maxsize=8)
 def _native_solref(model: str, corner: VehicleCorner) -> str:
     if model == "quarter-mujoco":
-        return mjcf.native_solref(lambda solref: mjcf.quarter_car_xml(corner, solref), corner)
+        return calibration.native_solref(lambda solref: mjcf.quarter_car_xml(corner, solref), corner)
     half = HalfCar.from_front_corner(corner)
     if model == "full-mujoco":
-        return mjcf.native_solref(lambda solref: mjcf.full_car_xml(FullCar.from_half_car(half), solref), corner)
-    return mjcf.native_solref(lambda solref: mjcf.half_car_xml(half, solref), corner)
+        return calibration.native_solref(lambda solref: mjcf.full_car_xml(FullCar.from_half_car(half), solref), corner)
+    return calibration.native_solref(lambda solref: mjcf.half_car_xml(half, solref), corner)
 
 
 def warm_up(model: str, corner: VehicleCorner) -> None:
@@ -422,7 +424,7 @@ def warm_up(model: str, corner: VehicleCorner) -> None:
 
 @functools.lru_cache(maxsize=32)
 def _bump_stl(bump: CircularBump) -> bytes:
-    return mjcf.mesh_bytes(mjcf.bump_mesh(bump))
+    return mjcf.mesh_bytes(bump_mesh(bump))
 
 
 MODEL_CACHE_SIZE = 128
