@@ -11,14 +11,9 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 from snowcontact import ParameterError, RunSpec, RutMemory, SnowCover, WongSnowLaw, contact_law, vehicle
-from snowcontact.params import (
-    FINAL_DENSITY_GCC,
-    FINAL_DENSITY_READINGS,
-    FINAL_DENSITY_WIDTH_M,
-    GROUND_PRESSURE_RANGE_KPA,
-    ICE_DENSITY_GCC,
-    VehicleCorner,
-)
+from snowcontact.params import FINAL_DENSITY_GCC, FINAL_DENSITY_WIDTH_M, GROUND_PRESSURE_RANGE_KPA, ICE_DENSITY_GCC
+from snowcontact.snow import FINAL_DENSITY_READINGS
+from snowcontact.vehicles import VehicleCorner
 
 HMMWV = vehicle("hmmwv")
 
