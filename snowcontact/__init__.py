@@ -9,14 +9,13 @@ routes of any length in constant memory (rate them with ``RunTally``, write them
 
 from snowcontact.errors import ParameterError, SimulationDiverged
 from snowcontact.models import MODELS, Model
-from snowcontact.params import VEHICLES, FullCar, HalfCar, SnowCover, VehicleCorner, vehicle
 from snowcontact.quarter_car import state_space
 from snowcontact.result import Result, SnowFieldFrames
 from snowcontact.ride import CrossingMetrics, RunTally, crossing_metrics
 from snowcontact.run_spec import RunSpec
 from snowcontact.runs import ResolvedRun, resolve_run, simulate, simulate_blocks, simulate_passes
 from snowcontact.scenario import Scenario, chirp_scenario, obstacle_scenario, road_scenario
-from snowcontact.snow import RutMemory, SnowField, WongSnowLaw, contact_law
+from snowcontact.snow import RutMemory, SnowCover, SnowField, WongSnowLaw, contact_law
 from snowcontact.terrain import (
     OBSTACLES,
     ChirpGround,
@@ -26,6 +25,7 @@ from snowcontact.terrain import (
     wheel_following,
 )
 from snowcontact.tire import VehicleSetup
+from snowcontact.vehicles import VEHICLES, FullCar, HalfCar, VehicleCorner, vehicle
 
 __all__ = [
     "MODELS",

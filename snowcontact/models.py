@@ -14,10 +14,10 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal, get_args
 
 from snowcontact.errors import ParameterError, check_choice
-from snowcontact.params import FullCar, HalfCar, VehicleCorner
 from snowcontact.scenario import TRACK_Y_M, Scenario
 from snowcontact.terrain import CircularBump, FlatGround
 from snowcontact.tire import VehicleSetup
+from snowcontact.vehicles import FullCar, HalfCar, VehicleCorner
 
 if TYPE_CHECKING:
     from snowcontact.result import Result

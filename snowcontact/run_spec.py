@@ -13,16 +13,7 @@ from dataclasses import dataclass, field
 
 from snowcontact.errors import ParameterError, check_choice
 from snowcontact.models import GROUND_CONTACTS, MODELS, GroundContact, ModelName
-from snowcontact.params import (
-    FINAL_DENSITY_READINGS,
-    HMMWV_WHEEL_TORQUE_LIMIT_NM,
-    SNOW_MEMORIES,
-    VEHICLES,
-    FinalDensityReading,
-    SnowCover,
-    SnowMemory,
-    vehicle,
-)
+from snowcontact.params import HMMWV_WHEEL_TORQUE_LIMIT_NM
 from snowcontact.result import Result
 from snowcontact.ride import RunTally
 from snowcontact.runs import ResolvedRun, resolve_run
@@ -40,7 +31,14 @@ from snowcontact.scenario import (
     road_scenario,
     survey_scenario,
 )
-from snowcontact.snow import RutMemory
+from snowcontact.snow import (
+    FINAL_DENSITY_READINGS,
+    SNOW_MEMORIES,
+    FinalDensityReading,
+    RutMemory,
+    SnowCover,
+    SnowMemory,
+)
 from snowcontact.terrain import (
     ISO_8608_CLASSES,
     OBSTACLES,
@@ -51,6 +49,7 @@ from snowcontact.terrain import (
     read_terrain_file,
 )
 from snowcontact.tire import CONTACT_FORCES, DRIVES, TIRE_MODELS, ContactForce, Drive, TireModel, VehicleSetup
+from snowcontact.vehicles import VEHICLES, vehicle
 
 REPORT_TEST_DENSITY_GCC = 0.25
 """The test day's density is not in the report; its simulation density is used (0.25 g/cc, report section 5)."""

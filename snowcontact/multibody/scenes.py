@@ -15,11 +15,12 @@ import functools
 import mujoco
 
 from snowcontact.models import MODELS, model_named
-from snowcontact.multibody import mjcf
-from snowcontact.params import SnowCover, VehicleCorner
+from snowcontact.multibody import calibration, mjcf
 from snowcontact.scenario import Scenario
-from snowcontact.terrain import CircularBump
+from snowcontact.snow import SnowCover
+from snowcontact.terrain import CircularBump, bump_mesh
 from snowcontact.tire import VehicleSetup
+from snowcontact.vehicles import VehicleCorner
 
 MODEL_CACHE_SIZE = 128
 """Compiled models a process keeps (about 0.3 MB each): every bump and snow depth of a 10,000-crossing sweep."""
@@ -27,14 +28,15 @@ MODEL_CACHE_SIZE = 128
 
 @functools.lru_cache(maxsize=8)
 def native_solref(model: str, corner: VehicleCorner) -> str:
-    """The solref that makes native contact this model's tyre spring (``mjcf.native_solref``), once per process."""
+    """The solref that makes native contact this model's tyre spring (``calibration.native_solref``), once per
+    process."""
     vehicle_xml = MODELS[model].vehicle_xml
-    return mjcf.native_solref(lambda solref: vehicle_xml(corner, solref, False, True), corner)
+    return calibration.native_solref(lambda solref: vehicle_xml(corner, solref, False, True), corner)
 
 
 @functools.lru_cache(maxsize=32)
 def _bump_stl(bump: CircularBump) -> bytes:
-    return mjcf.mesh_bytes(mjcf.bump_mesh(bump))
+    return mjcf.mesh_bytes(bump_mesh(bump))
 
 
 @functools.lru_cache(maxsize=MODEL_CACHE_SIZE)
