@@ -28,8 +28,9 @@ STUDY_DIR = "s7_quarter_vs_half"
 SNOW = SnowCover(0.145, 0.25, memory="plastic")
 PROFILE = "envelope"
 ASSUMPTION = (
-    "HMMWV 55 kPa, test speed, envelope profile, plastic snow, CRREL final density, half-car data of model-notes "
-    "section 8; the half-car has the report's point tyre, vertical force and constant speed (S10 compares those)"
+    "HMMWV 55 kPa, test speed, envelope profile, plastic snow, CRREL final density, half-car data of the "
+    "README's readings (N8); the half-car has the report's point tyre, vertical force and constant speed "
+    "(S10 compares those)"
 )
 
 

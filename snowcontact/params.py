@@ -6,15 +6,16 @@ these sources too: the vehicles in ``snowcontact.vehicles``, the snow cover in `
 Sources:
     [R] Bodie, Parker, Stott, Elder, "Snow-Covered Obstacles' Effect on Vehicle
         Mobility", ERDC report, Nov 2020 (``../shared/reference``), section 3.
-    [N] ``model-notes.md`` of this project: readings of the report's gaps.
+    [N] README.md, "Readings of the report": this project's readings of the report's gaps,
+        items N2-N12 (cited as [N] section 2 ... 12).
     [T] 37x12.5R16.5 HMMWV tyre: unloaded radius 0.4699 m as in public HMMWV
         multibody models (assumption, the report gives none).
     [C] Richmond, "Terrain and vehicle dynamics of the CRREL shallow snow model",
-        CRREL Report 95-7 (as restated in model-notes section 3): final density of
+        CRREL Report 95-7 ([N] section 3): final density of
         snow compacted by a tyre, by contact pressure; tests spanned 10-37 cm of
         snow at 0.11-0.25 g/cm^3. Shoop, ERDC/CRREL TR-01-16, gives the same range
         (0.5-0.65 g/cm^3) for tyre-compacted snow.
-    [W] Wong, "Theory of Ground Vehicles" (as restated in model-notes section 12):
+    [W] Wong, "Theory of Ground Vehicles" ([N] section 12):
         Mohr-Coulomb shear strength of snow covers, cohesion 1-6 kPa, friction
         angle about 20 degrees; rolling resistance of tyres on hard surfaces.
     [H] Commonly published M998 HMMWV data: 6.2 L diesel, 339 N m (250 lb ft)
@@ -24,7 +25,7 @@ Sources:
         ``src/chrono_models/vehicle/hmmwv/HMMWV_Chassis.cpp`` and
         ``data/vehicle/hmmwv/chassis/HMMWV_Chassis.json``): chassis mass 2,086.52 kg,
         moments of inertia about its centre of mass 1,078.52 / 2,955.66 / 3,570.20 kg m^2
-        (roll / pitch / yaw), no products of inertia (model-notes section 12).
+        (roll / pitch / yaw), no products of inertia.
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ CRREL_FINAL_DENSITY_GCC: tuple[tuple[float, float], ...] = ((0.0, 0.50), (210e3,
 ICE_DENSITY_GCC = 0.917
 """Density of ice, the bound no compacted snow exceeds."""
 HMMWV_GROUND_CLEARANCE_M = 0.406
-"""16 in, the M998 HMMWV's ground clearance as commonly published (model-notes section 12). The
+"""16 in, the M998 HMMWV's ground clearance as commonly published ([N] section 12). The
 low-ground-pressure preset keeps it (assumption: the report gives it the HMMWV's body and
 vibration properties)."""
 

@@ -1,4 +1,4 @@
-"""Ride and shock measures a path planner needs (model-notes section 9).
+"""Ride and shock measures a path planner needs ([N] section 9 in ``params``).
 
 - NRMM obstacle-crossing shock: peak vertical acceleration at the driver seat
   after a 4-pole, 30 Hz Butterworth low-pass (causal, as a data logger filters);

@@ -1,6 +1,6 @@
 """The snow: its cover (``SnowCover``), the modified Wong snow-sinkage law and the tyre-snow contact law.
 
-Report eqs. 4-10 ([R], [C] and [N] in ``params``), restated in ``model-notes.md`` sections 3-4.
+Report eqs. 4-10 ([R], [C] and [N] in ``params``), as [N] sections 3-4 read them.
 A tyre spring k_u on a constant contact area A_c presses on snow of strength
 P_w = C_r rho_0 and maximum sinkage z_w = h (1 - rho_0 / rho_eff). With overlap
 delta of the undeformed tyre into the virgin snow surface and sinkage d, eq. 9

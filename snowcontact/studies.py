@@ -45,7 +45,7 @@ def _ptp(values: np.ndarray) -> float:
 
 
 def _reduction_percent(bare: np.ndarray, snow: np.ndarray) -> float:
-    """1 - snow / bare of the peak-to-peak variation, % (model-notes section 7)."""
+    """1 - snow / bare of the peak-to-peak variation, % ([N] section 7)."""
     return 100.0 * (1.0 - np.ptp(snow) / np.ptp(bare))
 
 

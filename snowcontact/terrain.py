@@ -2,7 +2,7 @@
 
 The terrain knows nothing of vehicles: a ground is a height function of the
 distance x along the track, vectorised over x. ``wheel_following`` turns a ground
-into the profile a round wheel of a given radius follows (model-notes section 6).
+into the profile a round wheel of a given radius follows ([N] section 6 in ``params``).
 """
 
 from __future__ import annotations
@@ -190,7 +190,7 @@ def iso_8608_reference_psd_m3(road_class: str) -> float:
     """G_d(n0 = 0.1 cycles/m) of an ISO 8608 class (geometric mean), m^3.
 
     Class A is 16e-6 m^3 and each later class is 4 times the one before
-    (model-notes section 9).
+    ([N] section 9 in ``params``).
     """
     road_class = check_choice("road_class", road_class, ISO_8608_CLASSES)
     return 16e-6 * 4.0 ** ISO_8608_CLASSES.index(road_class)

@@ -2,7 +2,7 @@
 
 Sources: [R] the report (section 2: test speeds; section 5: the ground pressures
 it applies the snow law at), [C] Richmond, CRREL Report 95-7 (the shallow-snow
-tests the law descends from), as restated in ``model-notes.md`` section 3.
+tests the law descends from), as [N] section 3 in ``params`` states them.
 """
 
 from __future__ import annotations

@@ -93,9 +93,9 @@ def test_normal_force_on_a_slope_leans_back_and_its_vertical_part_is_cos_squared
     vertical = WongContact(scenario, VehicleSetup.as_in_report(), np.array([1]), None, -1.0, 4.0)
     normal = WongContact(scenario, VehicleSetup("point", "normal", "constant-speed"), np.array([1]), None, -1.0, 4.0)
     x = np.array([scenario.ground.leading_edge_m + 0.15])  # on the rising face
-    slope = float(np.interp(x[0], normal.surface_x_m, normal.surface_slope))
+    slope = float(np.interp(x[0], normal.window.surface_x_m, normal.window.surface_slope))
     theta = math.atan(slope)
-    z = normal.surface_m(x) + HMMWV.tire_radius_m - 0.02
+    z = normal.window.surface_m(x) + HMMWV.tire_radius_m - 0.02
     a, b = vertical.evaluate(x, z), normal.evaluate(x, z)
     assert theta > 0.1
     assert b.fz_n[0] == pytest.approx(a.fz_n[0] * math.cos(theta) ** 2, rel=1e-12)

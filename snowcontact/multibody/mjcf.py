@@ -23,7 +23,7 @@ from snowcontact.terrain import CircularBump
 from snowcontact.vehicles import FullCar, HalfCar, VehicleCorner
 
 TRAVEL_ARMATURE_KG = 1e9
-"""Armature on the forward slide: keeps the speed constant (model-notes section 10)."""
+"""Armature on the forward slide: keeps the speed constant ([N] section 10 in ``params``)."""
 CARRIER_MASS_FRACTION = 0.3
 """Share of the unsprung mass in the suspension carrier; the rest is the wheel (assumption)."""
 NATIVE_TIRE_IMPEDANCE = 0.001

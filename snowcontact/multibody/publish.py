@@ -88,12 +88,16 @@ def _parameter_rows(
         ("native tyre solimp", NATIVE_TIRE_SOLIMP, "constant low impedance: a linear spring, 0.2 kg added mass"),
         ("native tyre damping ratio", f"{NATIVE_TIRE_DAMPING_RATIO:g}", "assumption"),
         ("solver tolerance", f"{NATIVE_SOLVER_TOLERANCE:g}", "MuJoCo's 1e-8 against the vehicle, not the armature"),
-        ("forward slide armature", f"{TRAVEL_ARMATURE_KG:g} kg", "constant speed, model-notes s. 10"),
+        ("forward slide armature", f"{TRAVEL_ARMATURE_KG:g} kg", "constant speed (readings N10)"),
         ("gravity", f"{STANDARD_GRAVITY_MPS2} m/s^2", "standard gravity"),
     ]
     if half is not None:
         rows += [
-            ("body mass (one side)", f"{half.sprung_mass_kg:.1f} kg", "front carries the report's corner, notes s. 8"),
+            (
+                "body mass (one side)",
+                f"{half.sprung_mass_kg:.1f} kg",
+                "front carries the report's corner (readings N8)",
+            ),
             ("wheelbase", f"{half.wheelbase_m:g} m", "public HMMWV data (Aardema, TACOM TR 13337)"),
             ("CG behind front axle", f"{half.cg_behind_front_axle_m:g} m", "same source"),
             ("pitch inertia", f"{half.pitch_inertia_kg_m2:.0f} kg m^2", "radius of gyration 1.19 m, same source"),
@@ -229,8 +233,8 @@ Requires MuJoCo 4.0 or later.
 Generated from `snowcontact/params.py` and `snowcontact/vehicles.py` (one source
 of truth with the analytic model); `tests/test_models.py` fails when this folder
 differs from a fresh generation. Source: Bodie et al., *Snow-Covered Obstacles'
-Effect on Vehicle Mobility*, ERDC 2020, and `model-notes.md` for the numbers the
-report leaves open.{chrono}
+Effect on Vehicle Mobility*, ERDC 2020, and for the numbers the report leaves open
+the project README's "Readings of the report" (N2-N12) and the table below.{chrono}
 
 ## Files
 
