@@ -1,10 +1,11 @@
 """snowcontact: vehicles riding over obstacles hidden under snow.
 
-Reproduces and extends the ERDC report "Snow-Covered Obstacles' Effect on
-Vehicle Mobility" (2020): rigid and deformable-snow quarter-car models, and MuJoCo quarter- and half-cars whose
-ground contact is the report's snow law. ``simulate(scenario, model=...)`` runs
-any of them and returns a ``Result`` of one shape; ``simulate_blocks`` gives the same run block by block, for
-routes of any length in constant memory (rate them with ``RunTally``, write them with ``output.ColumnWriter``).
+Reproduces and extends the ERDC report "Snow-Covered Obstacles' Effect on Vehicle Mobility" (2020): rigid
+and deformable-snow quarter-car models, and MuJoCo quarter-cars, half-cars and full cars whose ground contact
+is the report's snow law (the table of models: ``MODELS``). ``simulate(scenario, model=...)`` runs any of them
+and returns a ``Result`` of one shape; ``simulate_blocks`` gives the same run block by block, for routes of
+any length in constant memory (rate them with ``RunTally``, write them with ``output.ColumnWriter``);
+``resolve_run`` checks a run once, before anything runs.
 """
 
 from snowcontact.errors import ParameterError, SimulationDiverged

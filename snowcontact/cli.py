@@ -266,9 +266,9 @@ LONG_RUN_STEPS = 50_000
 
 
 @contextlib.contextmanager
-def _progress_bar(quiet: bool, desc: str, unit: str, smallest: int = 0):
+def _progress_bar(quiet: bool, desc: str, unit: str, smallest: int = 0, leave: bool = True):
     """The one progress protocol, ``progress(done, total)``, drawn as a tqdm bar once ``total`` reaches
-    ``smallest``; None when quiet."""
+    ``smallest`` (``leave``: it stays when done); None when quiet."""
     if quiet:
         yield None
         return
@@ -281,7 +281,7 @@ def _progress_bar(quiet: bool, desc: str, unit: str, smallest: int = 0):
         if total < smallest:
             return
         if bar is None:
-            bar = tqdm(total=total, initial=done, desc=desc, unit=unit, unit_scale=unit == "steps", leave=False)
+            bar = tqdm(total=total, initial=done, desc=desc, unit=unit, unit_scale=unit == "steps", leave=leave)
         bar.update(done - bar.n)
 
     try:
@@ -304,7 +304,8 @@ def _run(args: argparse.Namespace) -> None:
         raise ParameterError("decimate", args.decimate, "an integer >= 1")
     spec = _spec(args)
     if args.compare_analytic and not MODELS[spec.model].multibody:
-        raise ParameterError("compare_analytic", True, "only with --model quarter-mujoco or half-mujoco")
+        multibody = ", ".join(name for name, model in MODELS.items() if model.multibody)
+        raise ParameterError("compare_analytic", True, f"only with --model {multibody}")
     if args.passes != 1 or args.convoy_offset_m != 0.0:
         _run_passes(args, spec)
         return
@@ -319,7 +320,7 @@ def _run(args: argparse.Namespace) -> None:
             _warn(warning)
     blocks, tally, written = [], RunTally(), 0
     with contextlib.ExitStack() as stack:
-        progress = stack.enter_context(_progress_bar(args.quiet, "simulating", "steps", LONG_RUN_STEPS))
+        progress = stack.enter_context(_progress_bar(args.quiet, "simulating", "steps", LONG_RUN_STEPS, leave=False))
         writer = stack.enter_context(ColumnWriter(args.out)) if args.out is not None else None
         for block in run.blocks(progress):
             if writer is not None:

@@ -2,9 +2,9 @@
 
 ``MODELS[name]`` says a model's wheel tracks, the corner of each wheel, its default setup per ground
 contact, what it refuses, the body outputs it logs and how it runs its blocks of rows. Nothing else
-switches on a model's name: a new vehicle is one entry here and its MJCF builder (DEVELOPERS.md,
-"Adding a vehicle model"). This module imports neither MuJoCo nor trimesh: the MuJoCo entries reach
-their builders and step loops only when a run asks for them.
+switches on a model's name: a new vehicle is an entry here and its MJCF builder (DEVELOPERS.md,
+"Vehicle models", says what else a new body shape needs). This module imports neither MuJoCo nor
+trimesh: the MuJoCo entries reach their builders and step loops only when a run asks for them.
 """
 
 from __future__ import annotations
@@ -105,7 +105,7 @@ class Model:
             raise ParameterError(
                 "ground_contact", ground_contact, " or ".join(self.ground_contacts) + f" for model {self.name}"
             )
-        if not self.multibody:
+        if not self.multibody and not setup.is_report:
             for name, value, report in zip(
                 ("tire_model", "contact_force", "drive"),
                 (setup.tire_model, setup.contact_force, setup.drive),

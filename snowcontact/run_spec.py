@@ -79,8 +79,8 @@ def option(default, help: str, metavar: str | None = None, choices=None, sweep: 
 class RunSpec:
     """One run as a user states it; each field is one option of ``run``, ``sweep`` and ``speed-limit``.
 
-    Fields marked ``sweep`` take lists in ``sweep`` and ``speed-limit``. ``scenario()``
-    validates and builds the run; ``simulate()`` runs it.
+    Fields marked ``sweep`` take lists in ``sweep`` and ``speed-limit``. ``scenario()`` builds the scenario
+    it states, ``resolve()`` the checked run (``runs.resolve_run``); ``simulate()`` and ``tally()`` run it.
     """
 
     model: ModelName = option(

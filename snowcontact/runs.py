@@ -27,7 +27,8 @@ from snowcontact.tire import VehicleSetup
 
 @dataclass(frozen=True)
 class ResolvedRun:
-    """A run with every input final and checked (``resolve_run``): what a model's blocks are made from.
+    """A run with every input final and checked: what a model's blocks are made from. Made by ``resolve_run``
+    only (everything after it trusts it).
 
     Attributes:
         scenario: the run's scenario as its tyre meets it (a radial tyre's rays meet the ground itself: the
@@ -46,13 +47,13 @@ class ResolvedRun:
     scenario: Scenario
     model: Model
     setup: VehicleSetup
-    ground_contact: GroundContact = "wong"
-    backend: Backend = "compiled"
-    rut: RutMemory | tuple[RutMemory, ...] | None = None
-    field: SnowField | None = None
-    lateral_offset_m: float = 0.0
-    frame_interval_s: float | None = None
-    window_ahead_m: float = WINDOW_AHEAD_M
+    ground_contact: GroundContact
+    backend: Backend
+    rut: RutMemory | tuple[RutMemory, ...] | None
+    field: SnowField | None
+    lateral_offset_m: float
+    frame_interval_s: float | None
+    window_ahead_m: float
 
     def blocks(self, progress=None) -> Iterator[Result]:
         """The run as consecutive blocks of rows (``Model.blocks``); ``progress(steps_done, steps)`` now and then."""
@@ -92,6 +93,13 @@ def resolve_run(
     entry.check(scenario, ground_contact, setup)
     check_finite("lateral_offset_m", lateral_offset_m)
     check_positive("window_ahead_m", window_ahead_m)
+    if not entry.multibody and lateral_offset_m != 0.0:
+        raise ParameterError("lateral_offset_m", lateral_offset_m, f"0 for model {entry.name} (no snow field)")
+    if rut is not None and not isinstance(rut, RutMemory):
+        rut = tuple(rut)
+        if not entry.multibody or len(rut) != len(entry.tracks):
+            tracks = ", ".join(entry.tracks)
+            raise ParameterError("rut", f"{len(rut)} ruts", f"one RutMemory, or one per wheel track ({tracks})")
     if field is not None:
         if not entry.multibody:
             raise ParameterError("field", "a snow field", f"None for model {entry.name} (one rut, RutMemory)")
@@ -103,8 +111,6 @@ def resolve_run(
         check_positive("frame_interval_s", frame_interval_s)
         if field is None:
             raise ParameterError("frame_interval_s", frame_interval_s, "None without a snow field")
-    if rut is not None and not isinstance(rut, RutMemory):
-        rut = tuple(rut)
     return ResolvedRun(
         scenario, entry, setup, ground_contact, backend, rut, field, lateral_offset_m, frame_interval_s, window_ahead_m
     )
@@ -143,8 +149,18 @@ def simulate(
         ParameterError: an input the model or the run cannot have.
         SimulationDiverged: the run left the physically possible states (when and why).
     """
-    frames = {"field": field, "lateral_offset_m": lateral_offset_m, "frame_interval_s": frame_interval_s}
-    run = resolve_run(scenario, model, ground_contact, setup, backend, rut=rut, held=True, **frames)
+    run = resolve_run(
+        scenario,
+        model,
+        ground_contact,
+        setup,
+        backend,
+        rut=rut,
+        field=field,
+        lateral_offset_m=lateral_offset_m,
+        frame_interval_s=frame_interval_s,
+        held=True,
+    )
     return Result.concatenate(list(run.blocks(progress)))
 
 
@@ -165,8 +181,18 @@ def simulate_blocks(
     does not grow with the run, the analytic quarter-car's as one block. Feed them to a ``ride.RunTally`` and
     an ``output.ColumnWriter`` to rate and write a long route as it runs. The inputs are checked before the
     first block is asked for."""
-    frames = {"field": field, "lateral_offset_m": lateral_offset_m, "frame_interval_s": frame_interval_s}
-    return resolve_run(scenario, model, ground_contact, setup, backend, rut=rut, **frames).blocks(progress)
+    run = resolve_run(
+        scenario,
+        model,
+        ground_contact,
+        setup,
+        backend,
+        rut=rut,
+        field=field,
+        lateral_offset_m=lateral_offset_m,
+        frame_interval_s=frame_interval_s,
+    )
+    return run.blocks(progress)
 
 
 def check_passes(scenario: Scenario, passes: int, convoy_offset_m: float = 0.0) -> None:

@@ -36,6 +36,7 @@ from snowcontact.quarter_car import simulate_quarter_car_batch
 from snowcontact.ride import CrossingMetrics, RunTally
 from snowcontact.run_spec import SWEEP_FIELDS, RunSpec
 from snowcontact.validity import validity_warnings
+from snowcontact.vehicles import vehicle
 
 METRIC_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(CrossingMetrics))
 SPEC_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(RunSpec))
@@ -118,7 +119,7 @@ def run_cases(specs: Sequence[RunSpec]) -> list[dict]:
     ]
     rows: dict[int, dict] = {}
     if batch:
-        results = simulate_quarter_car_batch([specs[i].scenario() for i in batch])
+        results = simulate_quarter_car_batch([specs[i].resolve().scenario for i in batch])
         rows.update({i: row_of(specs[i], RunTally.of(result)) for i, result in zip(batch, results, strict=True)})
     return [rows[i] if i in rows else run_case(spec) for i, spec in enumerate(specs)]
 
@@ -287,7 +288,7 @@ def run_sweep(
         if progress is not None:
             progress(len(rows), len(specs))
 
-    size = max(1, min(CHUNK_SIZE, math.ceil(len(todo) / max(workers, 1))))  # small sweeps use every worker
+    size = max(1, min(CHUNK_SIZE, math.ceil(len(todo) / workers)))  # small sweeps use every worker
     chunks = [todo[i : i + size] for i in range(0, len(todo), size)]
     work = [(chunk, [specs[i] for i in chunk]) for chunk in chunks]
     try:
@@ -317,7 +318,7 @@ def _warm_up(specs: Sequence[RunSpec]) -> None:
     first_of = {(spec.model, spec.vehicle, spec.ground_pressure_kpa): spec for spec in specs}
     for spec in first_of.values():
         if MODELS[spec.model].multibody:
-            warm_up(spec.model, spec.scenario().corner)
+            warm_up(spec.model, vehicle(spec.vehicle, spec.ground_pressure_kpa))
 
 
 def _run_processes(work, workers: int, finished) -> None:

@@ -60,7 +60,7 @@ def test_half_car_static_loads_follow_the_weight_distribution():
     for wheel, corner in (("front", half.front), ("rear", half.rear)):
         expected = (corner.sprung_mass_kg + corner.unsprung_mass_kg) * g
         np.testing.assert_allclose(result.wheels[wheel]["normal_force_n"], expected, rtol=0.005)
-    # 51.8 % of the body on the front axle (model-notes section 8).
+    # 51.8 % of the body on the front axle (the README's readings, N8).
     assert half.front.sprung_mass_kg / half.sprung_mass_kg == pytest.approx(0.518, abs=0.001)
 
 

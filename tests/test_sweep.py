@@ -188,8 +188,8 @@ CACHED_MODEL_CASES = [
     for memory in ("elastic", "plastic")
     for report in ({"tire_model": "point", "contact_force": "vertical", "drive": "constant-speed"}, {})
 ] + [replace(BASE, model="quarter-mujoco", ground_contact="native", obstacle="bump3")]
-"""The report's setup (one native rollout, or the step loop on plastic snow), the default radial tyre and torque
-drive, and native contact."""
+"""The report's setup on elastic and plastic snow, the default radial tyre and torque drive, and native
+contact."""
 
 
 def test_a_run_on_a_cached_model_equals_a_run_on_a_freshly_compiled_one():

@@ -6,7 +6,16 @@ from pathlib import Path
 import mujoco
 import pytest
 
-from snowcontact import MODELS, ParameterError, SnowCover, VehicleSetup, obstacle_scenario, resolve_run, vehicle
+from snowcontact import (
+    MODELS,
+    ParameterError,
+    RutMemory,
+    SnowCover,
+    VehicleSetup,
+    obstacle_scenario,
+    resolve_run,
+    vehicle,
+)
 from snowcontact.multibody import mjcf
 from snowcontact.multibody.prepare import prepare_run
 from snowcontact.multibody.scenes import build_model
@@ -72,6 +81,9 @@ def test_resolving_makes_the_run_the_tyre_meets_and_refuses_what_the_model_canno
         (dict(model="tractor"), "model"),
         (dict(model="half-mujoco", backend="gpu"), "backend"),
         (dict(model="half-mujoco", frame_interval_s=0.1), "frame_interval_s"),  # frames need a field
+        (dict(model="quarter", rut=[RutMemory(-1.0, 5.0)]), "rut"),  # one rut, not a list of them
+        (dict(model="full-mujoco", rut=[RutMemory(-5.0, 5.0)] * 3), "rut"),  # one per track: two
+        (dict(model="quarter", lateral_offset_m=0.5), "lateral_offset_m"),  # no field to be offset on
     ]
     for options, name in refusals:
         with pytest.raises(ParameterError) as error:

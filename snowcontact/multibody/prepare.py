@@ -98,8 +98,6 @@ def prepare_run(run: ResolvedRun) -> PreparedRun:
         ruts, strips, caps = _field_tracks(field, scenario, ys, start_m, end_m)
     else:
         ruts = [run.rut] * len(tracks) if run.rut is None or isinstance(run.rut, RutMemory) else list(run.rut)
-    if len(ruts) != len(tracks):
-        raise ParameterError("rut", f"{len(ruts)} ruts", f"one per wheel track ({len(tracks)}: left, right)")
     contacts = []
     for (side, wheels), y_m, track_rut, track_strips, track_caps in zip(tracks, ys, ruts, strips, caps, strict=True):
         # Offset across the lane, a track runs on the ground of its own line (a 2-D survey's).

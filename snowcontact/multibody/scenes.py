@@ -31,7 +31,7 @@ def native_solref(model: str, corner: VehicleCorner) -> str:
     """The solref that makes native contact this model's tyre spring (``calibration.native_solref``), once per
     process."""
     vehicle_xml = MODELS[model].vehicle_xml
-    return calibration.native_solref(lambda solref: vehicle_xml(corner, solref, False, True), corner)
+    return calibration.native_solref(lambda solref: vehicle_xml(corner, solref, driven=False, cab_mounts=True), corner)
 
 
 @functools.lru_cache(maxsize=32)
@@ -51,7 +51,7 @@ def _compiled_model(
     cab_mounts: bool,
 ) -> mujoco.MjModel:
     """The compiled scene of these inputs, which are all that ``build_model`` reads of a scenario and setup."""
-    vehicle = MODELS[model].vehicle_xml(corner, native_solref(model, corner), driven, cab_mounts)
+    vehicle = MODELS[model].vehicle_xml(corner, native_solref(model, corner), driven=driven, cab_mounts=cab_mounts)
     meshes = {"bump.stl": _bump_stl(bump)} if bump is not None else {}
     scene = mjcf.scene_xml("vehicle.xml", bump, "bump.stl" if bump else None, snow_depth_m)
     mj_model = mjcf.compile_scene(vehicle, scene, meshes)
