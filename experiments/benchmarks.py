@@ -51,7 +51,7 @@ from snowcontact import (
     vehicle,
 )
 from snowcontact.multibody.contact import passive_callback
-from snowcontact.multibody.native_law import native_callback
+from snowcontact.multibody.plugin import bound_contacts
 from snowcontact.multibody.prepare import prepare_run, run_steps
 from snowcontact.quarter_car import simulate_quarter_car_batch
 from snowcontact.runs import lane_field
@@ -140,7 +140,7 @@ def bench_callback(steps: int) -> dict:
         for _ in range(steps):
             mujoco.mj_step(model, data)
 
-    with native_callback(contact, model, data):
+    with bound_contacts([contact], model, data, commits=False):  # the forces alone, as the Python callback
         compiled_s = _best_of(run, 5)
     with passive_callback(contact.callback):
         python_s = _best_of(run, 1)
@@ -169,7 +169,7 @@ def bench_plastic_run(run_out_m: float) -> dict:
     scenario = obstacle_scenario(vehicle("hmmwv"), "bump1", snow=snow, run_up_m=1.0, run_out_m=run_out_m)
     figures = {}
     for name, setup in (("report_setup", VehicleSetup.as_in_report()), ("default_setup", VehicleSetup())):
-        simulate(scenario, "half-mujoco", setup=setup)  # compile the kernels and warm the caches
+        simulate(scenario, "half-mujoco", setup=setup)  # warm the caches
         loop_s, whole_s = [], []
         for _ in range(3):
             run = prepare_run(resolve_run(scenario, "half-mujoco", "wong", setup))
@@ -199,44 +199,36 @@ def bench_plastic_run(run_out_m: float) -> dict:
 
 
 def _contact_seconds_per_step(scenario, model: str, setup: VehicleSetup, states: int) -> float:
-    """The compiled contact's own cost per step, s: its law for every track, timed alone in native code at
-    ``states`` states taken evenly from a compiled run of the scenario (timed directly, not as the step less a
-    bare step: with the point tyre the contact is a few microseconds of a step, within the machine's noise)."""
-    from numba import njit
-
-    from snowcontact.multibody.native_law import kernels
+    """The compiled contact's own cost per step, s: ``mj_forward`` with every track's plugin instance bound
+    less without, at ``states`` states taken evenly from a compiled run of the scenario, each timed over many
+    repeats (with the point tyre the contact is a few microseconds of a step)."""
     from snowcontact.multibody.stepping import _step_blocks
 
-    law = kernels().law
     blocks = list(_step_blocks(prepare_run(resolve_run(scenario, model, "wong", setup)), "wong", "compiled"))
     qpos = np.concatenate([rows["qpos"] for rows, _ in blocks])
     qvel = np.concatenate([rows["qvel"] for rows, _ in blocks])
     picked = np.linspace(0, len(qpos) - 1, states).astype(int)
-
-    @njit
-    def evaluate(slots, repeats):
-        for _ in range(repeats):
-            for slot in slots:
-                law(slot, False, True)
-
-    repeats = 20
+    repeats = 200
     fresh = prepare_run(resolve_run(scenario, model, "wong", setup))
-    with contextlib.ExitStack() as stack:
-        slots = [stack.enter_context(native_callback(c, fresh.mj_model, fresh.data))[0] for c in fresh.contacts]
-        numbers = np.array([slot.slot for slot in slots], dtype=np.int64)
-        evaluate(numbers, 1)  # compile
-        best = float("inf")
-        for _ in range(3):
-            seconds = 0.0
-            for i in picked:
-                fresh.data.qpos[:], fresh.data.qvel[:] = qpos[i], qvel[i]
-                mujoco.mj_kinematics(fresh.mj_model, fresh.data)
-                start = time.perf_counter()
-                evaluate(numbers, repeats)
-                seconds += time.perf_counter() - start
-            best = min(best, seconds)
+    mj_model, data = fresh.mj_model, fresh.data
+
+    def forwards() -> float:
+        seconds = 0.0
+        for i in picked:
+            data.qpos[:], data.qvel[:] = qpos[i], qvel[i]
+            start = time.perf_counter()
+            for _ in range(repeats):
+                mujoco.mj_forward(mj_model, data)
+            seconds += time.perf_counter() - start
+        return seconds
+
+    best_bound, best_free = float("inf"), float("inf")
+    for _ in range(3):  # interleaved: the machine's load meets both alike
+        with bound_contacts(fresh.contacts, mj_model, data, commits=False):
+            best_bound = min(best_bound, forwards())
+        best_free = min(best_free, forwards())
     # RK4 evaluates the contact at four stages of each step.
-    return 4.0 * best / (repeats * states)
+    return 4.0 * max(best_bound - best_free, 0.0) / (repeats * states)
 
 
 def bench_full_car(run_out_m: float) -> dict:
@@ -264,7 +256,7 @@ def bench_full_car(run_out_m: float) -> dict:
     for name, setup in (("report_setup", VehicleSetup.as_in_report()), ("default_setup", VehicleSetup())):
         step_s, contact_s = {}, {}
         for model, on_field in (("half-mujoco", False), ("full-mujoco", False), ("full-mujoco", True)):
-            simulate(scenario, model, setup=setup)  # compile the kernels and warm the caches
+            simulate(scenario, model, setup=setup)  # warm the caches
             seconds, steps = [], 0
             for _ in range(3):
                 field = lane_field(scenario, model) if on_field else None
@@ -303,7 +295,9 @@ def bench_rollout_threads(states: int) -> dict:
     timings = {}
     for threads in (1, 2):
         datas = [mujoco.MjData(model) for _ in range(threads)]
-        with native_callback(contact, model, datas):
+        with contextlib.ExitStack() as stack:  # the threads share the rut, which they only read
+            for data in datas:
+                stack.enter_context(bound_contacts([contact], model, data, commits=False))
             timings[threads] = _best_of(lambda datas=datas: rollout.rollout(model, datas, starts, nstep=steps), 3)
     return {
         "rollouts": states,
@@ -370,7 +364,7 @@ import resource, sys, time
 from snowcontact import SnowCover, VehicleSetup, obstacle_scenario, simulate, vehicle
 from snowcontact.cli import main
 crossing = obstacle_scenario(vehicle("hmmwv"), "bump1", snow=SnowCover(0.1, memory="plastic"))
-simulate(crossing, "half-mujoco", setup=VehicleSetup.as_in_report())  # compile the kernels before the clock starts
+simulate(crossing, "half-mujoco", setup=VehicleSetup.as_in_report())  # warm the caches before the clock starts
 start = time.perf_counter()
 main(sys.argv[1:])
 print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, time.perf_counter() - start)

@@ -1,5 +1,7 @@
 """MuJoCo quarter-car and half-car against the analytic model and physical limits."""
 
+import contextlib
+
 import mujoco
 import numpy as np
 import pytest
@@ -182,7 +184,7 @@ def test_multithreaded_rollout_with_the_compiled_contact():
     from mujoco import rollout
 
     from snowcontact import resolve_run
-    from snowcontact.multibody.native_law import native_callback
+    from snowcontact.multibody.plugin import bound_contacts
     from snowcontact.multibody.prepare import prepare_run
 
     scenario = obstacle_scenario(HMMWV, "bump1", snow=SNOW, run_up_m=0.5, run_out_m=0.5)
@@ -193,9 +195,11 @@ def test_multithreaded_rollout_with_the_compiled_contact():
     starts = np.tile(initial, (4, 1))
     starts[:, 1 + run.mj_model.joint("heave").qposadr[0]] += np.array([0.0, 0.01, 0.02, 0.03])  # four drops
     datas = [mujoco.MjData(run.mj_model) for _ in range(2)]
-    with native_callback(run.contact, run.mj_model, datas):
+    with contextlib.ExitStack() as stack:  # the threads share the rut, which they only read
+        for data in datas:
+            stack.enter_context(bound_contacts(run.contacts, run.mj_model, data, commits=False))
         threaded, _ = rollout.rollout(run.mj_model, datas, starts, nstep=run.steps)
-    with native_callback(run.contact, run.mj_model, run.data):
+    with bound_contacts(run.contacts, run.mj_model, run.data, commits=False):
         serial, _ = rollout.rollout(run.mj_model, run.data, starts, nstep=run.steps)
     np.testing.assert_array_equal(threaded, serial)
     assert not np.array_equal(threaded[0], threaded[3])

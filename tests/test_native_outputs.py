@@ -1,14 +1,15 @@
-"""The compiled contact's recorded outputs and compiled rut presses against the Python reference.
+"""The snow contact plugin's recorded outputs and rut presses against the Python reference.
 
-With the compiled backend the whole step loop runs in native code (``native_law.step_kernel``):
-each step's outputs (``WheelForces``) come from the native law recording at the state, not from
-``WongContact.evaluate``, and compiled kernels press the ruts. Three levels: the recorded values
-at single states against ``evaluate`` (every setup, bit for bit for the report's setup), the rut
-kernels against ``RutMemory``'s numpy (node for node), and whole runs (outputs, sensors, where a
-stuck run stops and the rut left behind against the Python step loop's).
+With the compiled backend each step's outputs (``WheelForces``) come from the plugin (``snowcontact/plugin``),
+which records them at the state each step reaches, not from ``WongContact.evaluate``, and the plugin presses
+the ruts. Four levels: its Wright omega against scipy's, the recorded values at single states against
+``evaluate`` (every setup), its rut presses against ``RutMemory``'s numpy (node for node), and whole runs
+(outputs, sensors, where a stuck run stops and the rut left behind against the Python step loop's).
 """
 
 from __future__ import annotations
+
+import ctypes
 
 import mujoco
 import numpy as np
@@ -17,7 +18,7 @@ import pytest
 from snowcontact import RutMemory, SnowCover, VehicleSetup, obstacle_scenario, vehicle
 from snowcontact.models import BACKENDS
 from snowcontact.multibody.contact import WongContact
-from snowcontact.multibody.native_law import OUTPUT_NAMES, native_callback, rut_kernels
+from snowcontact.multibody.plugin import OUTPUT_NAMES, STATE_COMMAND, bound_contacts, load_plugin
 from snowcontact.multibody.prepare import prepare_run
 from snowcontact.params import ROLLING_RESISTANCE_COEFFICIENT
 from snowcontact.runs import resolve_run, simulate
@@ -49,8 +50,7 @@ def _close(reference: np.ndarray, value: np.ndarray, floor: float) -> float:
 @pytest.mark.parametrize("setup", EVERY_SETUP, ids=setup_id)
 @pytest.mark.parametrize("snow_name", list(SNOWS))
 def test_recorded_outputs_are_evaluates(model, setup, snow_name):
-    """At many states the recording law writes what ``evaluate`` returns (the report's setup bit for bit),
-    and only when asked: the callback of ``mj_step``'s stages leaves the buffer alone."""
+    """At many states the plugin's law writes what ``evaluate`` returns."""
     snow = SNOWS[snow_name]
     run = prepare_run(resolve_run(_scenario(snow), model, "wong", setup))
     mj_model, data, contact = run.mj_model, run.data, run.contact
@@ -63,7 +63,7 @@ def test_recorded_outputs_are_evaluates(model, setup, snow_name):
     travel, heave = mj_model.joint("travel").qposadr[0], mj_model.joint("heave").qposadr[0]
     names = [*OUTPUT_NAMES, "column_x_m", "column_sinkage_m"]
     recorded, evaluated = {name: [] for name in names}, {name: [] for name in names}
-    with native_callback(contact, mj_model, data) as (recorder,):
+    with bound_contacts([contact], mj_model, data, commits=False) as (recorder,):
         for _ in range(100):
             data.qpos[:] = start
             data.qpos[travel] += rng.uniform(-1.0, 3.0)
@@ -71,16 +71,12 @@ def test_recorded_outputs_are_evaluates(model, setup, snow_name):
             if model == "half-mujoco":
                 data.qpos[mj_model.joint("pitch").qposadr[0]] += rng.uniform(-0.02, 0.02)
             contact.traction_command_n[:] = rng.uniform(-20e3, 20e3, contact.traction_command_n.size)
+            recorder.state[STATE_COMMAND : STATE_COMMAND + recorder.wheels] = contact.traction_command_n
             values = recorder.record(mj_model, data)
             forces = contact.evaluate(*contact.wheel_positions(data), contact.belly_point(data))
             for name, value in zip(names, values, strict=False):
                 recorded[name].append(value)
                 evaluated[name].append(getattr(forces, name))
-            # Not recording: an mj_step (and an mj_forward) do not touch the buffer.
-            recorder.output[:] = -7.0
-            mujoco.mj_step(mj_model, data)
-            mujoco.mj_forward(mj_model, data)
-            assert np.all(recorder.output == -7.0)
     radial = contact.setup.tire_model == "radial"  # a one-ray radial tyre runs as the point tyre
     assert len(values) == (8 if radial else 6)
     if not radial:
@@ -91,8 +87,6 @@ def test_recorded_outputs_are_evaluates(model, setup, snow_name):
         assert reference.shape == native.shape, name
         if name == "column_sinkage_m":  # NaN where a column is not loaded
             np.testing.assert_array_equal(np.isnan(native), np.isnan(reference))
-        if setup == REPORT:
-            np.testing.assert_array_equal(native, reference, err_msg=name)
         assert _close(reference, native, floors.get(name, 1.0)) <= TOLERANCE, name
     normal = np.array(evaluated["normal_force_n"])
     assert np.max(normal) > 1e3  # the wheels were loaded
@@ -115,8 +109,30 @@ def _random_rut(rng) -> RutMemory:
     return rut
 
 
+def _nodes(rut: RutMemory):
+    return rut.sinkage_nodes_m.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), rut.sinkage_nodes_m.size
+
+
+def _double(value: float) -> ctypes.c_double:
+    return ctypes.c_double(float(value))
+
+
+def test_wright_omega_is_scipys():
+    """The plugin's Wright omega (Newton's iteration, and e^x e^-w far left) against scipy's, to a few ulps."""
+    from scipy.special import wrightomega
+
+    omega = load_plugin().snowcontact_wong_wright_omega
+    x = np.concatenate([np.linspace(-60.0, 60.0, 4001), np.geomspace(1e-6, 1e16, 300), -np.geomspace(1e-6, 800, 300)])
+    native = np.array([omega(float(value)) for value in x])
+    reference = np.real(wrightomega(x))
+    assert np.all(np.abs(native - reference) <= 8e-15 * np.abs(reference) + 1e-300)
+    normal = x > -700.0  # w = e^x is a normal number: it solves w + log(w) = x to round-off
+    residual = native[normal] + np.log(native[normal]) - x[normal]
+    assert np.all(np.abs(residual) <= 4e-15 * np.maximum(np.abs(x[normal]), 1.0))
+
+
 def test_compiled_commit_is_rut_memorys():
-    commit_nodes, _ = rut_kernels()
+    commit_nodes = load_plugin().snowcontact_wong_commit_nodes
     rng = np.random.default_rng(3)
     for _ in range(300):
         reference = _random_rut(rng)
@@ -125,13 +141,13 @@ def test_compiled_commit_is_rut_memorys():
         x1 = x0 + rng.choice([rng.uniform(-0.03, 0.03), 0.0, rng.uniform(-2.0, 2.0)])
         sinkage0, sinkage1 = rng.uniform(0.0, 0.06, 2)
         reference.commit(x0, x1, sinkage0, sinkage1)
-        nodes, first = compiled.sinkage_nodes_m, compiled.first_node
-        commit_nodes(nodes[None], first, compiled.start_m, compiled.spacing_m, x0, x1, sinkage0, sinkage1)
+        layout = (*_nodes(compiled), compiled.first_node, _double(compiled.start_m), _double(compiled.spacing_m))
+        commit_nodes(*layout, *(_double(v) for v in (x0, x1, sinkage0, sinkage1)))
         np.testing.assert_array_equal(compiled.sinkage_nodes_m, reference.sinkage_nodes_m)
 
 
 def test_compiled_press_is_rut_memorys():
-    _, press_nodes = rut_kernels()
+    press_nodes = load_plugin().snowcontact_wong_press_nodes
     rng = np.random.default_rng(5)
     for _ in range(300):
         reference = _random_rut(rng)
@@ -147,8 +163,9 @@ def test_compiled_press_is_rut_memorys():
         keep = np.isfinite(column_sinkage)
         if np.any(keep):
             reference.press(column_x[keep], column_sinkage[keep])
-        nodes, first = compiled.sinkage_nodes_m, compiled.first_node
-        press_nodes(nodes[None], first, compiled.start_m, compiled.spacing_m, column_x, column_sinkage)
+        layout = (*_nodes(compiled), compiled.first_node, _double(compiled.start_m), _double(compiled.spacing_m))
+        columns = [values.ctypes.data_as(ctypes.POINTER(ctypes.c_double)) for values in (column_x, column_sinkage)]
+        press_nodes(*layout, *columns, count)
         np.testing.assert_array_equal(compiled.sinkage_nodes_m, reference.sinkage_nodes_m)
 
 
@@ -172,8 +189,9 @@ RUN_OUTPUTS = (
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("setup_name", list(RUN_SETUPS))
 def test_compiled_plastic_run_records_and_ruts_as_the_python_run(model, setup_name, monkeypatch):
-    """A compiled plastic run (its step loop in native code) gives the Python run's outputs and sensors (the
-    report's setup on the quarter-car bit for bit), does not call ``evaluate`` per step, and leaves the same rut."""
+    """A compiled plastic run (the plugin's forces, outputs and presses) gives the Python run's outputs and
+    sensors, does not call ``evaluate`` per step, and leaves the same rut (to round-off: the plugin's Wright
+    omega and logarithms are not scipy's and numpy's to the last bit)."""
     setup = RUN_SETUPS[setup_name]
     scenario = _scenario(SnowCover(0.145, memory="plastic"))
     ruts = {backend: RutMemory(-5.0, 10.0) for backend in ("python", "compiled")}
@@ -189,20 +207,15 @@ def test_compiled_plastic_run_records_and_ruts_as_the_python_run(model, setup_na
     compiled = simulate(scenario, model, rut=ruts["compiled"], backend="compiled", setup=setup)
     assert len(calls) < 100 < compiled.time_s.size  # the initial statics and the drive's start only
     np.testing.assert_array_equal(compiled.time_s, python.time_s)
-    exact = setup_name == "report" and model == "quarter-mujoco"
     for wheel in python.wheels:
         reference, native = python.wheels[wheel], compiled.wheels[wheel]
         assert np.max(reference["sinkage_m"]) > 0.01
         for name in RUN_OUTPUTS:
-            if exact:
-                np.testing.assert_array_equal(native[name], reference[name], err_msg=name)
             floor = 1e-6 if name == "sinkage_m" else 1.0
             assert _close(reference[name], native[name], floor) <= TOLERANCE, (wheel, name)
         # Compaction resistance is recorded for both tyres: above the rolling resistance where the snow is new.
         assert np.max(native["motion_resistance_n"] - ROLLING_RESISTANCE_COEFFICIENT * native["normal_force_n"]) > 1.0
     np.testing.assert_allclose(ruts["compiled"].sinkage_nodes_m, ruts["python"].sinkage_nodes_m, rtol=0, atol=1e-14)
-    if exact:
-        np.testing.assert_array_equal(ruts["compiled"].sinkage_nodes_m, ruts["python"].sinkage_nodes_m)
     assert np.max(ruts["compiled"].sinkage_nodes_m) > 0.01
     assert mujoco.get_mjcb_passive() is None
 

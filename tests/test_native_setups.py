@@ -1,4 +1,4 @@
-"""The compiled contact (``multibody.native_law``) against the Python reference for every vehicle setup.
+"""The snow contact plugin (``multibody.plugin``) against the Python reference for every vehicle setup.
 
 The native ``mjcb_passive`` must apply what ``WongContact.evaluate`` and
 ``WongContact.callback`` apply: the radial tyre's rays, the point tyre's force
@@ -17,7 +17,7 @@ import pytest
 
 from snowcontact import RutMemory, SnowCover, VehicleSetup, obstacle_scenario, vehicle
 from snowcontact.multibody.contact import WongContact, passive_callback
-from snowcontact.multibody.native_law import native_callback
+from snowcontact.multibody.plugin import bound_contacts
 from snowcontact.multibody.prepare import prepare_run
 from snowcontact.runs import resolve_run, simulate
 from snowcontact.tire import rolling_resistance_n
@@ -87,7 +87,8 @@ def test_compiled_generalised_forces_are_the_python_callbacks(model, setup, snow
         contact.traction_command_n[:] = rng.uniform(-20e3, 20e3, contact.traction_command_n.size)
         qfrc = []
         for compiled in (True, False):
-            with native_callback(contact, mj_model, data) if compiled else passive_callback(contact.callback):
+            compiled_contact = bound_contacts([contact], mj_model, data, commits=False)
+            with compiled_contact if compiled else passive_callback(contact.callback):
                 mujoco.mj_forward(mj_model, data)
             qfrc.append(data.qfrc_passive.copy())
         pairs.append(qfrc)

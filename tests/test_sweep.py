@@ -360,17 +360,19 @@ def test_a_failed_compiled_contact_set_up_leaves_later_runs_intact():
     import mujoco
 
     from snowcontact import obstacle_scenario, resolve_run, simulate, vehicle
-    from snowcontact.multibody.native_law import native_callback
+    from snowcontact.multibody.plugin import bound_contacts, load_plugin
     from snowcontact.multibody.prepare import prepare_run
 
     scenario = obstacle_scenario(vehicle("hmmwv"), "bump2", run_up_m=0.5, run_out_m=0.5)
     before = simulate(scenario, "quarter-mujoco", setup=REPORT).front["normal_force_n"]
     run = prepare_run(resolve_run(scenario, "quarter-mujoco", setup=REPORT))
+    load_plugin()
     free = mujoco.MjModel.from_xml_string(
-        "<mujoco><worldbody><body><freejoint/><geom size='0.1'/></body></worldbody></mujoco>"
+        "<mujoco><extension><plugin plugin='snowcontact.wong'><instance name='track'/></plugin></extension>"
+        "<worldbody><body><freejoint/><geom size='0.1'/></body></worldbody></mujoco>"
     )
-    run.contact.wheel_body_ids[:] = 1  # a wheel on a free joint: the native law refuses it
-    with pytest.raises(ValueError, match="slide and hinge"), native_callback(run.contact, free, mujoco.MjData(free)):
+    run.contact.wheel_body_ids[:] = 1  # a wheel on a free joint: the plugin refuses it
+    with pytest.raises(ValueError, match="slide and hinge"), bound_contacts(run.contacts, free, mujoco.MjData(free)):
         pass
     assert mujoco.get_mjcb_passive() is None
     after = simulate(scenario, "quarter-mujoco", setup=REPORT).front["normal_force_n"]

@@ -16,6 +16,7 @@ import mujoco
 
 from snowcontact.models import MODELS, model_named
 from snowcontact.multibody import calibration, mjcf
+from snowcontact.multibody.plugin import load_plugin
 from snowcontact.scenario import Scenario
 from snowcontact.snow import SnowCover
 from snowcontact.terrain import CircularBump, bump_mesh
@@ -53,7 +54,11 @@ def _compiled_model(
     """The compiled scene of these inputs, which are all that ``build_model`` reads of a scenario and setup."""
     vehicle = MODELS[model].vehicle_xml(corner, native_solref(model, corner), driven=driven, cab_mounts=cab_mounts)
     meshes = {"bump.stl": _bump_stl(bump)} if bump is not None else {}
-    scene = mjcf.scene_xml("vehicle.xml", bump, "bump.stl" if bump else None, snow_depth_m)
+    tracks = 0
+    if ground_contact == "wong":  # the snow contact plugin's instances, one per wheel track
+        load_plugin()
+        tracks = len(MODELS[model].tracks)
+    scene = mjcf.scene_xml("vehicle.xml", bump, "bump.stl" if bump else None, snow_depth_m, snow_contact_tracks=tracks)
     mj_model = mjcf.compile_scene(vehicle, scene, meshes)
     mj_model.opt.timestep = dt_s
     if ground_contact == "wong":
@@ -75,8 +80,9 @@ def build_model(scenario: Scenario, model: str, ground_contact: str, setup: Vehi
 
 
 def warm_up(model: str, corner: VehicleCorner) -> None:
-    """Do now what the first run of this vehicle in this process would do first: compile the native snow contact
-    and step loop (numba, about 10 s), with a short run on plastic snow. Processes forked afterwards inherit them."""
+    """Do now what the first run of this vehicle in this process would do first (load the snow contact plugin,
+    compile its scene, solve its solref), with a short run on plastic snow. Processes forked afterwards inherit
+    them."""
     from snowcontact.runs import simulate
     from snowcontact.scenario import obstacle_scenario
 

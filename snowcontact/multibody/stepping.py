@@ -21,6 +21,15 @@ import numpy as np
 from snowcontact.drive import SpeedController
 from snowcontact.errors import SimulationDiverged
 from snowcontact.multibody.contact import passive_callback
+from snowcontact.multibody.plugin import (
+    OUTPUT_NAMES,
+    STATE_COMMAND,
+    STATE_INTEGRAL,
+    STATE_PREVIOUS_X,
+    BoundContact,
+    Drive,
+    bound_contacts,
+)
 from snowcontact.multibody.prepare import PreparedRun, prepare_run
 from snowcontact.multibody.results import OUTPUTS, field_frames, frame_level_m, result_block
 from snowcontact.quarter_car import PROGRESS_EVERY_STEPS
@@ -93,6 +102,19 @@ def _filled(rows: dict[str, np.ndarray], count: int) -> dict:
     return filled
 
 
+def _drive(run: PreparedRun, controller: SpeedController) -> Drive:
+    """The controller's constants as the plugin's ``advance`` takes them."""
+    travel = run.mj_model.joint("travel").dofadr[0]
+    return Drive(
+        int(travel),
+        _wheel_count(run),
+        controller.target_mps,
+        controller.proportional_n_per_mps,
+        controller.integral_n_per_m,
+        controller.wheel_force_limit_n,
+    )
+
+
 def _wheel_count(run: PreparedRun) -> int:
     return len(run.wheel_prefixes)
 
@@ -131,10 +153,9 @@ def _step_blocks(run: PreparedRun, ground_contact: str, backend: str, progress=N
     controller = _speed_controller(run) if contacts[0].setup.drive == "torque" else None
     with contextlib.ExitStack() as stack:
         if ground_contact == "wong" and backend == "compiled":
-            from snowcontact.multibody.native_law import native_callback
-
-            slots = [stack.enter_context(native_callback(c, mj_model, data))[0] for c in contacts]
-            blocks = _native_steps(run, slots, controller, progress, block_steps)
+            drive = None if controller is None else _drive(run, controller)
+            tracks = stack.enter_context(bound_contacts(contacts, mj_model, data, drive=drive))
+            blocks = _plugin_steps(run, tracks, controller, progress, block_steps)
         else:
             if ground_contact == "wong":
                 stack.enter_context(passive_callback(lambda m, d: [c.callback(m, d) for c in contacts]))
@@ -208,63 +229,79 @@ def _python_steps(run: PreparedRun, ground_contact: str, controller, progress, b
         rows["sensors"][count - 1] = data.sensordata
 
 
-def _native_steps(run: PreparedRun, slots, controller, progress, block_steps: int):
-    """``_python_steps`` in native code (``native_law.step_kernel``), a block per call."""
-    from snowcontact.multibody import native_law
+def _plugin_steps(run: PreparedRun, tracks: list[BoundContact], controller, progress, block_steps: int):
+    """``_python_steps`` with the snow contact plugin: per step one ``mj_step``, whose ``advance`` records the
+    outputs at the state it reaches, presses the ruts over the step and runs the speed controller.
 
+    The loop here only keeps rows and decides when a run ends and when the track window moves. The reference
+    moves the window before the outputs at the state after the move point; here they were taken before, in
+    the old window: the same values, as every sample is a function of its x and the old window still holds
+    the wheels' reach there.
+    """
     mj_model, data, contacts, steps = run.mj_model, run.data, run.contacts, run.steps
-    ints = np.zeros(6, dtype=np.int64)
-    ints[native_law.I_STEPS] = steps
-    ints[native_law.I_LAST_STEP] = int(steps * STUCK_TIME_FACTOR) if controller is not None else steps
-    ints[native_law.I_TRAVEL_DOF] = mj_model.joint("travel").dofadr[0]
-    ints[native_law.I_DRIVEN] = controller is not None
-    floats = np.zeros(9)
-    floats[native_law.F_TIME], floats[native_law.F_DT] = data.time, mj_model.opt.timestep
-    floats[native_law.F_END], floats[native_law.F_MOVE_AT] = run.end_m, contacts[0].window.move_at_m
-    if controller is not None:
-        floats[native_law.F_TARGET : native_law.F_INTEGRAL + 1] = (
-            controller.target_mps,
-            controller.proportional_n_per_mps,
-            controller.integral_n_per_m,
-            controller.wheel_force_limit_n,
-            controller.integral_m,
-        )
-    previous = np.zeros((2, _wheel_count(run)))
+    travel = mj_model.joint("travel").dofadr[0]
+    last_step = int(steps * STUCK_TIME_FACTOR) if controller is not None else steps
     rows = _empty_rows(mj_model, _wheel_count(run), block_steps)
-    slot_numbers = np.array([slot.slot for slot in slots], dtype=np.int64)
-    kernel = native_law.step_kernel()
-    status = native_law.RUNNING
-    while status == native_law.RUNNING:
-        if progress is not None:
-            progress(min(int(ints[native_law.I_STEP]), steps), steps)
-        count, status = kernel(
-            mj_model._address,
-            data._address,
-            slot_numbers,
-            data.qpos,
-            data.qvel,
-            data.sensordata,
-            data.warning.number,
-            ints,
-            floats,
-            previous,
-            *rows.values(),
-        )
-        if status == native_law.WARNED:
-            _check_warnings(data, int(ints[native_law.I_STEP]))
-        if status == native_law.MOVE:
-            if count:
-                yield rows, count, False, False
-            first = 0
-            for contact, slot in zip(contacts, slots, strict=True):
-                wheels = len(contact.wheel_body_ids)
-                contact.follow(float(np.min(previous[0, first : first + wheels])))
-                slot.refresh(contact)
-                first += wheels
-            floats[native_law.F_MOVE_AT] = contacts[0].window.move_at_m
-            status = native_law.RUNNING
-            continue
-        yield rows, count, status != native_law.RUNNING, status == native_law.STUCK
+    # The first row's outputs at the start, with the driver's first command; then its first update, as in the
+    # reference's first pass, which the plugin's advance does from then on.
+    mujoco.mj_forward(mj_model, data)
+    for track in tracks:
+        track.start(data)
+    if controller is not None:
+        _drive_first_step(tracks, controller, float(data.qvel[travel]), mj_model.opt.timestep)
+    order = [OUTPUT_NAMES.index("fx_n" if name == "longitudinal_force_n" else name) for name in OUTPUTS]
+    first_wheel = np.cumsum([0] + [track.wheels for track in tracks])
+    positions = [track.state[STATE_PREVIOUS_X : STATE_PREVIOUS_X + track.wheels] for track in tracks]
+    previous_x = None
+    move_at_m = contacts[0].window.move_at_m
+    count = 0
+    for step in range(last_step + 1):
+        moving = previous_x is not None and previous_x[0][0] > move_at_m
+        if count == block_steps or (moving and count):
+            yield rows, count, False, False
+            count = 0
+        if moving:
+            for contact, track, x in zip(contacts, tracks, previous_x, strict=True):
+                contact.follow(float(np.min(x)))
+                track.refresh()
+            move_at_m = contacts[0].window.move_at_m
+        if progress is not None and step % BLOCK_STEPS == 0:
+            progress(min(step, steps), steps)
+        rows["time"][count], rows["qpos"][count], rows["qvel"][count] = data.time, data.qpos, data.qvel
+        for index, track in enumerate(tracks):
+            rows["outputs"][count, :, first_wheel[index] : first_wheel[index + 1]] = track.outputs[order]
+        count += 1
+        previous_x = [x.copy() for x in positions]
+        if controller is None:
+            if step == steps:
+                yield rows, count, True, False
+                return
+        else:
+            if previous_x[0][0] >= run.end_m:
+                yield rows, count, True, False
+                return
+            speed = float(data.qvel[travel])
+            if speed <= 0.0 or step == last_step:
+                yield rows, count, True, True
+                return
+        mujoco.mj_step(mj_model, data)
+        _check_warnings(data, step)
+        rows["sensors"][count - 1] = data.sensordata
+
+
+def _drive_first_step(tracks: list[BoundContact], controller: SpeedController, speed: float, dt_s: float) -> None:
+    """The driver's update at the start (``_python_steps``' first pass): the plugin's state takes its command and
+    integral, and its ``advance`` drives from there."""
+    traction = OUTPUT_NAMES.index("traction_n")
+    commands = [track.state[STATE_COMMAND : STATE_COMMAND + track.wheels] for track in tracks]
+    saturated = any(
+        np.any(np.abs(track.outputs[traction]) < np.abs(command) - 1e-9)
+        for track, command in zip(tracks, commands, strict=True)
+    )
+    command = controller.command_n(speed, dt_s, bool(saturated))
+    for track in tracks:
+        track.state[STATE_COMMAND : STATE_COMMAND + track.wheels] = command[: track.wheels]
+    tracks[0].state[STATE_INTEGRAL] = controller.integral_m
 
 
 def _native_normal_forces(mj_model: mujoco.MjModel, data: mujoco.MjData, wheel_ids: np.ndarray) -> np.ndarray:

@@ -1,0 +1,50 @@
+"""The build of the snow contact's MuJoCo engine plugin (``snowcontact/plugin/wong.c``).
+
+Compiled with the system C compiler against the headers of the MuJoCo the build environment holds (the
+build requirement, pinned to the runtime's minor version in ``pyproject.toml``) and linked to its library by
+soname, as MuJoCo's own plugins are. Everything else of the build is in ``pyproject.toml``.
+"""
+
+import glob
+import os
+import shutil
+
+import mujoco
+from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
+
+MUJOCO_DIR = os.path.dirname(mujoco.__file__)
+PLUGIN = "snowcontact.libsnowcontact_wong"
+
+
+class BuildPlugin(build_ext):
+    """The plugin (a plain shared library, no Python module), with a one-line error without a C compiler."""
+
+    def build_extension(self, ext) -> None:
+        if not any(shutil.which(name) for name in (os.environ.get("CC", "cc").split()[0], "gcc", "clang")):
+            raise SystemExit(
+                "snowcontact: building its MuJoCo plugin needs a C compiler: install gcc or clang "
+                "(Debian/Ubuntu: apt install gcc; macOS: xcode-select --install)"
+            )
+        super().build_extension(ext)
+
+
+def _mujoco_library() -> str:
+    found = sorted(glob.glob(os.path.join(MUJOCO_DIR, "libmujoco.so.*")))
+    if not found:
+        raise SystemExit(f"snowcontact: MuJoCo's library (libmujoco.so.*) is not in {MUJOCO_DIR}")
+    return os.path.basename(found[0])
+
+
+setup(
+    ext_modules=[
+        Extension(
+            PLUGIN,
+            sources=["snowcontact/plugin/wong.c"],
+            include_dirs=[os.path.join(MUJOCO_DIR, "include")],
+            extra_compile_args=["-O2", "-std=c11", "-ffp-contract=off", "-fvisibility=default"],
+            extra_link_args=[f"-L{MUJOCO_DIR}", f"-l:{_mujoco_library()}", "-lm"],
+        )
+    ],
+    cmdclass={"build_ext": BuildPlugin},
+)

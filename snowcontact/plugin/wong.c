@@ -1,0 +1,671 @@
+// The Wong snow contact as a MuJoCo engine plugin: "snowcontact.wong".
+//
+// One instance per wheel track. Its passive `compute` adds the ground's force on each wheel of the track to
+// qfrc_passive: the point tyre (vertical or along the surface normal) or the radial tyre's rays, and with torque
+// drive the clipped traction, rolling and compaction resistance and the belly's drag along the track. Its
+// `advance`, once per step after integration, records the contact's outputs at the new state, presses the ruts
+// over the step just completed and runs the speed controller: the step loop of
+// `snowcontact.multibody.stepping._python_steps`, in the same order and with the same arithmetic.
+//
+// The instance knows nothing until snowcontact binds it (`SwBinding`, mirrored by ctypes in
+// `snowcontact/multibody/plugin.py`): the sampled track, the tyre, the ruts and the drive are arrays the
+// Python side owns and moves in place. An unbound instance adds no force. Per-run values that change with
+// the state (each wheel's outputs, the traction command, the last state's positions and sinkages, the
+// controller's integral) live in the plugin state, so mj_resetData, mj_copyData and mujoco.rollout carry them.
+//
+// The arithmetic follows numpy's in `WongContact.evaluate` operation by operation: np.interp's bracket and
+// formula, numpy's pairwise summation over the rays, the same order of every product and sum. Elementary
+// functions (log, atan, Wright omega) may differ from numpy's and scipy's in the last bit. Build with
+// -ffp-contract=off so that no product and sum are fused.
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <mujoco/mujoco.h>
+
+#define SW_MAX_WHEELS 4
+#define SW_MAX_CHAIN 8
+#define SW_SURFACE_BLOCK 16
+#define SW_PAIRWISE_BLOCK 128
+#define SW_RAY_CLEARANCE_M 1e-9
+#define SW_OUTPUTS 6
+
+// Plugin state of one instance (mjtNum entries).
+enum {
+  SW_STATE_OUTPUT = 0,                                         // SW_OUTPUTS x SW_MAX_WHEELS, output-major
+  SW_STATE_COMMAND = SW_STATE_OUTPUT + SW_OUTPUTS * SW_MAX_WHEELS,  // each wheel's traction command, N
+  SW_STATE_PREVIOUS_X = SW_STATE_COMMAND + SW_MAX_WHEELS,       // each wheel's x at the last state, m
+  SW_STATE_PREVIOUS_SINKAGE = SW_STATE_PREVIOUS_X + SW_MAX_WHEELS,  // and its sinkage there, m
+  SW_STATE_HAS_PREVIOUS = SW_STATE_PREVIOUS_SINKAGE + SW_MAX_WHEELS,
+  SW_STATE_INTEGRAL,                                           // the speed controller's integral, m
+  SW_STATE_SIZE
+};
+
+// Outputs per wheel, in the order of `WheelForces` (fx, fz, normal force, sinkage, resistance, traction).
+enum { SW_FX, SW_FZ, SW_NORMAL, SW_SINKAGE, SW_RESISTANCE, SW_TRACTION };
+
+typedef struct {
+  int64_t bound;    // 0: the instance adds no force and keeps no state
+  int64_t commits;  // advance records, presses the ruts and drives (0: the ruts are only read)
+  int64_t wheels;
+  int64_t wheel_body[SW_MAX_WHEELS];
+  int64_t chain_length[SW_MAX_WHEELS];
+  int64_t chain_dof[SW_MAX_WHEELS][SW_MAX_CHAIN];
+  int64_t chain_joint[SW_MAX_WHEELS][SW_MAX_CHAIN];
+  int64_t chain_type[SW_MAX_WHEELS][SW_MAX_CHAIN];
+
+  // The track sampled at `samples` points (TrackWindow), and the highest surface of each SW_SURFACE_BLOCK.
+  int64_t samples;
+  const double* surface_x;
+  const double* surface_z;
+  const double* surface_slope;
+  const double* strength;
+  const double* max_sinkage;
+  const double* kappa;
+  const double* log_kappa_max_sinkage;
+  const double* snow_top;
+  const double* block_top;
+
+  // The tyre.
+  int64_t radial;
+  int64_t normal_force;
+  int64_t torque_drive;
+  int64_t unilateral;
+  int64_t rays;
+  const double* ray_sin;
+  const double* ray_cos;
+  const double* ray_stiffness;
+  const double* ray_area;
+  double tire_stiffness;
+  double radius;
+  double contact_area;
+  double tire_width;
+
+  // The laws' constants (snowcontact.params, snowcontact.tire).
+  double min_incidence;
+  double rolling_coefficient;
+  double cohesion_pa;
+  double tan_friction;
+  double bare_friction;
+
+  // The belly (body -1: none).
+  int64_t belly_body;
+  double belly_offset[3];
+  double belly_width;
+
+  // Ruts on one node layout: the track's, the one each wheel meets; on a snow field its strips under the track.
+  int64_t rut_nodes;  // 0: elastic snow
+  int64_t rut_first;
+  double rut_start;
+  double rut_spacing;
+  double* rut;
+  double* met_rut[SW_MAX_WHEELS];
+  int64_t field_strips;
+  double* field_rows;         // field_strips x rut_nodes
+  const double* field_caps;   // field_strips x rut_nodes
+
+  // This mjData's own buffers.
+  double* scratch;  // 3 x rays: each ray's fx, fz, loaded column area
+  double* output;   // SW_OUTPUTS x wheels, then column x and column sinkage (wheels x rays each)
+
+  // The speed controller (drive.pi_step), run by the last instance for every track's wheels.
+  int64_t travel_dof;
+  int64_t all_wheels;
+  double target_mps;
+  double proportional;
+  double integral_gain;
+  double force_limit_n;
+} SwBinding;
+
+int snowcontact_wong_binding_size(void) { return (int)sizeof(SwBinding); }
+int snowcontact_wong_state_size(void) { return SW_STATE_SIZE; }
+int snowcontact_wong_header_version(void) { return mjVERSION_HEADER; }
+
+// ---------------------------------------------------------------------------------------------------------
+// Arithmetic of numpy
+
+// np.interp's bracket: x[j] <= value < x[j + 1] inside the grid.
+static int64_t bracket(const double* x, int64_t n, double value) {
+  int64_t j = (int64_t)floor((value - x[0]) / (x[1] - x[0]));
+  if (j < 0) j = 0;
+  if (j > n - 2) j = n - 2;
+  while (j > 0 && value < x[j]) j--;
+  while (j < n - 2 && value >= x[j + 1]) j++;
+  return j;
+}
+
+// np.interp at value with the bracket j.
+static double interpolate(const double* x, const double* y, int64_t n, double value, int64_t j) {
+  if (value <= x[0]) return y[0];
+  if (value >= x[n - 1]) return y[n - 1];
+  double slope = (y[j + 1] - y[j]) / (x[j + 1] - x[j]);
+  double result = slope * (value - x[j]) + y[j];
+  if (result != result) result = y[j];  // numpy's fallback for a non-finite slope
+  return result;
+}
+
+// numpy's sum of one block: eight running sums combined as a tree, then the tail.
+static double block_sum(const double* v, int64_t count) {
+  if (count < 8) {
+    double total = 0.0;
+    for (int64_t i = 0; i < count; i++) total += v[i];
+    return total;
+  }
+  double r[8];
+  for (int k = 0; k < 8; k++) r[k] = v[k];
+  int64_t blocked = count - count % 8;
+  for (int64_t i = 8; i < blocked; i += 8) {
+    for (int k = 0; k < 8; k++) r[k] += v[i + k];
+  }
+  double total = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+  for (int64_t i = blocked; i < count; i++) total += v[i];
+  return total;
+}
+
+// numpy's pairwise sum: blocks, halves rounded down to eight; plus add's identity, as np.sum.
+static double pairwise(const double* v, int64_t count) {
+  if (count <= SW_PAIRWISE_BLOCK) return block_sum(v, count);
+  int64_t half = count / 2;
+  half -= half % 8;
+  return pairwise(v, half) + pairwise(v + half, count - half);
+}
+
+static double sum(const double* v, int64_t count) { return 0.0 + pairwise(v, count); }
+
+// The real branch of the Wright omega function, w + log(w) = x: Newton's iteration from an asymptote (w
+// increasing and concave in x, so it converges from any positive start), to round-off.
+static double wright_omega(double x) {
+  if (!(x > -36.0)) return x != x ? x : exp(x);  // w = e^(x - w): e^x to the last bit
+  if (x > 1e15) return x - log(x);
+  if (x < -4.0) {  // w = e^x e^-w converges at the rate w < 0.02 and keeps e^x's accuracy
+    double e = exp(x), w = e;
+    for (int i = 0; i < 16; i++) {
+      double next = e * exp(-w);
+      if (next == w) break;
+      w = next;
+    }
+    return w;
+  }
+  double w = x < -1.0 ? exp(x) : (x < 1.5 ? 0.5671 + 0.4 * x : x - log(x));
+  for (int i = 0; i < 12; i++) {
+    double step = (x - w - log(w)) * w / (1.0 + w);
+    double next = w + step;
+    if (!(next > 0.0)) next = w / 2.0;
+    int converged = fabs(step) <= 1e-14 * next;  // the next step would be below round-off
+    w = next;
+    if (converged) break;
+  }
+  return w;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// The law
+
+static double rut_at(const SwBinding* b, const double* nodes, double x) {
+  if (b->rut_nodes == 0) return 0.0;
+  double position = (x - b->rut_start) / b->rut_spacing;
+  double node = floor(position);
+  int64_t index = (int64_t)node - b->rut_first;
+  if (index >= 0 && index < b->rut_nodes - 1) {
+    double fraction = position - node;
+    return (1.0 - fraction) * nodes[index] + fraction * nodes[index + 1];
+  }
+  return 0.0;
+}
+
+typedef struct {
+  double fx, fz, sinkage, along;
+} Ray;
+
+// tire.ray_forces for one ray.
+static Ray ray(const SwBinding* b, double overlap, double cos_angle, double sin_angle, double slope,
+               double stiffness, double area, double max_sinkage, double kappa, double log_term, double rut) {
+  double incidence = fmax(cos_angle + slope * sin_angle, b->min_incidence);
+  double vertical_rate = stiffness * cos_angle / incidence;
+  double sinkage = 0.0;
+  if (max_sinkage != 0.0) {  // bare ground (kappa 1, log term 0): the closed form gives no sinkage
+    double depth = max_sinkage;
+    if (overlap > 0.0) {
+      double scale = (vertical_rate / b->tire_stiffness) * (b->contact_area / area);
+      double ray_kappa = kappa * scale;
+      double omega = wright_omega(ray_kappa * (max_sinkage - overlap) + (log_term + log(scale)));
+      depth = fmin(omega / ray_kappa, max_sinkage);
+    }
+    sinkage = max_sinkage - depth;
+  }
+  sinkage = fmax(sinkage, rut);
+  double compression = overlap - sinkage;
+  if (b->unilateral) compression = fmax(compression, 0.0);
+  Ray result;
+  result.fz = vertical_rate * compression;
+  result.along = result.fz / cos_angle;
+  result.fx = -result.along * sin_angle;
+  result.sinkage = sinkage;
+  return result;
+}
+
+// snow.compaction_work_j_per_m2 at one position.
+static double compaction_work(double sinkage, double max_sinkage, double strength) {
+  if (!(max_sinkage > 0.0)) return 0.0;
+  double u = fmin(fmax(1.0 - sinkage / max_sinkage, 0.0), 1.0);
+  double u_log_u = u == 0.0 ? 0.0 : u * log(u);
+  return strength * max_sinkage * (1.0 - u + u_log_u);
+}
+
+// The ground's forces on the track's wheels at d's kinematics, written to b->output; added to qfrc_passive
+// when `apply`. `command` is each wheel's traction command.
+static void law(const SwBinding* b, const mjData* d, const mjtNum* command, int apply, mjtNum* qfrc) {
+  int64_t n = b->samples, rays = b->rays, wheels = b->wheels;
+  const double* sx = b->surface_x;
+  double* scratch = b->scratch;
+  double* out = b->output;
+  int64_t columns = SW_OUTPUTS * wheels;
+  double belly_share = 0.0;
+  if (b->torque_drive && b->belly_body >= 0) {
+    // WongContact.belly_drag_n at the belly point, shared by the wheels.
+    int64_t body = b->belly_body;
+    const mjtNum* m9 = d->xmat + 9 * body;
+    double ox = b->belly_offset[0], oy = b->belly_offset[1], oz = b->belly_offset[2];
+    double belly_x = d->xpos[3 * body] + ((m9[0] * ox + m9[1] * oy) + m9[2] * oz);
+    double belly_z = d->xpos[3 * body + 2] + ((m9[6] * ox + m9[7] * oy) + m9[8] * oz);
+    int64_t j = bracket(sx, n, belly_x);
+    double penetration = fmax(interpolate(sx, b->snow_top, n, belly_x, j) - belly_z, 0.0);
+    double belly_sinkage = interpolate(sx, b->max_sinkage, n, belly_x, j);
+    double strength = interpolate(sx, b->strength, n, belly_x, j);
+    double work = compaction_work(fmin(penetration, belly_sinkage), belly_sinkage, strength);
+    belly_share = b->belly_width * work / (double)wheels;
+  }
+  for (int64_t wheel = 0; wheel < wheels; wheel++) {
+    int64_t body = b->wheel_body[wheel];
+    double x = d->xpos[3 * body], y = d->xpos[3 * body + 1], z = d->xpos[3 * body + 2];
+    int64_t j = bracket(sx, n, x);
+    double max_sinkage = interpolate(sx, b->max_sinkage, n, x, j);
+    double ray_fx, fz, sinkage, normal, area;
+    if (b->radial) {
+      double deepest = -INFINITY;
+      double* out_x = out + columns + wheel * rays;
+      double* out_sinkage = out + columns + (wheels + wheel) * rays;
+      for (int64_t i = 0; i < rays; i++) {
+        double sin_angle = b->ray_sin[i], cos_angle = b->ray_cos[i];
+        double tip_x = x + b->radius * sin_angle;
+        int64_t jt = bracket(sx, n, tip_x);
+        double tip_z = z - b->radius * cos_angle;
+        double top = fmax(b->block_top[jt / SW_SURFACE_BLOCK], b->block_top[(jt + 1) / SW_SURFACE_BLOCK]);
+        if (tip_z > top + SW_RAY_CLEARANCE_M) {
+          // Clear of the surface: what ray() gives for a negative overlap, without evaluating it.
+          scratch[i] = -0.0 * sin_angle;
+          scratch[rays + i] = 0.0;
+          scratch[2 * rays + i] = 0.0;
+          out_x[i] = tip_x;
+          out_sinkage[i] = NAN;
+          continue;
+        }
+        double overlap = interpolate(sx, b->surface_z, n, tip_x, jt) - tip_z;
+        double slope = interpolate(sx, b->surface_slope, n, tip_x, jt);
+        double incidence = fmax(cos_angle + slope * sin_angle, b->min_incidence);
+        double column_x = tip_x - fmax(overlap, 0.0) / incidence * sin_angle;
+        int64_t jc = bracket(sx, n, column_x);
+        Ray r = ray(b, overlap, cos_angle, sin_angle, slope, b->ray_stiffness[i], b->ray_area[i],
+                    interpolate(sx, b->max_sinkage, n, column_x, jc), interpolate(sx, b->kappa, n, column_x, jc),
+                    interpolate(sx, b->log_kappa_max_sinkage, n, column_x, jc), rut_at(b, b->rut, column_x));
+        scratch[i] = r.fx;
+        scratch[rays + i] = r.fz;
+        scratch[2 * rays + i] = r.fz > 0.0 ? b->ray_area[i] : 0.0;
+        if (r.fz > 0.0) deepest = fmax(deepest, r.sinkage);
+        out_x[i] = column_x;
+        out_sinkage[i] = r.fz > 0.0 ? r.sinkage : NAN;
+      }
+      ray_fx = sum(scratch, rays);
+      fz = sum(scratch + rays, rays);
+      normal = hypot(ray_fx, fz);
+      area = sum(scratch + 2 * rays, rays);
+      // The deepest loaded column; a wheel in the air stands over the rut under its centre.
+      sinkage = isfinite(deepest) ? deepest : rut_at(b, b->rut, x);
+    } else {
+      double overlap = interpolate(sx, b->surface_z, n, x, j) - (z - b->radius);
+      double cos_angle = 1.0, sin_angle = 0.0, slope = 0.0;
+      if (b->normal_force) {
+        double angle = atan(interpolate(sx, b->surface_slope, n, x, j));
+        cos_angle = cos(angle);
+        sin_angle = sin(angle);
+        slope = tan(angle);
+      }
+      Ray r = ray(b, overlap, cos_angle, sin_angle, slope, b->ray_stiffness[0], b->ray_area[0], max_sinkage,
+                  interpolate(sx, b->kappa, n, x, j), interpolate(sx, b->log_kappa_max_sinkage, n, x, j),
+                  rut_at(b, b->rut, x));
+      ray_fx = r.fx;
+      fz = r.fz;
+      sinkage = r.sinkage;
+      normal = r.along;
+      area = fz > 0.0 ? b->contact_area : 0.0;
+    }
+    double fx = ray_fx;
+    double loaded = fmax(normal, 0.0);
+    double rolling = b->rolling_coefficient * loaded;
+    double resistance = rolling;
+    if (b->rut_nodes > 0) {
+      // Bekker's compaction resistance of the snow this wheel presses anew.
+      double met = rut_at(b, b->met_rut[wheel], x);
+      double strength = interpolate(sx, b->strength, n, x, j);
+      double pressed = compaction_work(sinkage, max_sinkage, strength);
+      double already = compaction_work(met, max_sinkage, strength);
+      resistance = resistance + b->tire_width * fmax(pressed - already, 0.0);
+    }
+    double traction = 0.0;
+    if (b->torque_drive) {
+      double shear = area * b->cohesion_pa + loaded * b->tan_friction;
+      if (!(loaded > 0.0)) shear = 0.0;  // a wheel in the air has no traction
+      double limit = max_sinkage > 0.0 ? shear : b->bare_friction * loaded;
+      traction = fmin(fmax(command[wheel], -limit), limit);
+      // The radial tyre's rays push back on what they compact: it applies its rolling resistance only.
+      double applied = b->radial ? rolling : resistance;
+      if (b->belly_body >= 0) {
+        resistance = resistance + belly_share;
+        applied = applied + belly_share;
+      }
+      fx = ray_fx + traction - applied;
+    }
+    out[SW_FX * wheels + wheel] = fx;
+    out[SW_FZ * wheels + wheel] = fz;
+    out[SW_NORMAL * wheels + wheel] = normal;
+    out[SW_SINKAGE * wheels + wheel] = sinkage;
+    out[SW_RESISTANCE * wheels + wheel] = resistance;
+    out[SW_TRACTION * wheels + wheel] = traction;
+    if (!apply) continue;
+    // J^T F over the wheel's joint chain: F . a for a slide joint, (a x (p - anchor)) . F for a hinge.
+    for (int64_t k = 0; k < b->chain_length[wheel]; k++) {
+      int64_t dof = b->chain_dof[wheel][k], joint = b->chain_joint[wheel][k];
+      const mjtNum* a = d->xaxis + 3 * joint;
+      if (b->chain_type[wheel][k] == mjJNT_SLIDE) {
+        qfrc[dof] += fx * a[0] + fz * a[2];
+      } else {
+        double rx = x - d->xanchor[3 * joint];
+        double ry = y - d->xanchor[3 * joint + 1];
+        double rz = z - d->xanchor[3 * joint + 2];
+        qfrc[dof] += fx * (a[1] * rz - a[2] * ry) + fz * (a[0] * ry - a[1] * rx);
+      }
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// The ruts (snow.RutMemory.commit and .press, TrackRuts.press)
+
+// np.maximum into `rows` node arrays at node index i: the deeper, NaN if either.
+static void deepen(double* nodes, int64_t rows, int64_t count, int64_t i, double value) {
+  for (int64_t row = 0; row < rows; row++) {
+    double* node = nodes + row * count + i;
+    if (!(*node >= value) && *node == *node) *node = value;
+  }
+}
+
+// RutMemory.commit: the nodes passed between two step ends. Returns 0 if none, else the span in first/last.
+static int commit_nodes(const SwBinding* b, double* nodes, int64_t rows, double x0, double x1, double s0, double s1,
+                        int64_t* first_out, int64_t* last_out) {
+  if (x1 < x0) {
+    double t = x0;
+    x0 = x1;
+    x1 = t;
+    t = s0;
+    s0 = s1;
+    s1 = t;
+  }
+  int64_t first = (int64_t)floor((x0 - b->rut_start) / b->rut_spacing) + 1;
+  int64_t last = (int64_t)floor((x1 - b->rut_start) / b->rut_spacing);
+  if (first < b->rut_first) first = b->rut_first;
+  if (last > b->rut_first + b->rut_nodes - 1) last = b->rut_first + b->rut_nodes - 1;
+  double span = x1 - x0;
+  for (int64_t k = first; k <= last; k++) {
+    double node_x = b->rut_start + b->rut_spacing * (double)k;
+    double weight = span > 0 ? (node_x - x0) / span : 1.0;
+    deepen(nodes, rows, b->rut_nodes, k - b->rut_first, s0 + weight * (s1 - s0));
+  }
+  *first_out = first;
+  *last_out = last;
+  return last >= first;
+}
+
+// RutMemory.press: the loaded (finite-sinkage) columns in order of x (a stable sort), linear between them.
+static int press_nodes(const SwBinding* b, double* nodes, int64_t rows, const double* column_x,
+                       const double* column_sinkage, double* xp, double* fp, int64_t* first_out, int64_t* last_out) {
+  int64_t count = 0;
+  for (int64_t i = 0; i < b->rays; i++) {
+    if (isfinite(column_sinkage[i])) {
+      xp[count] = column_x[i];
+      fp[count] = column_sinkage[i];
+      count++;
+    }
+  }
+  if (count == 0) return 0;
+  for (int64_t i = 1; i < count; i++) {  // insertion sort: stable, and the columns come nearly in order
+    double x = xp[i], f = fp[i];
+    int64_t k = i;
+    while (k > 0 && xp[k - 1] > x) {
+      xp[k] = xp[k - 1];
+      fp[k] = fp[k - 1];
+      k--;
+    }
+    xp[k] = x;
+    fp[k] = f;
+  }
+  int64_t first = (int64_t)ceil((xp[0] - b->rut_start) / b->rut_spacing);
+  int64_t last = (int64_t)floor((xp[count - 1] - b->rut_start) / b->rut_spacing);
+  if (first < b->rut_first) first = b->rut_first;
+  if (last > b->rut_first + b->rut_nodes - 1) last = b->rut_first + b->rut_nodes - 1;
+  int64_t j = 0;
+  for (int64_t k = first; k <= last; k++) {
+    double x = b->rut_start + b->rut_spacing * (double)k, value;
+    if (x < xp[0]) {
+      value = fp[0];
+    } else if (x >= xp[count - 1]) {
+      value = fp[count - 1];
+    } else {
+      while (xp[j + 1] <= x) j++;  // np.interp's bracket: the last column at or before x
+      if (xp[j] == x) {
+        value = fp[j];
+      } else {
+        double slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]);
+        value = slope * (x - xp[j]) + fp[j];
+        if (value != value) {
+          value = slope * (x - xp[j + 1]) + fp[j + 1];
+          if (value != value && fp[j] == fp[j + 1]) value = fp[j];
+        }
+      }
+    }
+    deepen(nodes, rows, b->rut_nodes, k - b->rut_first, value);
+  }
+  *first_out = first;
+  *last_out = last;
+  return last >= first;
+}
+
+// One wheel's press over the step just completed into `rows` node arrays from `nodes` on.
+static int press(const SwBinding* b, int64_t wheel, const mjtNum* state, double x, double* nodes, int64_t rows,
+                 int64_t* first, int64_t* last) {
+  const double* out = b->output;
+  int64_t wheels = b->wheels, rays = b->rays;
+  if (b->radial) {
+    const double* column_x = out + SW_OUTPUTS * wheels + wheel * rays;
+    const double* column_sinkage = out + SW_OUTPUTS * wheels + (wheels + wheel) * rays;
+    // The sort's room: the scratch array, whose ray forces are summed already.
+    return press_nodes(b, nodes, rows, column_x, column_sinkage, b->scratch, b->scratch + rays, first, last);
+  }
+  return commit_nodes(b, nodes, rows, state[SW_STATE_PREVIOUS_X + wheel], x,
+                      state[SW_STATE_PREVIOUS_SINKAGE + wheel], out[SW_SINKAGE * wheels + wheel], first, last);
+}
+
+// TrackRuts.commit of the step just completed: each wheel presses the rut and the ruts the wheels behind it
+// meet, or on a snow field the strips under it (each at most to its z_w), whose mean those ruts then take.
+static void commit(const SwBinding* b, const mjData* d, const mjtNum* state) {
+  int64_t wheels = b->wheels, nodes = b->rut_nodes, first, last;
+  for (int64_t wheel = 0; wheel < wheels; wheel++) {
+    double x = d->xpos[3 * b->wheel_body[wheel]];
+    if (b->field_strips == 0) {
+      for (int64_t behind = wheel; behind < wheels; behind++) {
+        double* rut = behind == wheel ? b->rut : b->met_rut[behind];
+        press(b, wheel, state, x, rut, 1, &first, &last);
+      }
+      continue;
+    }
+    int64_t strips = b->field_strips;
+    if (!press(b, wheel, state, x, b->field_rows, strips, &first, &last)) continue;
+    int64_t lo = first - b->rut_first, hi = last - b->rut_first + 1;
+    for (int64_t row = 0; row < strips; row++) {  // np.minimum: no strip deeper than its own z_w
+      double* grid = b->field_rows + row * nodes;
+      const double* caps = b->field_caps + row * nodes;
+      for (int64_t i = lo; i < hi; i++) {
+        if (!(grid[i] <= caps[i]) && grid[i] == grid[i]) grid[i] = caps[i];
+      }
+    }
+    // snow.footprint_mean_m, in its order.
+    for (int64_t behind = wheel; behind < wheels; behind++) {
+      double* target = behind == wheel ? b->rut : b->met_rut[behind];
+      for (int64_t i = lo; i < hi; i++) {
+        double total = 0.0;
+        for (int64_t row = 1; row < strips; row++) total += b->field_rows[row * nodes + i] - b->field_rows[i];
+        target[i] = b->field_rows[i] + total / (double)strips;
+      }
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// The plugin
+
+static int g_slot = -1;
+
+static SwBinding* binding(const mjData* d, int instance) { return (SwBinding*)d->plugin_data[instance]; }
+
+static mjtNum* state_of(const mjModel* m, mjData* d, int instance) {
+  return d->plugin_state + m->plugin_stateadr[instance];
+}
+
+static int nstate(const mjModel* m, int instance) { return SW_STATE_SIZE; }
+
+static int init(const mjModel* m, mjData* d, int instance) {
+  SwBinding* b = (SwBinding*)calloc(1, sizeof(SwBinding));
+  if (!b) return -1;
+  b->belly_body = -1;
+  d->plugin_data[instance] = (uintptr_t)b;
+  return 0;
+}
+
+static void destroy(mjData* d, int instance) {
+  free(binding(d, instance));
+  d->plugin_data[instance] = 0;
+}
+
+static void reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, int instance) {
+  memset(plugin_state, 0, sizeof(mjtNum) * SW_STATE_SIZE);
+}
+
+static void compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
+  const SwBinding* b = binding(d, instance);
+  if (!b || !b->bound || !(capability_bit & mjPLUGIN_PASSIVE)) return;
+  law(b, d, state_of(m, d, instance) + SW_STATE_COMMAND, 1, d->qfrc_passive);
+}
+
+// drive.pi_step: each wheel's next command; the integral is updated in place.
+static double pi_step(const SwBinding* b, double speed, double dt, int capped_by_traction, mjtNum* integral) {
+  double error = b->target_mps - speed;
+  double total = b->proportional * error + b->integral_gain * *integral;
+  double per_wheel = total / (double)b->all_wheels;
+  int capped = fabs(per_wheel) >= b->force_limit_n || capped_by_traction;
+  if (!capped || (error < 0.0) == (per_wheel > 0.0)) *integral += error * dt;
+  return fmin(fmax(per_wheel, -b->force_limit_n), b->force_limit_n);
+}
+
+static void advance(const mjModel* m, mjData* d, int instance) {
+  SwBinding* b = binding(d, instance);
+  if (!b || !b->bound || !b->commits) return;
+  mjtNum* state = state_of(m, d, instance);
+  mj_kinematics(m, d);  // the state integration reached; its outputs are the next row's
+  law(b, d, state + SW_STATE_COMMAND, 0, NULL);
+  if (state[SW_STATE_HAS_PREVIOUS] != 0 && b->rut_nodes > 0) commit(b, d, state);
+  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
+    state[SW_STATE_PREVIOUS_X + wheel] = d->xpos[3 * b->wheel_body[wheel]];
+    state[SW_STATE_PREVIOUS_SINKAGE + wheel] = b->output[SW_SINKAGE * b->wheels + wheel];
+    for (int k = 0; k < SW_OUTPUTS; k++) {
+      state[SW_STATE_OUTPUT + k * SW_MAX_WHEELS + wheel] = b->output[k * b->wheels + wheel];
+    }
+  }
+  state[SW_STATE_HAS_PREVIOUS] = 1;
+  if (!b->torque_drive) return;
+  // The driver acts once every track's outputs are in: in the last bound instance, for all of them.
+  int last = instance;
+  for (int i = instance + 1; i < m->nplugin; i++) {
+    const SwBinding* other = binding(d, i);
+    if (m->plugin[i] == g_slot && other && other->bound && other->commits) last = i;
+  }
+  if (last != instance) return;
+  int saturated = 0, lead = -1;
+  for (int i = 0; i < m->nplugin; i++) {
+    const SwBinding* track = binding(d, i);
+    if (m->plugin[i] != g_slot || !track || !track->bound || !track->commits) continue;
+    if (lead < 0) lead = i;
+    const mjtNum* s = state_of(m, d, i);
+    for (int64_t wheel = 0; wheel < track->wheels; wheel++) {
+      double traction = s[SW_STATE_OUTPUT + SW_TRACTION * SW_MAX_WHEELS + wheel];
+      if (fabs(traction) < fabs(s[SW_STATE_COMMAND + wheel]) - 1e-9) saturated = 1;
+    }
+  }
+  mjtNum* integral = state_of(m, d, lead) + SW_STATE_INTEGRAL;
+  double command = pi_step(b, d->qvel[b->travel_dof], m->opt.timestep, saturated, integral);
+  for (int i = 0; i < m->nplugin; i++) {
+    const SwBinding* track = binding(d, i);
+    if (m->plugin[i] != g_slot || !track || !track->bound || !track->commits) continue;
+    mjtNum* s = state_of(m, d, i);
+    for (int64_t wheel = 0; wheel < track->wheels; wheel++) s[SW_STATE_COMMAND + wheel] = command;
+  }
+}
+
+mjPLUGIN_LIB_INIT(snowcontact_wong) {
+  mjpPlugin plugin;
+  mjp_defaultPlugin(&plugin);
+  plugin.name = "snowcontact.wong";
+  plugin.capabilityflags |= mjPLUGIN_PASSIVE;
+  plugin.nattribute = 0;
+  plugin.attributes = NULL;
+  plugin.nstate = nstate;
+  plugin.init = init;
+  plugin.destroy = destroy;
+  plugin.reset = reset;
+  plugin.compute = compute;
+  plugin.advance = advance;
+  g_slot = mjp_registerPlugin(&plugin);
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Entry points for the tests: the rut presses and Wright omega alone, against their Python references.
+
+double snowcontact_wong_wright_omega(double x) { return wright_omega(x); }
+
+static SwBinding rut_layout(int64_t count, int64_t first_node, double start, double spacing) {
+  SwBinding b;
+  memset(&b, 0, sizeof b);
+  b.rut_nodes = count;
+  b.rut_first = first_node;
+  b.rut_start = start;
+  b.rut_spacing = spacing;
+  return b;
+}
+
+int snowcontact_wong_commit_nodes(double* nodes, int64_t count, int64_t first_node, double start, double spacing,
+                                  double x0, double x1, double sinkage0, double sinkage1) {
+  SwBinding b = rut_layout(count, first_node, start, spacing);
+  int64_t first, last;
+  return commit_nodes(&b, nodes, 1, x0, x1, sinkage0, sinkage1, &first, &last);
+}
+
+int snowcontact_wong_press_nodes(double* nodes, int64_t count, int64_t first_node, double start, double spacing,
+                                 const double* column_x, const double* column_sinkage, int64_t columns) {
+  SwBinding b = rut_layout(count, first_node, start, spacing);
+  b.rays = columns;
+  double* room = (double*)malloc(sizeof(double) * 2 * (size_t)(columns > 0 ? columns : 1));
+  int64_t first, last;
+  int pressed = room ? press_nodes(&b, nodes, 1, column_x, column_sinkage, room, room + columns, &first, &last) : -1;
+  free(room);
+  return pressed;
+}
