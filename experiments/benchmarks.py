@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import tempfile
 import time
 from dataclasses import replace
@@ -550,7 +551,60 @@ def bench_dt_accuracy(chirp_duration_s: float) -> dict:
     return results
 
 
+BARE_STEPS_CODE = """
+import sys, mujoco
+from snowcontact.multibody import mjcf
+from snowcontact.models import MODELS
+from snowcontact.vehicles import vehicle
+corner = vehicle("hmmwv")
+xml = MODELS["half-mujoco"].vehicle_xml(corner, "-339000 -4000", driven=True, cab_mounts=True)
+model = mjcf.compile_scene(xml, mjcf.scene_xml("vehicle.xml"))
+model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+data = mujoco.MjData(model)
+for _ in range(int(sys.argv[1])):
+    mujoco.mj_step(model, data)
+"""
+"""A process that builds the half-car's scene and takes bare MuJoCo steps (contact off): what a fresh
+``snowcontact run`` costs at least."""
+
+
+def bench_fresh_process(repeats: int) -> dict:
+    """What a user feels first, each in a new process, best of ``repeats``, interleaved: ``import snowcontact``,
+    the first run (``snowcontact run --model half-mujoco --obstacle bump1 --snow-depth-m 0.145``, the default
+    radial tyre and torque drive; and with the point tyre), and a bare MuJoCo process that builds the same
+    scene and takes as many steps with contact off."""
+    import subprocess
+    import sys
+
+    cli = [sys.executable, "-m", "snowcontact.cli", "run", "--model", "half-mujoco", "--obstacle", "bump1"]
+    cli += ["--snow-depth-m", "0.145"]
+    steps = round(
+        simulate(obstacle_scenario(vehicle("hmmwv"), "bump1", snow=SnowCover(0.145)), "half-mujoco").time_s.size
+    )
+    commands = {
+        "import": [sys.executable, "-c", "import snowcontact"],
+        "first_run": cli,
+        "first_run_point_tyre": [*cli, "--tire-model", "point"],
+        "bare_mujoco_process": [sys.executable, "-c", BARE_STEPS_CODE, str(steps)],
+    }
+    best = dict.fromkeys(commands, math.inf)
+    with tempfile.TemporaryDirectory() as folder:
+        for _ in range(repeats):
+            for name, command in commands.items():
+                start = time.perf_counter()
+                subprocess.run(command, cwd=folder, check=True, capture_output=True)
+                best[name] = min(best[name], time.perf_counter() - start)
+    return {
+        "steps": steps,
+        **{f"{name}.seconds": seconds for name, seconds in best.items()},
+        "first_run_over_bare_mujoco_process": best["first_run"] / best["bare_mujoco_process"],
+        "target_first_run_seconds": 3.0,
+        "target_import_seconds": 1.0,
+    }
+
+
 BENCHMARKS = {
+    "fresh_process": (bench_fresh_process, 1, 3),
     "sinkage_solve": (bench_sinkage, 100_000, 1_000_000),
     "snow_callback": (bench_callback, 2_000, 20_000),
     "plastic_callback": (bench_plastic_run, 0.5, 5.0),

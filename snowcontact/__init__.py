@@ -28,6 +28,16 @@ from snowcontact.terrain import (
 from snowcontact.tire import VehicleSetup
 from snowcontact.vehicles import VEHICLES, FullCar, HalfCar, VehicleCorner, vehicle
 
+
+def plugin_path() -> str:
+    """The snow contact's MuJoCo engine plugin, built with the package: after
+    ``mujoco.mj_loadPluginLibrary(snowcontact.plugin_path())`` any MuJoCo program compiles scenes that declare
+    ``<plugin plugin="snowcontact.wong">`` instances (``multibody.plugin``)."""
+    from snowcontact.multibody.plugin import plugin_path as built
+
+    return built()
+
+
 __all__ = [
     "MODELS",
     "OBSTACLES",
@@ -58,6 +68,7 @@ __all__ = [
     "crossing_metrics",
     "iso_8608_road",
     "obstacle_scenario",
+    "plugin_path",
     "resolve_run",
     "road_scenario",
     "simulate",

@@ -19,7 +19,6 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy import signal
 
 from snowcontact.params import STANDARD_GRAVITY_MPS2
 from snowcontact.result import Result
@@ -58,17 +57,23 @@ def wk_weighting() -> tuple[np.ndarray, np.ndarray]:
 
 def wk_filter_sos(rate_hz: float) -> np.ndarray:
     """ISO 2631-1 Wk as a digital filter at this sample rate (bilinear transform), second-order sections."""
+    from scipy import signal  # here: scipy.signal takes most of a second to import
+
     zeros, poles, gain = signal.tf2zpk(*wk_weighting())
     return signal.zpk2sos(*signal.bilinear_zpk(zeros, poles, gain, fs=rate_hz))
 
 
 def shock_filter_sos(rate_hz: float) -> np.ndarray:
     """The NRMM shock low-pass (4-pole 30 Hz Butterworth) at this sample rate, second-order sections."""
+    from scipy import signal  # here: scipy.signal takes most of a second to import
+
     return signal.butter(SHOCK_FILTER_POLES, SHOCK_FILTER_CUTOFF_HZ, fs=rate_hz, output="sos")
 
 
 def absorbed_power_filter(rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
     """The absorbed-power filter H(s) at this sample rate (bilinear transform), (b, a)."""
+    from scipy import signal  # here: scipy.signal takes most of a second to import
+
     return signal.bilinear(ABSORBED_POWER_NUMERATOR, ABSORBED_POWER_DENOMINATOR, fs=rate_hz)
 
 
@@ -77,6 +82,8 @@ def wk_weighted_rms_mps2(time_s: np.ndarray, accel_mps2: np.ndarray, rated: np.n
 
     The filter runs over the whole record, so its state at the rated part is the run's own.
     """
+    from scipy import signal  # here: scipy.signal takes most of a second to import
+
     weighted = signal.sosfilt(wk_filter_sos(_sample_rate_hz(time_s)), accel_mps2)
     return float(np.sqrt(np.mean(weighted[rated] ** 2)))
 
@@ -87,6 +94,8 @@ def _sample_rate_hz(time_s: np.ndarray) -> float:
 
 def shock_accel_mps2(time_s: np.ndarray, accel_mps2: np.ndarray) -> np.ndarray:
     """Seat acceleration after the NRMM 4-pole 30 Hz Butterworth low-pass, m/s^2."""
+    from scipy import signal  # here: scipy.signal takes most of a second to import
+
     return signal.sosfilt(shock_filter_sos(_sample_rate_hz(time_s)), accel_mps2)
 
 
@@ -96,6 +105,8 @@ def peak_shock_mps2(time_s: np.ndarray, accel_mps2: np.ndarray) -> float:
 
 def absorbed_power_w(time_s: np.ndarray, accel_mps2: np.ndarray, rated: np.ndarray | slice = slice(None)) -> float:
     """Mean vertical absorbed power over the ``rated`` samples (filtered over the whole record), W."""
+    from scipy import signal  # here: scipy.signal takes most of a second to import
+
     weighted = signal.lfilter(*absorbed_power_filter(_sample_rate_hz(time_s)), accel_mps2 * FEET_PER_METRE)
     return float(np.mean(weighted[rated] ** 2))
 
@@ -210,6 +221,8 @@ class RunTally:
         return tally
 
     def add(self, block: Result) -> None:
+        from scipy import signal  # here: scipy.signal takes most of a second to import
+
         if block.time_s.size == 0:
             return
         if self.rows == 0:

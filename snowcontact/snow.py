@@ -24,7 +24,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
-from scipy.special import wrightomega, xlogy
 
 from snowcontact.errors import ParameterError, check_below, check_choice, check_non_negative, check_positive
 from snowcontact.params import CRREL_FINAL_DENSITY_GCC, FINAL_DENSITY_GCC, FINAL_DENSITY_WIDTH_M, snow_strength_pa
@@ -197,6 +196,8 @@ def compaction_work_j_per_m2(sinkage_m, max_sinkage_m, strength_pa):
     max_sinkage_m = np.asarray(max_sinkage_m, dtype=float)
     snowy = max_sinkage_m > 0.0
     u = np.clip(1.0 - np.asarray(sinkage_m, dtype=float) / np.where(snowy, max_sinkage_m, 1.0), 0.0, 1.0)
+    from scipy.special import xlogy  # here: importing scipy.special costs a third of a second
+
     return np.where(snowy, strength_pa * max_sinkage_m * (1.0 - u + xlogy(u, u)), 0.0)
 
 
@@ -229,6 +230,8 @@ def equilibrium_depth_m(overlap_m, max_sinkage_m, kappa_per_m, log_kappa_max_sin
     term of 0: r is then 0.
     """
     y = kappa_per_m * (max_sinkage_m - overlap_m) + log_kappa_max_sinkage
+    from scipy.special import wrightomega  # here: importing scipy.special costs a third of a second
+
     depth = np.real(wrightomega(y)) / kappa_per_m
     return np.where(overlap_m > 0.0, np.minimum(depth, max_sinkage_m), max_sinkage_m)
 

@@ -13,8 +13,6 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal, Protocol, get_args
 
 import numpy as np
-import scipy.fft
-from scipy.signal import chirp
 
 from snowcontact.errors import (
     ParameterError,
@@ -145,6 +143,8 @@ class ChirpGround:
     def elevation_m(self, x_m):
         time_s = np.asarray(x_m, dtype=float) / self.speed_mps
         # phi = -90 deg turns scipy's cosine chirp into the report's sine.
+        from scipy.signal import chirp  # here: scipy.signal takes most of a second to import
+
         wave = chirp(time_s, self.f0_hz, self.duration_s, self.f1_hz, method="linear", phi=-90)
         return np.where((time_s >= 0) & (time_s <= self.duration_s), self.amplitude_m * wave, 0.0)
 
@@ -215,6 +215,8 @@ def iso_8608_road(
     count = math.ceil(length_m / spacing_m) + 1
     # The road is the first ``count`` samples of a periodic one of a length the FFT factors well: a length with
     # large prime factors (a million samples, say) costs the FFT several times the road's memory.
+    import scipy.fft
+
     period = scipy.fft.next_fast_len(count, real=True)
     frequencies = np.fft.rfftfreq(period, d=spacing_m)
     step = frequencies[1]

@@ -48,7 +48,6 @@ from dataclasses import dataclass
 from typing import Literal, get_args
 
 import numpy as np
-from scipy.optimize import brentq
 
 from snowcontact.errors import ParameterError, check_choice, check_positive
 from snowcontact.params import (
@@ -178,6 +177,8 @@ def radial_tire(corner: VehicleCorner, ray_count: int = RAY_COUNT, half_angle_ra
     def excess(rate_n_per_m: float) -> float:
         return static_stiffness_n_per_m(tire(rate_n_per_m), corner.static_load_n) - corner.tire_stiffness_n_per_m
 
+    from scipy.optimize import brentq  # here: the import costs a tenth of a second
+
     rate = brentq(excess, corner.tire_stiffness_n_per_m / ray_count, corner.tire_stiffness_n_per_m, xtol=1e-6)
     return tire(rate)
 
@@ -197,6 +198,8 @@ def flat_load_n(tire: RayTire, deflection_m: float) -> float:
 
 def static_deflection_m(tire: RayTire, load_n: float) -> float:
     """Deflection under ``load_n`` on flat rigid ground, m."""
+    from scipy.optimize import brentq
+
     return brentq(lambda d: flat_load_n(tire, d) - load_n, 0.0, tire.radius_m, xtol=1e-12)
 
 

@@ -40,6 +40,7 @@ def test_batch_equals_one_scenario_at_a_time():
 
 
 ALL_BENCHMARKS = {
+    "fresh_process",
     "sinkage_solve",
     "snow_callback",
     "plastic_callback",

@@ -116,13 +116,17 @@ def test_too_large_dt_is_rejected():
 
 
 def test_the_analytic_model_imports_neither_mujoco_nor_trimesh_nor_rerun():
-    """``import snowcontact`` and an analytic run load none of the multibody or recording libraries (seconds of
-    a fresh process's start); the MuJoCo glue does load MuJoCo, so the check can tell them apart."""
+    """``import snowcontact`` loads none of the libraries that take a fresh process seconds (scipy's signal,
+    optimize and special packages among them) and an analytic run none of the multibody or recording ones; the
+    MuJoCo glue does load MuJoCo, so the check can tell them apart."""
     import subprocess
     import sys
 
     code = """
 import sys
+import snowcontact
+heavy = ("mujoco", "trimesh", "rerun", "matplotlib", "scipy.signal", "scipy.optimize", "scipy.special")
+print(",".join(name for name in heavy if name in sys.modules))
 from snowcontact import SnowCover, obstacle_scenario, simulate, vehicle
 
 def loaded():
@@ -136,7 +140,8 @@ print(loaded())
 """
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
-    analytic, multibody = run.stdout.splitlines()
+    imported, analytic, multibody = run.stdout.splitlines()
+    assert imported == ""
     assert analytic == ""
     assert "mujoco" in multibody.split(",")
 

@@ -128,17 +128,29 @@ def load_plugin() -> ctypes.CDLL:
         raise PluginError(
             f"the snow contact plugin does not load with MuJoCo {mujoco.__version__} ({error}): reinstall snowcontact"
         ) from None
-    built, running = library.snowcontact_wong_header_version(), mujoco.mj_version()
-    if built != running or library.snowcontact_wong_binding_size() != ctypes.sizeof(SwBinding):
-        raise PluginError(
-            f"the snow contact plugin was built for MuJoCo {built} but MuJoCo {running} runs: reinstall snowcontact"
-        )
-    if library.snowcontact_wong_state_size() != STATE_SIZE:
-        raise PluginError("the snow contact plugin and snowcontact disagree on its state: reinstall snowcontact")
+    check_build(
+        library.snowcontact_wong_header_version(),
+        mujoco.mj_version(),
+        library.snowcontact_wong_binding_size(),
+        library.snowcontact_wong_state_size(),
+    )
     mujoco.mj_loadPluginLibrary(path)
     library.snowcontact_wong_wright_omega.restype = ctypes.c_double
     library.snowcontact_wong_wright_omega.argtypes = [ctypes.c_double]
     return library
+
+
+def check_build(built_version: int, running_version: int, binding_bytes: int, state_size: int) -> None:
+    """Refuse, in one line, a plugin built for another MuJoCo or another ``SwBinding`` than this module's."""
+    if built_version != running_version:
+        raise PluginError(
+            f"the snow contact plugin was built for MuJoCo {built_version} but MuJoCo {running_version} runs: "
+            "reinstall snowcontact (pip install -e .)"
+        )
+    if binding_bytes != ctypes.sizeof(SwBinding) or state_size != STATE_SIZE:
+        raise PluginError(
+            "the snow contact plugin and snowcontact disagree on its binding or state: reinstall snowcontact"
+        )
 
 
 def _pointer(values: np.ndarray, name: str, size: int):

@@ -22,9 +22,11 @@ from snowcontact.drive import SpeedController
 from snowcontact.errors import SimulationDiverged
 from snowcontact.multibody.contact import passive_callback
 from snowcontact.multibody.plugin import (
+    MAX_WHEELS,
     OUTPUT_NAMES,
     STATE_COMMAND,
     STATE_INTEGRAL,
+    STATE_OUTPUT,
     STATE_PREVIOUS_X,
     BoundContact,
     Drive,
@@ -233,7 +235,8 @@ def _plugin_steps(run: PreparedRun, tracks: list[BoundContact], controller, prog
     """``_python_steps`` with the snow contact plugin: per step one ``mj_step``, whose ``advance`` records the
     outputs at the state it reaches, presses the ruts over the step and runs the speed controller.
 
-    The loop here only keeps rows and decides when a run ends and when the track window moves. The reference
+    The loop here only keeps rows (the outputs as the plugin state holds them, sorted per block) and decides
+    when a run ends and when the track window moves. The reference
     moves the window before the outputs at the state after the move point; here they were taken before, in
     the old window: the same values, as every sample is a function of its x and the old window still holds
     the wheels' reach there.
@@ -249,40 +252,56 @@ def _plugin_steps(run: PreparedRun, tracks: list[BoundContact], controller, prog
         track.start(data)
     if controller is not None:
         _drive_first_step(tracks, controller, float(data.qvel[travel]), mj_model.opt.timestep)
-    order = [OUTPUT_NAMES.index("fx_n" if name == "longitudinal_force_n" else name) for name in OUTPUTS]
-    first_wheel = np.cumsum([0] + [track.wheels for track in tracks])
-    positions = [track.state[STATE_PREVIOUS_X : STATE_PREVIOUS_X + track.wheels] for track in tracks]
-    previous_x = None
+    # Where each recorded output of each wheel, track by track, lies in the plugin state.
+    names = ["fx_n" if name == "longitudinal_force_n" else name for name in OUTPUTS]
+    wheel_columns = [
+        mj_model.plugin_stateadr[track.instance] + STATE_OUTPUT + wheel
+        for track in tracks
+        for wheel in range(track.wheels)
+    ]
+    columns = np.array([[MAX_WHEELS * OUTPUT_NAMES.index(name) + column for column in wheel_columns] for name in names])
+    plugin_rows = np.empty((block_steps, data.plugin_state.size))
+    front = mj_model.plugin_stateadr[tracks[0].instance] + STATE_PREVIOUS_X  # the front wheel's x
+    previous_front_x = None
     move_at_m = contacts[0].window.move_at_m
     count = 0
+
+    def filled(count: int):
+        rows["outputs"][:count] = plugin_rows[:count][:, columns]
+        return rows, count
+
     for step in range(last_step + 1):
-        moving = previous_x is not None and previous_x[0][0] > move_at_m
+        moving = previous_front_x is not None and previous_front_x > move_at_m
+        if moving:
+            previous = plugin_rows[count - 1].copy()
         if count == block_steps or (moving and count):
-            yield rows, count, False, False
+            yield *filled(count), False, False
             count = 0
         if moving:
-            for contact, track, x in zip(contacts, tracks, previous_x, strict=True):
-                contact.follow(float(np.min(x)))
+            for contact, track in zip(contacts, tracks, strict=True):
+                first = mj_model.plugin_stateadr[track.instance] + STATE_PREVIOUS_X
+                contact.follow(float(np.min(previous[first : first + track.wheels])))
                 track.refresh()
             move_at_m = contacts[0].window.move_at_m
         if progress is not None and step % BLOCK_STEPS == 0:
             progress(min(step, steps), steps)
-        rows["time"][count], rows["qpos"][count], rows["qvel"][count] = data.time, data.qpos, data.qvel
-        for index, track in enumerate(tracks):
-            rows["outputs"][count, :, first_wheel[index] : first_wheel[index + 1]] = track.outputs[order]
+        rows["time"][count] = data.time
+        rows["qpos"][count] = data.qpos
+        rows["qvel"][count] = data.qvel
+        plugin_rows[count] = data.plugin_state
         count += 1
-        previous_x = [x.copy() for x in positions]
+        previous_front_x = float(data.plugin_state[front])
         if controller is None:
             if step == steps:
-                yield rows, count, True, False
+                yield *filled(count), True, False
                 return
         else:
-            if previous_x[0][0] >= run.end_m:
-                yield rows, count, True, False
+            if previous_front_x >= run.end_m:
+                yield *filled(count), True, False
                 return
             speed = float(data.qvel[travel])
             if speed <= 0.0 or step == last_step:
-                yield rows, count, True, True
+                yield *filled(count), True, True
                 return
         mujoco.mj_step(mj_model, data)
         _check_warnings(data, step)

@@ -174,28 +174,32 @@ static double pairwise(const double* v, int64_t count) {
 
 static double sum(const double* v, int64_t count) { return 0.0 + pairwise(v, count); }
 
-// The real branch of the Wright omega function, w + log(w) = x: Newton's iteration from an asymptote (w
-// increasing and concave in x, so it converges from any positive start), to round-off.
+// max and min of Python's builtins (and of numpy's for numbers): inline, unlike libm's fmax and fmin.
+static inline double larger(double a, double b) { return b > a ? b : a; }
+static inline double smaller(double a, double b) { return b < a ? b : a; }
+
+// The real branch of the Wright omega function, w + log(w) = x: an approximation from e^x's series, a
+// quadratic through w(-1), w(0) = Omega and w(1) = 1, or the asymptote, then the iteration of Fritsch, Shafer
+// and Crowley (fourth order: a residual r leaves an error of order r^4, so it stops once r < 1e-5).
 static double wright_omega(double x) {
   if (!(x > -36.0)) return x != x ? x : exp(x);  // w = e^(x - w): e^x to the last bit
   if (x > 1e15) return x - log(x);
-  if (x < -4.0) {  // w = e^x e^-w converges at the rate w < 0.02 and keeps e^x's accuracy
-    double e = exp(x), w = e;
-    for (int i = 0; i < 16; i++) {
-      double next = e * exp(-w);
-      if (next == w) break;
-      w = next;
-    }
-    return w;
+  double w;
+  if (x < -2.0) {
+    double t = exp(x);
+    w = t * (1.0 - t * (1.0 - 1.5 * t));
+  } else if (x < 1.0) {
+    w = 0.5671 + x * (0.36075 + 0.07215 * x);
+  } else {
+    double l = log(x);
+    w = x - l + l / x;
   }
-  double w = x < -1.0 ? exp(x) : (x < 1.5 ? 0.5671 + 0.4 * x : x - log(x));
-  for (int i = 0; i < 12; i++) {
-    double step = (x - w - log(w)) * w / (1.0 + w);
-    double next = w + step;
-    if (!(next > 0.0)) next = w / 2.0;
-    int converged = fabs(step) <= 1e-14 * next;  // the next step would be below round-off
-    w = next;
-    if (converged) break;
+  for (int i = 0; i < 6; i++) {
+    double r = x - w - log(w);
+    double wp1 = 1.0 + w;
+    double q = 2.0 * wp1 * (wp1 + 2.0 * r / 3.0);
+    w = w * (1.0 + r / wp1 * (q - r) / (q - 2.0 * r));
+    if (fabs(r) < 1e-5) break;
   }
   return w;
 }
@@ -222,7 +226,7 @@ typedef struct {
 // tire.ray_forces for one ray.
 static Ray ray(const SwBinding* b, double overlap, double cos_angle, double sin_angle, double slope,
                double stiffness, double area, double max_sinkage, double kappa, double log_term, double rut) {
-  double incidence = fmax(cos_angle + slope * sin_angle, b->min_incidence);
+  double incidence = larger(cos_angle + slope * sin_angle, b->min_incidence);
   double vertical_rate = stiffness * cos_angle / incidence;
   double sinkage = 0.0;
   if (max_sinkage != 0.0) {  // bare ground (kappa 1, log term 0): the closed form gives no sinkage
@@ -231,13 +235,13 @@ static Ray ray(const SwBinding* b, double overlap, double cos_angle, double sin_
       double scale = (vertical_rate / b->tire_stiffness) * (b->contact_area / area);
       double ray_kappa = kappa * scale;
       double omega = wright_omega(ray_kappa * (max_sinkage - overlap) + (log_term + log(scale)));
-      depth = fmin(omega / ray_kappa, max_sinkage);
+      depth = smaller(omega / ray_kappa, max_sinkage);
     }
     sinkage = max_sinkage - depth;
   }
-  sinkage = fmax(sinkage, rut);
+  sinkage = larger(sinkage, rut);
   double compression = overlap - sinkage;
-  if (b->unilateral) compression = fmax(compression, 0.0);
+  if (b->unilateral) compression = larger(compression, 0.0);
   Ray result;
   result.fz = vertical_rate * compression;
   result.along = result.fz / cos_angle;
@@ -249,7 +253,7 @@ static Ray ray(const SwBinding* b, double overlap, double cos_angle, double sin_
 // snow.compaction_work_j_per_m2 at one position.
 static double compaction_work(double sinkage, double max_sinkage, double strength) {
   if (!(max_sinkage > 0.0)) return 0.0;
-  double u = fmin(fmax(1.0 - sinkage / max_sinkage, 0.0), 1.0);
+  double u = smaller(larger(1.0 - sinkage / max_sinkage, 0.0), 1.0);
   double u_log_u = u == 0.0 ? 0.0 : u * log(u);
   return strength * max_sinkage * (1.0 - u + u_log_u);
 }
@@ -271,10 +275,10 @@ static void law(const SwBinding* b, const mjData* d, const mjtNum* command, int 
     double belly_x = d->xpos[3 * body] + ((m9[0] * ox + m9[1] * oy) + m9[2] * oz);
     double belly_z = d->xpos[3 * body + 2] + ((m9[6] * ox + m9[7] * oy) + m9[8] * oz);
     int64_t j = bracket(sx, n, belly_x);
-    double penetration = fmax(interpolate(sx, b->snow_top, n, belly_x, j) - belly_z, 0.0);
+    double penetration = larger(interpolate(sx, b->snow_top, n, belly_x, j) - belly_z, 0.0);
     double belly_sinkage = interpolate(sx, b->max_sinkage, n, belly_x, j);
     double strength = interpolate(sx, b->strength, n, belly_x, j);
-    double work = compaction_work(fmin(penetration, belly_sinkage), belly_sinkage, strength);
+    double work = compaction_work(smaller(penetration, belly_sinkage), belly_sinkage, strength);
     belly_share = b->belly_width * work / (double)wheels;
   }
   for (int64_t wheel = 0; wheel < wheels; wheel++) {
@@ -287,13 +291,23 @@ static void law(const SwBinding* b, const mjData* d, const mjtNum* command, int 
       double deepest = -INFINITY;
       double* out_x = out + columns + wheel * rays;
       double* out_sinkage = out + columns + (wheels + wheel) * rays;
+      // The highest surface within the tyre's reach: a ray tip above it is clear without looking closer.
+      int64_t first_block = bracket(sx, n, x - b->radius) / SW_SURFACE_BLOCK;
+      int64_t last_block = (bracket(sx, n, x + b->radius) + 1) / SW_SURFACE_BLOCK;
+      double reach_top = -INFINITY;
+      for (int64_t k = first_block; k <= last_block; k++) reach_top = larger(reach_top, b->block_top[k]);
       for (int64_t i = 0; i < rays; i++) {
         double sin_angle = b->ray_sin[i], cos_angle = b->ray_cos[i];
         double tip_x = x + b->radius * sin_angle;
-        int64_t jt = bracket(sx, n, tip_x);
         double tip_z = z - b->radius * cos_angle;
-        double top = fmax(b->block_top[jt / SW_SURFACE_BLOCK], b->block_top[(jt + 1) / SW_SURFACE_BLOCK]);
-        if (tip_z > top + SW_RAY_CLEARANCE_M) {
+        int64_t jt = 0;
+        int clear = tip_z > reach_top + SW_RAY_CLEARANCE_M;
+        if (!clear) {
+          jt = bracket(sx, n, tip_x);
+          double top = larger(b->block_top[jt / SW_SURFACE_BLOCK], b->block_top[(jt + 1) / SW_SURFACE_BLOCK]);
+          clear = tip_z > top + SW_RAY_CLEARANCE_M;
+        }
+        if (clear) {
           // Clear of the surface: what ray() gives for a negative overlap, without evaluating it.
           scratch[i] = -0.0 * sin_angle;
           scratch[rays + i] = 0.0;
@@ -304,8 +318,8 @@ static void law(const SwBinding* b, const mjData* d, const mjtNum* command, int 
         }
         double overlap = interpolate(sx, b->surface_z, n, tip_x, jt) - tip_z;
         double slope = interpolate(sx, b->surface_slope, n, tip_x, jt);
-        double incidence = fmax(cos_angle + slope * sin_angle, b->min_incidence);
-        double column_x = tip_x - fmax(overlap, 0.0) / incidence * sin_angle;
+        double incidence = larger(cos_angle + slope * sin_angle, b->min_incidence);
+        double column_x = tip_x - larger(overlap, 0.0) / incidence * sin_angle;
         int64_t jc = bracket(sx, n, column_x);
         Ray r = ray(b, overlap, cos_angle, sin_angle, slope, b->ray_stiffness[i], b->ray_area[i],
                     interpolate(sx, b->max_sinkage, n, column_x, jc), interpolate(sx, b->kappa, n, column_x, jc),
@@ -313,7 +327,7 @@ static void law(const SwBinding* b, const mjData* d, const mjtNum* command, int 
         scratch[i] = r.fx;
         scratch[rays + i] = r.fz;
         scratch[2 * rays + i] = r.fz > 0.0 ? b->ray_area[i] : 0.0;
-        if (r.fz > 0.0) deepest = fmax(deepest, r.sinkage);
+        if (r.fz > 0.0) deepest = larger(deepest, r.sinkage);
         out_x[i] = column_x;
         out_sinkage[i] = r.fz > 0.0 ? r.sinkage : NAN;
       }
@@ -342,7 +356,7 @@ static void law(const SwBinding* b, const mjData* d, const mjtNum* command, int 
       area = fz > 0.0 ? b->contact_area : 0.0;
     }
     double fx = ray_fx;
-    double loaded = fmax(normal, 0.0);
+    double loaded = larger(normal, 0.0);
     double rolling = b->rolling_coefficient * loaded;
     double resistance = rolling;
     if (b->rut_nodes > 0) {
@@ -351,14 +365,14 @@ static void law(const SwBinding* b, const mjData* d, const mjtNum* command, int 
       double strength = interpolate(sx, b->strength, n, x, j);
       double pressed = compaction_work(sinkage, max_sinkage, strength);
       double already = compaction_work(met, max_sinkage, strength);
-      resistance = resistance + b->tire_width * fmax(pressed - already, 0.0);
+      resistance = resistance + b->tire_width * larger(pressed - already, 0.0);
     }
     double traction = 0.0;
     if (b->torque_drive) {
       double shear = area * b->cohesion_pa + loaded * b->tan_friction;
       if (!(loaded > 0.0)) shear = 0.0;  // a wheel in the air has no traction
       double limit = max_sinkage > 0.0 ? shear : b->bare_friction * loaded;
-      traction = fmin(fmax(command[wheel], -limit), limit);
+      traction = smaller(larger(command[wheel], -limit), limit);
       // The radial tyre's rays push back on what they compact: it applies its rolling resistance only.
       double applied = b->radial ? rolling : resistance;
       if (b->belly_body >= 0) {
@@ -574,7 +588,7 @@ static double pi_step(const SwBinding* b, double speed, double dt, int capped_by
   double per_wheel = total / (double)b->all_wheels;
   int capped = fabs(per_wheel) >= b->force_limit_n || capped_by_traction;
   if (!capped || (error < 0.0) == (per_wheel > 0.0)) *integral += error * dt;
-  return fmin(fmax(per_wheel, -b->force_limit_n), b->force_limit_n);
+  return smaller(larger(per_wheel, -b->force_limit_n), b->force_limit_n);
 }
 
 static void advance(const mjModel* m, mjData* d, int instance) {
