@@ -76,8 +76,8 @@ def pi_step(
 ) -> tuple[float, float]:
     """One step of the controller: (each wheel's command, N; the new integral, m).
 
-    Plain arithmetic on floats, so that the compiled step loop (``native_law.step_kernel``) runs this very
-    function: both loops give the same commands bit for bit.
+    Plain arithmetic on floats, which the snow contact plugin repeats in C (``pi_step`` in ``plugin/wong.c``,
+    built without fused multiply-adds): both give the same commands bit for bit.
     """
     error = target_mps - speed_mps
     total = proportional_n_per_mps * error + integral_n_per_m * integral_m

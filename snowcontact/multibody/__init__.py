@@ -9,5 +9,6 @@
   passive callback of it (the Python reference);
 - ``prepare``, ``stepping``, ``results``: a run's set-up and static start, its step loops, the ``Result`` of
   each block of rows;
-- ``native_law``: the same contact law and step loop in native code (numba, without the GIL).
+- ``plugin``: the same contact as a MuJoCo engine plugin in C (``snowcontact/plugin/wong.c``): loading it, binding
+  its instances to a run.
 """

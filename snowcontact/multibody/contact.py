@@ -3,7 +3,7 @@
 ``WongContact`` is what a MuJoCo model's wheels on one track meet: it asks its ``TrackWindow`` (the terrain
 sampled along the track) and its ``TrackRuts`` (the snow's memory under the track) and gives the ground's forces
 on the wheel centres (``evaluate``, pure: a function of the wheels' positions and the ruts); ``callback`` is its
-MuJoCo side, the reference of the compiled contact in ``native_law``. It reads, but never writes, the ruts:
+MuJoCo side, the reference of the snow contact plugin (``multibody.plugin``). It reads, but never writes, the ruts:
 MuJoCo calls it inside every ``mj_forward`` and at each RK4 stage; the step loop commits them once per step
 (``TrackRuts.commit``).
 """

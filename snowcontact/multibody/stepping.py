@@ -2,9 +2,9 @@
 
 Per step: the contact's outputs at the state (after ``mj_kinematics``; native contact needs ``mj_forward``),
 the rut commit over the step just completed, the speed controller's next command (``drive.pi_step``), then
-``mj_step``, whose sensors are those of the state it starts from. ``_python_steps`` is the reference; the
-compiled backend runs the same loop in native code (``native_law.step_kernel``) a block at a time, returning
-to Python for progress and Ctrl-C between blocks. The Python backend's contact is each track's
+``mj_step``, whose sensors are those of the state it starts from. ``_python_steps`` is the reference; with the
+compiled backend (``_plugin_steps``) the snow contact plugin does the contact's part inside ``mj_step`` (its
+``advance``: outputs, rut presses, controller) and the loop keeps rows. The Python backend's contact is each track's
 ``WongContact.callback``, installed as MuJoCo's passive callback for the run (``passive_callback``).
 """
 
@@ -146,8 +146,8 @@ def _step_blocks(run: PreparedRun, ground_contact: str, backend: str, progress=N
     ``mj_forward``), the rut commit over the step just completed, the driver's next command,
     then ``mj_step``, whose sensor values are those of the state it starts from, with the rut
     and command the step uses. A run ends at a state it does not step from: ``mj_forward``
-    gives that row's sensors. The compiled backend runs this loop in native code
-    (``native_law.step_kernel``); ``_python_steps`` is its reference.
+    gives that row's sensors. The compiled backend leaves the contact's part to the snow contact plugin
+    (``_plugin_steps``); ``_python_steps`` is its reference.
 
     Yields (rows, where a stuck vehicle stopped or None) per block of at most ``block_steps`` steps.
     """
