@@ -595,7 +595,12 @@ static void advance(const mjModel* m, mjData* d, int instance) {
   SwBinding* b = binding(d, instance);
   if (!b || !b->bound || !b->commits) return;
   mjtNum* state = state_of(m, d, instance);
-  mj_kinematics(m, d);  // the state integration reached; its outputs are the next row's
+  int first = 1;  // the first committing instance computes the kinematics for all
+  for (int i = 0; i < instance; i++) {
+    const SwBinding* other = binding(d, i);
+    if (m->plugin[i] == g_slot && other && other->bound && other->commits) first = 0;
+  }
+  if (first) mj_kinematics(m, d);  // the state integration reached; its outputs are the next row's
   law(b, d, state + SW_STATE_COMMAND, 0, NULL);
   if (state[SW_STATE_HAS_PREVIOUS] != 0 && b->rut_nodes > 0) commit(b, d, state);
   for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
