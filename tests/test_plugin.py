@@ -24,7 +24,7 @@ from snowcontact.multibody.plugin import (
     check_build,
 )
 from snowcontact.multibody.prepare import prepare_run
-from snowcontact.multibody.stepping import _drive, _drive_first_step, _speed_controller
+from snowcontact.multibody.stepping import _drive_first_step, _speed_controller
 from snowcontact.runs import resolve_run
 
 SCENE = """<mujoco>
@@ -75,7 +75,7 @@ def test_rollout_steps_a_driven_plastic_run_as_mj_step_does():
     controller = _speed_controller(run)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     steps = 600
-    with bound_contacts(run.contacts, mj_model, data, drive=_drive(run, controller)) as tracks:
+    with bound_contacts(run.contacts, mj_model, data, controller=controller) as tracks:
         mujoco.mj_forward(mj_model, data)
         tracks[0].start(data)
         _drive_first_step(tracks, controller, float(data.qvel[mj_model.joint("travel").dofadr[0]]), 5e-4)

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import dataclasses
 import functools
 import glob
 import math
@@ -29,6 +28,7 @@ from collections.abc import Iterator, Sequence
 import mujoco
 import numpy as np
 
+from snowcontact.drive import SpeedController
 from snowcontact.params import (
     BARE_GROUND_FRICTION,
     ROLLING_RESISTANCE_COEFFICIENT,
@@ -181,18 +181,6 @@ def block_tops(surface_m: np.ndarray) -> np.ndarray:
     return np.maximum.reduceat(surface_m, np.arange(0, surface_m.size, SURFACE_BLOCK))
 
 
-@dataclasses.dataclass
-class Drive:
-    """The speed controller's constants (``drive.SpeedController``) for the plugin's ``advance``."""
-
-    travel_dof: int
-    wheels: int
-    target_mps: float
-    proportional_n_per_mps: float
-    integral_n_per_m: float
-    wheel_force_limit_n: float
-
-
 class BoundContact:
     """One ``WongContact`` bound to its plugin instance in one ``mjData``.
 
@@ -203,7 +191,9 @@ class BoundContact:
             and column sinkage (NaN: not loaded).
     """
 
-    def __init__(self, contact, mj_model: mujoco.MjModel, data: mujoco.MjData, instance: int, commits: bool, drive):
+    def __init__(
+        self, contact, mj_model: mujoco.MjModel, data: mujoco.MjData, instance: int, commits: bool, controller
+    ) -> None:
         window, ruts, tire, setup = contact.window, contact.ruts, contact.tire, contact.setup
         wheels, samples = len(contact.wheel_body_ids), window.surface_x_m.size
         if wheels > MAX_WHEELS:
@@ -261,12 +251,12 @@ class BoundContact:
             self._bind_ruts(binding, ruts, wheels)
         binding.scratch = self.scratch.ctypes.data_as(_double_p)
         binding.output = self.output.ctypes.data_as(_double_p)
-        if drive is not None:
-            binding.travel_dof, binding.all_wheels = drive.travel_dof, drive.wheels
-            binding.target_mps, binding.proportional = drive.target_mps, drive.proportional_n_per_mps
-            binding.integral_gain, binding.force_limit_n = drive.integral_n_per_m, drive.wheel_force_limit_n
+        if controller is not None:
+            binding.travel_dof = int(mj_model.joint("travel").dofadr[0])
+            binding.all_wheels, binding.force_limit_n = controller.wheel_count, controller.wheel_force_limit_n
+            binding.target_mps, binding.proportional = controller.target_mps, controller.proportional_n_per_mps
+            binding.integral_gain = controller.integral_n_per_m
         binding.commits = int(commits)
-        self.binding = binding
         self.state = data.plugin_state[mj_model.plugin_stateadr[instance] :][:STATE_SIZE]
         self.outputs = self.state[STATE_OUTPUT:STATE_COMMAND].reshape(len(OUTPUT_NAMES), MAX_WHEELS)[:, :wheels]
         self.state[:] = 0.0
@@ -335,19 +325,24 @@ class BoundContact:
 
 @contextlib.contextmanager
 def bound_contacts(
-    contacts: Sequence, mj_model: mujoco.MjModel, data: mujoco.MjData, commits: bool = True, drive: Drive | None = None
+    contacts: Sequence,
+    mj_model: mujoco.MjModel,
+    data: mujoco.MjData,
+    commits: bool = True,
+    controller: SpeedController | None = None,
 ) -> Iterator[list[BoundContact]]:
     """Bind each wheel track's contact to the data's plugin instance of that track, in order; unbind at the end,
     also when an exception flies. With ``commits`` each step's ``advance`` records the outputs, presses the ruts
-    and, with a ``drive``, runs the speed controller; without, the plugin only reads the ruts (several datas
-    may then share them, as the threads of a ``mujoco.rollout``)."""
+    and, with a ``controller`` (its constants; the plugin keeps the integral), runs the speed controller;
+    without, the plugin only reads the ruts (several datas may then share them, as the threads of a
+    ``mujoco.rollout``)."""
     load_plugin()
     if mj_model.nplugin < len(contacts):
         raise ValueError(f"the model has {mj_model.nplugin} snow contact instances for {len(contacts)} wheel tracks")
     bound: list[BoundContact] = []
     try:
         for instance, contact in enumerate(contacts):
-            bound.append(BoundContact(contact, mj_model, data, instance, commits, drive))
+            bound.append(BoundContact(contact, mj_model, data, instance, commits, controller))
         yield bound
     finally:
         for one in bound:

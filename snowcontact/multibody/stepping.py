@@ -29,7 +29,6 @@ from snowcontact.multibody.plugin import (
     STATE_OUTPUT,
     STATE_PREVIOUS_X,
     BoundContact,
-    Drive,
     bound_contacts,
 )
 from snowcontact.multibody.prepare import PreparedRun, prepare_run
@@ -104,19 +103,6 @@ def _filled(rows: dict[str, np.ndarray], count: int) -> dict:
     return filled
 
 
-def _drive(run: PreparedRun, controller: SpeedController) -> Drive:
-    """The controller's constants as the plugin's ``advance`` takes them."""
-    travel = run.mj_model.joint("travel").dofadr[0]
-    return Drive(
-        int(travel),
-        _wheel_count(run),
-        controller.target_mps,
-        controller.proportional_n_per_mps,
-        controller.integral_n_per_m,
-        controller.wheel_force_limit_n,
-    )
-
-
 def _wheel_count(run: PreparedRun) -> int:
     return len(run.wheel_prefixes)
 
@@ -155,8 +141,7 @@ def _step_blocks(run: PreparedRun, ground_contact: str, backend: str, progress=N
     controller = _speed_controller(run) if contacts[0].setup.drive == "torque" else None
     with contextlib.ExitStack() as stack:
         if ground_contact == "wong" and backend == "compiled":
-            drive = None if controller is None else _drive(run, controller)
-            tracks = stack.enter_context(bound_contacts(contacts, mj_model, data, drive=drive))
+            tracks = stack.enter_context(bound_contacts(contacts, mj_model, data, controller=controller))
             blocks = _plugin_steps(run, tracks, controller, progress, block_steps)
         else:
             if ground_contact == "wong":
