@@ -40,7 +40,8 @@ setup(
     ext_modules=[
         Extension(
             PLUGIN,
-            sources=["snowcontact/plugin/wong.c"],
+            sources=["snowcontact/plugin/wong.c", "snowcontact/plugin/config.c"],
+            depends=["snowcontact/plugin/wong.h"],
             include_dirs=[os.path.join(MUJOCO_DIR, "include")],
             extra_compile_args=["-O2", "-std=c11", "-ffp-contract=off", "-fvisibility=default"],
             extra_link_args=[f"-L{MUJOCO_DIR}", f"-l:{_mujoco_library()}", "-lm"],

@@ -10,10 +10,12 @@ import pytest
 from snowcontact import vehicle
 from snowcontact.multibody.calibration import HOME_QACC_TOLERANCE, home_keyframe_qpos, static_deflections_m
 from snowcontact.multibody.mjcf import wheel_prefixes
-from snowcontact.multibody.publish import MODELS_DIR, generated_files
+from snowcontact.multibody.publish import MODELS_DIR, SNOW_BUMP_SCENE, generated_files
 from snowcontact.vehicles import FullCar, HalfCar
 
 SCENES = sorted(MODELS_DIR.glob("*/scene*.xml"))
+NATIVE_SCENES = [scene for scene in SCENES if scene.name != SNOW_BUMP_SCENE]
+"""The scenes on MuJoCo's own contact (the snow bump scene's ground force is the snow contact plugin's)."""
 MODEL_FOLDERS = sorted(p for p in MODELS_DIR.iterdir() if p.is_dir())
 
 
@@ -78,8 +80,10 @@ def test_model_folder_has_the_menagerie_layout(folder: Path):
 
 @pytest.mark.parametrize("scene", SCENES, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_scene_compiles_steps_2s_without_warnings_and_names_everything(scene: Path):
-    model = mujoco.MjModel.from_xml_path(str(scene))
+    model = mujoco.MjModel.from_xml_path(str(scene))  # snowcontact's entry point has loaded its plugin
     data = mujoco.MjData(model)
+    if scene.name == SNOW_BUMP_SCENE:
+        mujoco.mj_resetDataKeyframe(model, data, model.key("start").id)
     for _ in range(int(2.0 / model.opt.timestep)):
         mujoco.mj_step(model, data)
     assert [w.number for w in data.warning] == [0] * len(data.warning)
@@ -108,7 +112,7 @@ def test_native_tire_deflection_matches_the_tire_spring_within_2_percent():
         assert deflection == pytest.approx(wheel.static_tire_deflection_m, rel=0.02)
 
 
-@pytest.mark.parametrize("scene", SCENES, ids=lambda p: f"{p.parent.name}/{p.name}")
+@pytest.mark.parametrize("scene", NATIVE_SCENES, ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_home_keyframe_is_the_static_equilibrium_under_native_contact(scene: Path):
     model = mujoco.MjModel.from_xml_path(str(scene))
     bodies = ["chassis", *(f"{p}wheel" for p in wheel_prefixes(model))]

@@ -37,6 +37,8 @@ def test_a_stock_mujoco_program_needs_only_the_library():
     """Without the library MuJoCo refuses the scene, naming the plugin; with it the scene compiles and steps
     (an instance nothing bound adds no force: the body falls freely)."""
     code = f"""
+import importlib.metadata
+importlib.metadata.entry_points = lambda **kw: []  # as where snowcontact is not installed: no entry point
 import mujoco, snowcontact
 scene = '''{SCENE}'''
 try:

@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 
 from snowcontact.drive import SpeedController
+from snowcontact.multibody.track import SURFACE_SPACING_M
 from snowcontact.params import (
     BARE_GROUND_FRICTION,
     ROLLING_RESISTANCE_COEFFICIENT,
@@ -135,6 +136,8 @@ def load_plugin() -> ctypes.CDLL:
         library.snowcontact_wong_state_size(),
     )
     mujoco.mj_loadPluginLibrary(path)
+    library.snowcontact_wong_config_key.restype = ctypes.c_char_p
+    library.snowcontact_wong_config_key.argtypes = [ctypes.c_int]
     library.snowcontact_wong_wright_omega.restype = ctypes.c_double
     library.snowcontact_wong_wright_omega.argtypes = [ctypes.c_double]
     return library
@@ -347,3 +350,93 @@ def bound_contacts(
     finally:
         for one in bound:
             one.unbind()
+
+
+def instance_config(mj_model: mujoco.MjModel, instance: int) -> dict[str, str]:
+    """The ``<config>`` keys an instance of the plugin was given (those not given are left out)."""
+    library = load_plugin()
+    start = int(mj_model.plugin_attradr[instance])
+    end = int(mj_model.plugin_attradr[instance + 1]) if instance + 1 < mj_model.nplugin else mj_model.plugin_attr.size
+    values = bytes(mj_model.plugin_attr[start:end]).split(b"\0")
+    config = {}
+    for index, value in enumerate(values):
+        key = library.snowcontact_wong_config_key(index)
+        if key is None:
+            break
+        if value:
+            config[key.decode()] = value.decode()
+    return config
+
+
+def _number(value: float) -> str:
+    """A float as a scene writes it: 12 significant digits, so that a scene reads the same on every machine
+    (the last digits of a root found by brentq differ between builds of libm)."""
+    return f"{float(value) + 0.0:.12g}"
+
+
+def scene_config(contact, mj_model: mujoco.MjModel, controller: SpeedController | None = None) -> dict[str, str]:
+    """The ``<config>`` keys with which an instance of the plugin binds itself to this contact's track in a scene
+    (``wong.h``, ``config.c``): the same tyre, snow, ruts and drive as ``BoundContact``'s binding, the ground left to
+    the scene's own geoms, the snow at the contact's uniform depth."""
+    from snowcontact.params import SNOW_STRENGTH_PA_PER_GCC
+    from snowcontact.tire import RAY_HALF_ANGLE_RAD
+
+    scenario, setup, tire, window = contact.scenario, contact.setup, contact.tire, contact.window
+    snow = scenario.snow
+    if scenario.snow_surface != "uniform" or not np.all(window.track.max_sinkage_m == window.track.max_sinkage_m[0]):
+        raise ValueError("a scene's snow contact takes uniform snow only")
+    names = [mj_model.body(int(body)).name for body in contact.wheel_body_ids]
+    carrier = mj_model.body_parentid[int(contact.wheel_body_ids[0])]
+    end_m = window.start_m + (window.total_samples - 1) * SURFACE_SPACING_M
+    radial = setup.tire_model == "radial"
+    config = {
+        "wheels": " ".join(names),
+        "tire": "radial" if radial else "point",
+        "contact_force": setup.contact_force,
+        "unilateral": "true" if contact.unilateral else "false",
+        "tire_radius_m": _number(tire.radius_m),
+        "tire_stiffness_n_per_m": _number(contact.tire_stiffness_n_per_m),
+        "contact_area_m2": _number(contact.contact_area_m2),
+        "tire_width_m": _number(contact.tire_width_m),
+        "snow_depth_m": _number(snow.depth_m),
+        "snow_density_gcc": _number(snow.density_gcc),
+        "final_density_gcc": _number(scenario.snow_law.final_density_gcc),
+        "strength_pa_per_gcc": _number(SNOW_STRENGTH_PA_PER_GCC),
+        "snow_memory": snow.memory,
+        "track_start_m": _number(window.start_m),
+        "track_end_m": _number(end_m),
+        "track_y_m": _number(mj_model.body_pos[carrier][1]),
+        "sample_spacing_m": _number(SURFACE_SPACING_M),
+        "rolling_resistance": _number(ROLLING_RESISTANCE_COEFFICIENT),
+        "snow_cohesion_pa": _number(SNOW_COHESION_PA),
+        "snow_friction_deg": _number(SNOW_FRICTION_ANGLE_DEG),
+        "bare_friction": _number(BARE_GROUND_FRICTION),
+        "min_ray_incidence": _number(MIN_RAY_INCIDENCE),
+        "drive": setup.drive,
+    }
+    if radial:
+        config["ray_count"] = str(tire.ray_count)
+        config["ray_half_angle_deg"] = _number(math.degrees(RAY_HALF_ANGLE_RAD))
+        config["ray_stiffness_n_per_m"] = _number(tire.stiffness_n_per_m[0])
+    rut = contact.ruts.rut
+    if rut is not None:
+        config["rut_spacing_m"] = _number(rut.spacing_m)
+        config["run_in_sinkage_m"] = _number(rut.sinkage_nodes_m[1])  # _press_run_in's static rut behind x = 0
+    if setup.drive == "torque":
+        if controller is None:
+            raise ValueError("a torque-driven scene needs its speed controller")
+        config.update(
+            travel_joint="travel",
+            target_speed_mps=_number(controller.target_mps),
+            proportional_n_per_mps=_number(controller.proportional_n_per_mps),
+            integral_n_per_m=_number(controller.integral_n_per_m),
+            wheel_force_limit_n=_number(controller.wheel_force_limit_n),
+            holding_force_n=_number(controller.integral_m * controller.integral_n_per_m),
+        )
+        if contact.belly_body_id is not None:
+            config.update(
+                belly_body=mj_model.body(contact.belly_body_id).name,
+                belly_offset_m=" ".join(_number(v) for v in contact.belly_offset_m),
+                belly_width_m=_number(contact.belly_width_m),
+            )
+    return config

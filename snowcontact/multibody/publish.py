@@ -40,7 +40,10 @@ def in_source_tree() -> bool:
 
 
 SNOW_VISUAL_DEPTH_M = 0.145
-"""Depth of the snow slab drawn in ``scene_snow.xml`` (the report's test depth)."""
+"""Depth of the snow in ``scene_snow.xml`` (drawn) and ``scene_snow_bump1.xml`` (the report's test depth)."""
+SNOW_BUMP_SCENE = "scene_snow_bump1.xml"
+FOLDER_MODELS = {"hmmwv_quarter": "quarter-mujoco", "hmmwv_half": "half-mujoco", "hmmwv_full": "full-mujoco"}
+"""The snowcontact model each folder's vehicle is."""
 MODEL_LICENSE = """MIT License
 
 Copyright (c) 2026 the snowcontact authors
@@ -163,9 +166,49 @@ def _parameter_rows(
     return rows
 
 
+def snow_bump_run(folder: str):
+    """The run ``scene_snow_bump1.xml`` of a model folder stands for: report bump 1 under 14.5 cm of plastic snow
+    at the report's density, the default radial tyre on the folder's constant-speed vehicle (its travel slide
+    keeps the speed), as ``runs.resolve_run`` resolves it."""
+    from snowcontact.runs import resolve_run
+    from snowcontact.scenario import obstacle_scenario
+    from snowcontact.snow import SnowCover
+    from snowcontact.tire import VehicleSetup
+
+    scenario = obstacle_scenario(VEHICLES["hmmwv"], "bump1", snow=SnowCover(SNOW_VISUAL_DEPTH_M, memory="plastic"))
+    return resolve_run(scenario, FOLDER_MODELS[folder], "wong", VehicleSetup(drive="constant-speed"))
+
+
+def snow_bump_scene(folder: str) -> str:
+    """``scene_snow_bump1.xml``: ``snow_bump_run`` as a scene any MuJoCo program steps once the snow contact
+    plugin is loaded: one self-configured plugin instance per wheel track (``plugin.scene_config``) on the bump
+    mesh and the ground plane, and the keyframe ``start`` the run starts from."""
+    from snowcontact.multibody.plugin import scene_config
+    from snowcontact.multibody.prepare import prepare_run
+
+    prepared = prepare_run(snow_bump_run(folder))
+    configs = [scene_config(contact, prepared.mj_model) for contact in prepared.contacts]
+    data = prepared.data
+    bump = prepared.contacts[0].scenario.ground
+    return scene_xml(
+        f"{folder}.xml",
+        bump,
+        "bump1.stl",
+        SNOW_VISUAL_DEPTH_M,
+        snow_contact_configs=configs,
+        start_key=("start", data.qpos, data.qvel),
+    )
+
+
 def _scene_description(scene: str) -> str:
     if scene == "scene.xml":
         return "flat bare ground"
+    if scene == SNOW_BUMP_SCENE:
+        return (
+            f"report bump `bump1` (leading edge at x = 5 m) under {SNOW_VISUAL_DEPTH_M * 100:g} cm of plastic snow"
+            " (0.25 g/cm^3), the ground force from the snow contact plugin `snowcontact.wong` (radial tyre, ruts"
+            " growing); load `snowcontact.plugin_path()` first, then start from the keyframe `start`"
+        )
     if scene == "scene_snow.xml":
         return (
             f"flat ground under a {SNOW_VISUAL_DEPTH_M * 100:g} cm snow slab, drawn only (no collision):"
@@ -185,6 +228,7 @@ def _model_readme(
     full: FullCar | None = None,
 ) -> str:
     table = "\n".join(f"| {a} | {b} | {c} |" for a, b, c in _parameter_rows(name, corner, half, full))
+    speed_kmh = snow_bump_run(name).scenario.speed_mps * 3.6
     scene_list = "\n".join(f"- `{s}`: {_scene_description(s)}" for s in scenes)
     # Keyframe entries follow the joint order of the vehicle XML: travel, heave, then pitch on the
     # half-car, pitch and roll on the full car.
@@ -259,8 +303,15 @@ the constant impedance of solimp `{NATIVE_TIRE_SOLIMP}` and the direct solref
 (m_s + m_u) g / k_u and wheel hop at sqrt((k_s + k_u) / m_u) / 2 pi
 (`snowcontact.multibody.calibration.native_solref` derives it). The solver's
 `tolerance` is scaled down against the travel slide's armature. In `wong` mode
-snowcontact disables MuJoCo contact and sets each wheel's normal force from the
-snow law in a passive callback.
+MuJoCo contact is off and the snow contact plugin `snowcontact.wong` (built with
+snowcontact) gives each wheel its ground force. `{SNOW_BUMP_SCENE}` configures the
+plugin itself (its `<config>` keys; `import mujoco` loads it where snowcontact is
+installed, elsewhere `mujoco.mj_loadPluginLibrary(snowcontact.plugin_path())`), so
+plain `mj_step` drives the car over the bump, the wheels sinking and the ruts growing
+in the plugin state. Start it from its keyframe `start` (rolling at {speed_kmh:g} km/h):
+`mujoco.mj_resetDataKeyframe(model, data, model.key("start").id)`, or in
+`python -m mujoco.viewer --mjcf=models/{name}/{SNOW_BUMP_SCENE}` set the
+Simulation panel's Key to 1 and press Load key.
 
 Keyframe `home`: the static equilibrium on flat bare ground under native
 contact, at rest (zero velocity), solved on the compiled model so that qacc = 0;
@@ -302,7 +353,8 @@ def generated_files() -> dict[str, bytes]:
             files[f"{name}/assets/{bump_name}.stl"] = meshes[f"{bump_name}.stl"]
             scenes.append(scene)
         files[f"{name}/scene_snow.xml"] = scene_xml(f"{name}.xml", snow_depth_m=SNOW_VISUAL_DEPTH_M).encode()
-        scenes.append("scene_snow.xml")
+        files[f"{name}/{SNOW_BUMP_SCENE}"] = snow_bump_scene(name).encode()
+        scenes += ["scene_snow.xml", SNOW_BUMP_SCENE]
         files[f"{name}/README.md"] = _model_readme(name, corner, half_car, solref, scenes, home, full_car).encode()
         files[f"{name}/LICENSE"] = MODEL_LICENSE.encode()
     return files

@@ -7,9 +7,12 @@
 // over the step just completed and runs the speed controller: the step loop of
 // `snowcontact.multibody.stepping._python_steps`, in the same order and with the same arithmetic.
 //
-// The instance knows nothing until snowcontact binds it (`SwBinding`, mirrored by ctypes in
-// `snowcontact/multibody/plugin.py`): the sampled track, the tyre, the ruts and the drive are arrays the
-// Python side owns and moves in place. An unbound instance adds no force. Per-run values that change with
+// An instance is bound one of two ways. Configured from MJCF (`<config>` keys naming its wheels, config.c),
+// it binds itself: it samples the scene's own ground and owns its track, its rays and, in its plugin state,
+// its ruts, so that any MuJoCo program runs the scene. Otherwise it knows nothing until snowcontact binds it
+// (`SwBinding`, mirrored by ctypes in `snowcontact/multibody/plugin.py`): the sampled track, the tyre, the
+// ruts and the drive are then arrays the Python side owns and moves in place with its moving track window.
+// An unbound instance adds no force. Per-run values that change with
 // the state (each wheel's outputs, the traction command, the last state's positions and sinkages, the
 // controller's integral) live in the plugin state, so mj_resetData, mj_copyData and mujoco.rollout carry them.
 //
@@ -18,106 +21,7 @@
 // functions (log, atan, Wright omega) may differ from numpy's and scipy's in the last bit. Build with
 // -ffp-contract=off so that no product and sum are fused.
 
-#include <math.h>
-#include <stdint.h>
-#include <stdlib.h>
-#include <string.h>
-
-#include <mujoco/mujoco.h>
-
-#define SW_MAX_WHEELS 4
-#define SW_MAX_CHAIN 8
-#define SW_SURFACE_BLOCK 16
-#define SW_PAIRWISE_BLOCK 128
-#define SW_RAY_CLEARANCE_M 1e-9
-#define SW_OUTPUTS 6
-
-// Plugin state of one instance (mjtNum entries).
-enum {
-  SW_STATE_OUTPUT = 0,                                         // SW_OUTPUTS x SW_MAX_WHEELS, output-major
-  SW_STATE_COMMAND = SW_STATE_OUTPUT + SW_OUTPUTS * SW_MAX_WHEELS,  // each wheel's traction command, N
-  SW_STATE_PREVIOUS_X = SW_STATE_COMMAND + SW_MAX_WHEELS,       // each wheel's x at the last state, m
-  SW_STATE_PREVIOUS_SINKAGE = SW_STATE_PREVIOUS_X + SW_MAX_WHEELS,  // and its sinkage there, m
-  SW_STATE_HAS_PREVIOUS = SW_STATE_PREVIOUS_SINKAGE + SW_MAX_WHEELS,
-  SW_STATE_INTEGRAL,                                           // the speed controller's integral, m
-  SW_STATE_SIZE
-};
-
-// Outputs per wheel, in the order of `WheelForces` (fx, fz, normal force, sinkage, resistance, traction).
-enum { SW_FX, SW_FZ, SW_NORMAL, SW_SINKAGE, SW_RESISTANCE, SW_TRACTION };
-
-typedef struct {
-  int64_t bound;    // 0: the instance adds no force and keeps no state
-  int64_t commits;  // advance records, presses the ruts and drives (0: the ruts are only read)
-  int64_t wheels;
-  int64_t wheel_body[SW_MAX_WHEELS];
-  int64_t chain_length[SW_MAX_WHEELS];
-  int64_t chain_dof[SW_MAX_WHEELS][SW_MAX_CHAIN];
-  int64_t chain_joint[SW_MAX_WHEELS][SW_MAX_CHAIN];
-  int64_t chain_type[SW_MAX_WHEELS][SW_MAX_CHAIN];
-
-  // The track sampled at `samples` points (TrackWindow), and the highest surface of each SW_SURFACE_BLOCK.
-  int64_t samples;
-  const double* surface_x;
-  const double* surface_z;
-  const double* surface_slope;
-  const double* strength;
-  const double* max_sinkage;
-  const double* kappa;
-  const double* log_kappa_max_sinkage;
-  const double* snow_top;
-  const double* block_top;
-
-  // The tyre.
-  int64_t radial;
-  int64_t normal_force;
-  int64_t torque_drive;
-  int64_t unilateral;
-  int64_t rays;
-  const double* ray_sin;
-  const double* ray_cos;
-  const double* ray_stiffness;
-  const double* ray_area;
-  double tire_stiffness;
-  double radius;
-  double contact_area;
-  double tire_width;
-
-  // The laws' constants (snowcontact.params, snowcontact.tire).
-  double min_incidence;
-  double rolling_coefficient;
-  double cohesion_pa;
-  double tan_friction;
-  double bare_friction;
-
-  // The belly (body -1: none).
-  int64_t belly_body;
-  double belly_offset[3];
-  double belly_width;
-
-  // Ruts on one node layout: the track's, the one each wheel meets; on a snow field its strips under the track.
-  int64_t rut_nodes;  // 0: elastic snow
-  int64_t rut_first;
-  double rut_start;
-  double rut_spacing;
-  double* rut;
-  double* met_rut[SW_MAX_WHEELS];
-  int64_t field_strips;
-  double* field_rows;         // field_strips x rut_nodes
-  const double* field_caps;   // field_strips x rut_nodes
-
-  // This mjData's own buffers.
-  double* scratch;  // 3 x rays: each ray's fx, fz, loaded column area
-  double* output;   // SW_OUTPUTS x wheels, then column x and column sinkage (wheels x rays each)
-
-  // The speed controller (drive.pi_step), run by the last instance for every track's wheels.
-  int64_t travel_dof;
-  int64_t all_wheels;
-  double target_mps;
-  double proportional;
-  double integral_gain;
-  double force_limit_n;
-} SwBinding;
+#include "wong.h"
 
 int snowcontact_wong_binding_size(void) { return (int)sizeof(SwBinding); }
 int snowcontact_wong_state_size(void) { return SW_STATE_SIZE; }
@@ -556,29 +460,76 @@ static mjtNum* state_of(const mjModel* m, mjData* d, int instance) {
   return d->plugin_state + m->plugin_stateadr[instance];
 }
 
-static int nstate(const mjModel* m, int instance) { return SW_STATE_SIZE; }
+static int nstate(const mjModel* m, int instance) {
+  char error[600];
+  int size = sw_state_size(m, instance, error, sizeof(error));
+  if (size < 0) mju_error("%s", error);
+  return size;
+}
 
 static int init(const mjModel* m, mjData* d, int instance) {
-  SwBinding* b = (SwBinding*)calloc(1, sizeof(SwBinding));
-  if (!b) return -1;
-  b->belly_body = -1;
-  d->plugin_data[instance] = (uintptr_t)b;
+  SwInstance* self = (SwInstance*)calloc(1, sizeof(SwInstance));
+  if (!self) return -1;
+  self->binding.belly_body = -1;
+  d->plugin_data[instance] = (uintptr_t)self;
+  char error[600];
+  if (sw_configure(m, d, instance, self, error, sizeof(error))) {
+    free(self->owned);
+    free(self);
+    d->plugin_data[instance] = 0;
+    mju_error("%s", error);
+    return -1;
+  }
   return 0;
 }
 
 static void destroy(mjData* d, int instance) {
-  free(binding(d, instance));
+  SwInstance* self = (SwInstance*)d->plugin_data[instance];
+  if (self) free(self->owned);
+  free(self);
   d->plugin_data[instance] = 0;
 }
 
 static void reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, int instance) {
-  memset(plugin_state, 0, sizeof(mjtNum) * SW_STATE_SIZE);
+  memset(plugin_state, 0, sizeof(mjtNum) * m->plugin_statenum[instance]);
+  int lead = 1;  // the speed controller's integral lives in the first instance
+  for (int i = 0; i < instance; i++) lead = lead && m->plugin[i] != g_slot;
+  if (plugin_data) sw_start((const SwInstance*)plugin_data, plugin_state, lead);
+}
+
+// A configured instance takes its track's samples at its first evaluation, when the geoms' poses are known.
+static int ready(const mjModel* m, const mjData* d, int instance) {
+  SwInstance* self = (SwInstance*)d->plugin_data[instance];
+  if (!self || (!self->binding.bound && !self->configured)) return 0;
+  if (self->configured && !self->sampled) {
+    char error[600];
+    if (sw_sample_track(m, d, self, error, sizeof(error))) mju_error("%s", error);
+    self->binding.bound = 1;
+  }
+  return self->binding.bound;
+}
+
+// The outputs of the state just evaluated as the last state's: the next commit presses from there.
+static void keep_outputs(const SwBinding* b, const mjData* d, mjtNum* state) {
+  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
+    state[SW_STATE_PREVIOUS_X + wheel] = d->xpos[3 * b->wheel_body[wheel]];
+    state[SW_STATE_PREVIOUS_SINKAGE + wheel] = b->output[SW_SINKAGE * b->wheels + wheel];
+    for (int k = 0; k < SW_OUTPUTS; k++) {
+      state[SW_STATE_OUTPUT + k * SW_MAX_WHEELS + wheel] = b->output[k * b->wheels + wheel];
+    }
+  }
+  state[SW_STATE_HAS_PREVIOUS] = 1;
 }
 
 static void compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
-  const SwBinding* b = binding(d, instance);
-  if (!b || !b->bound || !(capability_bit & mjPLUGIN_PASSIVE)) return;
-  law(b, d, state_of(m, d, instance) + SW_STATE_COMMAND, 1, d->qfrc_passive);
+  if (!(capability_bit & mjPLUGIN_PASSIVE) || !ready(m, d, instance)) return;
+  mjtNum* state = state_of(m, d, instance);
+  law(binding(d, instance), d, state + SW_STATE_COMMAND, 1, d->qfrc_passive);
+  // A configured instance's first evaluation after a reset is at the state the run starts from: its outputs
+  // are the first row's, as BoundContact.start makes them for a bound one.
+  if (((SwInstance*)d->plugin_data[instance])->configured && state[SW_STATE_HAS_PREVIOUS] == 0) {
+    keep_outputs(binding(d, instance), d, state);
+  }
 }
 
 // drive.pi_step: each wheel's next command; the integral is updated in place.
@@ -592,8 +543,9 @@ static double pi_step(const SwBinding* b, double speed, double dt, int capped_by
 }
 
 static void advance(const mjModel* m, mjData* d, int instance) {
+  if (!ready(m, d, instance)) return;
   SwBinding* b = binding(d, instance);
-  if (!b || !b->bound || !b->commits) return;
+  if (!b->commits) return;
   mjtNum* state = state_of(m, d, instance);
   int first = 1;  // the first committing instance computes the kinematics for all
   for (int i = 0; i < instance; i++) {
@@ -603,14 +555,7 @@ static void advance(const mjModel* m, mjData* d, int instance) {
   if (first) mj_kinematics(m, d);  // the state integration reached; its outputs are the next row's
   law(b, d, state + SW_STATE_COMMAND, 0, NULL);
   if (state[SW_STATE_HAS_PREVIOUS] != 0 && b->rut_nodes > 0) commit(b, d, state);
-  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
-    state[SW_STATE_PREVIOUS_X + wheel] = d->xpos[3 * b->wheel_body[wheel]];
-    state[SW_STATE_PREVIOUS_SINKAGE + wheel] = b->output[SW_SINKAGE * b->wheels + wheel];
-    for (int k = 0; k < SW_OUTPUTS; k++) {
-      state[SW_STATE_OUTPUT + k * SW_MAX_WHEELS + wheel] = b->output[k * b->wheels + wheel];
-    }
-  }
-  state[SW_STATE_HAS_PREVIOUS] = 1;
+  keep_outputs(b, d, state);
   if (!b->torque_drive) return;
   // The driver acts once every track's outputs are in: in the last bound instance, for all of them.
   int last = instance;
@@ -645,8 +590,9 @@ mjPLUGIN_LIB_INIT(snowcontact_wong) {
   mjp_defaultPlugin(&plugin);
   plugin.name = "snowcontact.wong";
   plugin.capabilityflags |= mjPLUGIN_PASSIVE;
-  plugin.nattribute = 0;
-  plugin.attributes = NULL;
+  static const char* keys[64];
+  plugin.nattribute = sw_config_names(keys, 64);
+  plugin.attributes = keys;
   plugin.nstate = nstate;
   plugin.init = init;
   plugin.destroy = destroy;
@@ -687,4 +633,11 @@ int snowcontact_wong_press_nodes(double* nodes, int64_t count, int64_t first_nod
   int pressed = room ? press_nodes(&b, nodes, 1, column_x, column_sinkage, room, room + columns, &first, &last) : -1;
   free(room);
   return pressed;
+}
+
+// The config keys in the order MuJoCo stores their values (mjModel.plugin_attr), for snowcontact to read.
+const char* snowcontact_wong_config_key(int index) {
+  const char* names[64];
+  int count = sw_config_names(names, 64);
+  return index >= 0 && index < count ? names[index] : NULL;
 }

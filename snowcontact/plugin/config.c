@@ -1,0 +1,495 @@
+// snowcontact.wong configured from MJCF: an instance whose <config> names its wheels binds itself, so that a
+// scene runs in any MuJoCo program once the plugin library is loaded.
+//
+//   <extension><plugin plugin="snowcontact.wong"><instance name="track">
+//     <config key="wheels" value="front_wheel rear_wheel"/> <config key="snow_depth_m" value="0.145"/> ...
+//
+// The keys and their ranges are `g_keys` below; `snowcontact.multibody.plugin.scene_config` writes them from
+// snowcontact's own parameters (their one home). The ground is the scene's own: the world geoms that collide
+// (plane, box, mesh, hfield, ...), found by a vertical ray at every sample of the track; the snow lies on it
+// at a uniform depth. The ruts live in the instance's plugin state after SW_STATE_SIZE (the track's rut,
+// then the rut each wheel behind the first meets), so mj_resetData clears them and mj_copyData copies them.
+
+#include <errno.h>
+#include <stdio.h>
+
+#include "wong.h"
+
+#define SW_MAX_RAYS 3600
+#define SW_DEGREE (3.14159265358979323846 / 180.0)  // math.radians' factor
+#define SW_MAX_TRACK_M 2000.0
+#define SW_GROUND_RAY_HEIGHT_M 100.0
+
+typedef struct {
+  const char* name;
+  double low, high;  // a number's range; a word's choices are in `words`
+  const char* words;
+  const char* meaning;
+} Key;
+
+// Every key: name, range (or choices), what it is. Ranges bound what is physical, not what is typical.
+static const Key g_keys[] = {
+    {"wheels", 0, 0, NULL, "1 to 4 body names, front to rear"},
+    {"tire", 0, 0, "radial point", "the tyre model"},
+    {"contact_force", 0, 0, "normal vertical", "the point tyre's force direction"},
+    {"unilateral", 0, 0, "true false", "whether the tyre spring only pushes"},
+    {"ray_count", 1, SW_MAX_RAYS, NULL, "rays of the radial tyre"},
+    {"ray_half_angle_deg", 1, 180, NULL, "half the radial tyre's arc of rays, deg"},
+    {"ray_stiffness_n_per_m", 1, 1e9, NULL, "each ray's spring rate, N/m"},
+    {"tire_radius_m", 0.05, 3, NULL, "unloaded tyre radius, m"},
+    {"tire_stiffness_n_per_m", 1e3, 1e9, NULL, "the tyre's vertical stiffness k_u, N/m"},
+    {"contact_area_m2", 1e-4, 10, NULL, "the point tyre's contact area A_c, m^2"},
+    {"tire_width_m", 0.01, 3, NULL, "tyre width, m"},
+    {"snow_depth_m", 0, 5, NULL, "snow depth over the ground, m"},
+    {"snow_density_gcc", 0.01, 0.9, NULL, "the snow's initial density, g/cm^3"},
+    {"final_density_gcc", 0.01, 0.917, NULL, "the density the tyre compacts it to, g/cm^3 (ice at most)"},
+    {"strength_pa_per_gcc", 1, 1e9, NULL, "the snow's strength P_w per g/cm^3 of density, Pa"},
+    {"snow_memory", 0, 0, "plastic elastic", "plastic snow keeps its ruts, elastic snow springs back"},
+    {"track_start_m", -SW_MAX_TRACK_M, SW_MAX_TRACK_M, NULL, "where the track begins along x, m"},
+    {"track_end_m", -SW_MAX_TRACK_M, SW_MAX_TRACK_M, NULL, "where it ends, m"},
+    {"track_y_m", -1e3, 1e3, NULL, "where it runs across, m"},
+    {"sample_spacing_m", 1e-4, 0.1, NULL, "spacing of the track's samples, m"},
+    {"rut_spacing_m", 1e-4, 0.1, NULL, "spacing of the rut's nodes, m"},
+    {"run_in_sinkage_m", 0, 5, NULL, "the front wheel's rut behind x = 0 at the start, m"},
+    {"rolling_resistance", 0, 1, NULL, "rolling resistance per newton of load"},
+    {"snow_cohesion_pa", 0, 1e7, NULL, "the snow's cohesion c, Pa"},
+    {"snow_friction_deg", 0, 89, NULL, "the snow's friction angle, deg"},
+    {"bare_friction", 0, 5, NULL, "friction coefficient on bare ground"},
+    {"min_ray_incidence", 1e-3, 1, NULL, "smallest incidence of a ray on the surface"},
+    {"drive", 0, 0, "constant-speed torque", "how the vehicle moves along the track"},
+    {"travel_joint", 0, 0, NULL, "the slide joint along the track (torque drive)"},
+    {"target_speed_mps", 0, 100, NULL, "the speed controller's target, m/s"},
+    {"proportional_n_per_mps", 0, 1e9, NULL, "its proportional gain, N per m/s"},
+    {"integral_n_per_m", 0, 1e9, NULL, "its integral gain, N/m"},
+    {"wheel_force_limit_n", 0, 1e9, NULL, "the largest drive force per wheel, N"},
+    {"holding_force_n", -1e9, 1e9, NULL, "the drive force that holds the speed at the start, all wheels, N"},
+    {"belly_body", 0, 0, NULL, "the body whose underside drags in the snow (torque drive; none: no belly)"},
+    {"belly_offset_m", 0, 0, NULL, "the belly point in that body's frame, 3 numbers, m"},
+    {"belly_width_m", 0, 10, NULL, "the belly's width, m"},
+};
+
+#define KEY_COUNT ((int)(sizeof(g_keys) / sizeof(g_keys[0])))
+
+int sw_config_names(const char** names, int room) {
+  for (int i = 0; i < KEY_COUNT && i < room; i++) names[i] = g_keys[i].name;
+  return KEY_COUNT;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Reading the config: every problem is one line naming the instance, the key, its value and what is valid.
+
+typedef struct {
+  const mjModel* m;
+  int instance;
+  char* error;
+  int error_size;
+} Reader;
+
+static const Key* key_named(const char* name) {
+  for (int i = 0; i < KEY_COUNT; i++) {
+    if (!strcmp(g_keys[i].name, name)) return &g_keys[i];
+  }
+  return NULL;
+}
+
+static const char* text(const Reader* r, const char* name) {
+  const char* value = mj_getPluginConfig(r->m, r->instance, name);
+  return value ? value : "";
+}
+
+static int fail(const Reader* r, const char* name, const char* value, const char* expected) {
+  const char* instance = r->m->names + r->m->name_pluginadr[r->instance];
+  const char* quote = value[0] ? "'" : "";
+  snprintf(r->error, r->error_size, "snowcontact.wong instance '%s': config key '%s' is %s%s%s: expected %s",
+           instance[0] ? instance : "(unnamed)", name, quote, value[0] ? value : "missing", quote, expected);
+  return -1;
+}
+
+// A number in the key's range; `fallback` where it is not given (NAN: the key is required).
+static int number(const Reader* r, const char* name, double fallback, double* out) {
+  const Key* key = key_named(name);
+  const char* value = text(r, name);
+  char expected[300];
+  snprintf(expected, sizeof(expected), "a number in [%g, %g] (%s)", key->low, key->high, key->meaning);
+  if (!value[0]) {
+    if (isnan(fallback)) return fail(r, name, value, expected);
+    *out = fallback;
+    return 0;
+  }
+  char* end;
+  errno = 0;
+  double parsed = strtod(value, &end);
+  while (*end == ' ') end++;
+  if (end == value || *end || errno || !(parsed >= key->low && parsed <= key->high)) {
+    return fail(r, name, value, expected);
+  }
+  *out = parsed;
+  return 0;
+}
+
+// The index of the key's value among its words; `fallback` where it is not given (-1: the key is required).
+static int word(const Reader* r, const char* name, int fallback, int* out) {
+  const Key* key = key_named(name);
+  const char* value = text(r, name);
+  char expected[300];
+  snprintf(expected, sizeof(expected), "one of: %s (%s)", key->words, key->meaning);
+  if (!value[0]) {
+    if (fallback < 0) return fail(r, name, value, expected);
+    *out = fallback;
+    return 0;
+  }
+  size_t length = strlen(value);
+  int index = 0;
+  for (const char* w = key->words; *w; index++) {
+    size_t n = strcspn(w, " ");
+    if (n == length && !strncmp(w, value, n)) {
+      *out = index;
+      return 0;
+    }
+    w += n;
+    while (*w == ' ') w++;
+  }
+  return fail(r, name, value, expected);
+}
+
+// A body or joint named by the key's value, or -1 where it is empty and `optional`.
+static int object(const Reader* r, const char* name, const char* value, int type, int optional, int* out) {
+  if (!value[0] && optional) {
+    *out = -1;
+    return 0;
+  }
+  *out = mj_name2id(r->m, type, value);
+  if (*out < 0) {
+    const Key* key = key_named(name);
+    char expected[300];
+    snprintf(expected, sizeof(expected), "the name of a %s in the model (%s)", type == mjOBJ_BODY ? "body" : "joint",
+             key->meaning);
+    return fail(r, name, value, expected);
+  }
+  return 0;
+}
+
+// The wheels' body names, at most SW_MAX_WHEELS; their ids where `ids` is given.
+static int wheel_names(const Reader* r, int* count, int* ids) {
+  const char* value = text(r, "wheels");
+  char expected[120];
+  snprintf(expected, sizeof(expected), "1 to %d body names, front to rear", SW_MAX_WHEELS);
+  *count = 0;
+  for (const char* w = value; *w;) {
+    while (*w == ' ') w++;
+    size_t n = strcspn(w, " ");
+    if (!n) break;
+    if (*count == SW_MAX_WHEELS || n >= 200) return fail(r, "wheels", value, expected);
+    if (ids) {
+      char body[200];
+      memcpy(body, w, n);
+      body[n] = 0;
+      if (object(r, "wheels", body, mjOBJ_BODY, 0, &ids[*count])) return -1;
+    }
+    (*count)++;
+    w += n;
+  }
+  return *count ? 0 : fail(r, "wheels", value, expected);
+}
+
+static int configured(const mjModel* m, int instance) {
+  const char* wheels = mj_getPluginConfig(m, instance, "wheels");
+  return wheels && wheels[0];
+}
+
+// What sizes the instance: its samples, ray count, wheels and rut nodes.
+typedef struct {
+  int wheels, radial, plastic, rays;
+  double start, end, spacing, rut_spacing;
+  int64_t samples, rut_nodes;
+} Shape;
+
+static int shape(const Reader* r, Shape* s) {
+  int tire, memory;
+  if (wheel_names(r, &s->wheels, NULL) || word(r, "tire", -1, &tire) || word(r, "snow_memory", -1, &memory)) {
+    return -1;
+  }
+  s->radial = tire == 0;
+  s->plastic = memory == 0;
+  double rays = 1.0;
+  if (s->radial && number(r, "ray_count", NAN, &rays)) return -1;
+  if (rays != floor(rays)) return fail(r, "ray_count", text(r, "ray_count"), "a whole number of rays");
+  s->rays = (int)rays;
+  if (number(r, "track_start_m", NAN, &s->start) || number(r, "track_end_m", NAN, &s->end) ||
+      number(r, "sample_spacing_m", NAN, &s->spacing) || number(r, "rut_spacing_m", 0.002, &s->rut_spacing)) {
+    return -1;
+  }
+  if (!(s->end > s->start)) return fail(r, "track_end_m", text(r, "track_end_m"), "a number above track_start_m");
+  s->samples = (int64_t)ceil((s->end - s->start) / s->spacing) + 1;
+  s->rut_nodes = s->plastic ? (int64_t)ceil((s->end - s->start) / s->rut_spacing) + 1 : 0;
+  if (s->plastic && s->rut_nodes < 2) s->rut_nodes = 2;
+  return 0;
+}
+
+int sw_state_size(const mjModel* m, int instance, char* error, int error_size) {
+  if (!configured(m, instance)) return SW_STATE_SIZE;
+  Reader r = {m, instance, error, error_size};
+  Shape s;
+  if (shape(&r, &s)) return -1;
+  return (int)(SW_STATE_SIZE + s.rut_nodes * s.wheels);
+}
+
+// The joints from the world to a body, world first: (dof, joint, type) of each slide or hinge.
+static int wheel_chain(const Reader* r, SwBinding* b, int wheel, int body) {
+  const mjModel* m = r->m;
+  int length = 0;
+  int64_t dof[SW_MAX_CHAIN], joint[SW_MAX_CHAIN], type[SW_MAX_CHAIN];
+  for (int at = body; at > 0; at = m->body_parentid[at]) {
+    for (int j = m->body_jntadr[at] + m->body_jntnum[at] - 1; j >= m->body_jntadr[at]; j--) {
+      int kind = m->jnt_type[j];
+      if (kind != mjJNT_SLIDE && kind != mjJNT_HINGE) {
+        return fail(r, "wheels", m->names + m->name_bodyadr[body], "wheels whose joints are slides and hinges");
+      }
+      if (length == SW_MAX_CHAIN) {
+        return fail(r, "wheels", m->names + m->name_bodyadr[body], "wheels at most 8 joints from the world");
+      }
+      dof[length] = m->jnt_dofadr[j];
+      joint[length] = j;
+      type[length] = kind;
+      length++;
+    }
+  }
+  b->chain_length[wheel] = length;
+  for (int k = 0; k < length; k++) {
+    b->chain_dof[wheel][k] = dof[length - 1 - k];
+    b->chain_joint[wheel][k] = joint[length - 1 - k];
+    b->chain_type[wheel][k] = type[length - 1 - k];
+  }
+  return 0;
+}
+
+static double* take(double** cursor, int64_t count) {
+  double* start = *cursor;
+  *cursor += count;
+  return start;
+}
+
+int sw_configure(const mjModel* m, mjData* d, int instance, SwInstance* self, char* error, int error_size) {
+  if (!configured(m, instance)) return 0;
+  Reader r = {m, instance, error, error_size};
+  SwBinding* b = &self->binding;
+  Shape s;
+  int ids[SW_MAX_WHEELS], force, unilateral, drive, wheels;
+  double depth, density, final_density, strength_per_gcc, friction_deg;
+  if (shape(&r, &s) || wheel_names(&r, &wheels, ids)) return -1;
+  if (word(&r, "contact_force", 0, &force) || word(&r, "unilateral", 0, &unilateral) ||
+      word(&r, "drive", 0, &drive)) {
+    return -1;
+  }
+  if (number(&r, "tire_radius_m", NAN, &b->radius) ||
+      number(&r, "tire_stiffness_n_per_m", NAN, &b->tire_stiffness) ||
+      number(&r, "contact_area_m2", NAN, &b->contact_area) || number(&r, "tire_width_m", NAN, &b->tire_width) ||
+      number(&r, "snow_depth_m", NAN, &depth) || number(&r, "snow_density_gcc", NAN, &density) ||
+      number(&r, "final_density_gcc", NAN, &final_density) ||
+      number(&r, "strength_pa_per_gcc", NAN, &strength_per_gcc) || number(&r, "track_y_m", 0.0, &self->track_y) ||
+      number(&r, "run_in_sinkage_m", 0.0, &self->run_in_sinkage) ||
+      number(&r, "rolling_resistance", NAN, &b->rolling_coefficient) ||
+      number(&r, "snow_cohesion_pa", NAN, &b->cohesion_pa) || number(&r, "snow_friction_deg", NAN, &friction_deg) ||
+      number(&r, "bare_friction", NAN, &b->bare_friction) ||
+      number(&r, "min_ray_incidence", NAN, &b->min_incidence)) {
+    return -1;
+  }
+  if (depth > 0 && !(final_density > density)) {
+    return fail(&r, "final_density_gcc", text(&r, "final_density_gcc"), "a density above snow_density_gcc");
+  }
+  double half_angle_deg = 90.0, ray_stiffness = b->tire_stiffness;
+  if (s.radial && (number(&r, "ray_half_angle_deg", NAN, &half_angle_deg) ||
+                   number(&r, "ray_stiffness_n_per_m", NAN, &ray_stiffness))) {
+    return -1;
+  }
+  b->wheels = wheels;
+  for (int w = 0; w < wheels; w++) {
+    b->wheel_body[w] = ids[w];
+    if (wheel_chain(&r, b, w, ids[w])) return -1;
+  }
+  b->radial = s.radial;
+  b->normal_force = force == 0;
+  b->unilateral = unilateral == 0;
+  b->torque_drive = drive == 1;
+  b->rays = s.rays;
+  b->tan_friction = tan(friction_deg * SW_DEGREE);
+  b->belly_body = -1;
+  if (b->torque_drive) {
+    int travel, belly;
+    const char* travel_name = text(&r, "travel_joint");
+    if (object(&r, "travel_joint", travel_name[0] ? travel_name : "travel", mjOBJ_JOINT, 0, &travel) ||
+        number(&r, "target_speed_mps", NAN, &b->target_mps) ||
+        number(&r, "proportional_n_per_mps", NAN, &b->proportional) ||
+        number(&r, "integral_n_per_m", NAN, &b->integral_gain) ||
+        number(&r, "wheel_force_limit_n", NAN, &b->force_limit_n) ||
+        number(&r, "holding_force_n", 0.0, &self->holding_force) ||
+        object(&r, "belly_body", text(&r, "belly_body"), mjOBJ_BODY, 1, &belly)) {
+      return -1;
+    }
+    b->travel_dof = m->jnt_dofadr[travel];
+    b->all_wheels = 0;  // every configured instance's wheels: the controller's command is per wheel
+    for (int i = 0; i < m->nplugin; i++) {
+      int count;
+      Reader other = {m, i, error, error_size};
+      if (configured(m, i) && !wheel_names(&other, &count, NULL)) b->all_wheels += count;
+    }
+    if (belly >= 0) {
+      const char* offset = text(&r, "belly_offset_m");
+      char* end = (char*)offset;
+      for (int k = 0; k < 3; k++) b->belly_offset[k] = strtod(end, &end);
+      while (*end == ' ') end++;
+      if (*end || end == offset) return fail(&r, "belly_offset_m", offset, "3 numbers, m");
+      if (number(&r, "belly_width_m", NAN, &b->belly_width)) return -1;
+      b->belly_body = belly;
+    }
+  }
+
+  // The arrays: the track's samples (8 x samples) and block tops, the rays (4 x rays), scratch and outputs.
+  int64_t n = s.samples, rays = s.rays, blocks = n / SW_SURFACE_BLOCK + 1;
+  int64_t total = 8 * n + blocks + 4 * rays + 3 * rays + SW_OUTPUTS * wheels + 2 * wheels * rays + s.rut_nodes;
+  self->owned = (double*)calloc((size_t)total, sizeof(double));
+  if (!self->owned) return fail(&r, "track_end_m", text(&r, "track_end_m"), "a track that fits in memory");
+  double* cursor = self->owned;
+  b->samples = n;
+  b->surface_x = take(&cursor, n);
+  b->surface_z = take(&cursor, n);
+  b->surface_slope = take(&cursor, n);
+  b->strength = take(&cursor, n);
+  b->max_sinkage = take(&cursor, n);
+  b->kappa = take(&cursor, n);
+  b->log_kappa_max_sinkage = take(&cursor, n);
+  b->snow_top = take(&cursor, n);
+  b->block_top = take(&cursor, blocks);
+  double* ray_sin = take(&cursor, rays);
+  double* ray_cos = take(&cursor, rays);
+  double* ray_stiffness_each = take(&cursor, rays);
+  double* ray_area = take(&cursor, rays);
+  b->scratch = take(&cursor, 3 * rays);
+  b->output = take(&cursor, SW_OUTPUTS * wheels + 2 * wheels * rays);
+  // tire.radial_tire's rays: the centres of equal sectors, each column the ground under its arc element.
+  double half_angle = half_angle_deg * SW_DEGREE, sector = 2.0 * half_angle / (double)rays;
+  for (int64_t i = 0; i < rays; i++) {
+    double angle = s.radial ? -half_angle + sector * ((double)i + 0.5) : 0.0;
+    ray_sin[i] = sin(angle);
+    ray_cos[i] = cos(angle);
+    ray_stiffness_each[i] = s.radial ? ray_stiffness : b->tire_stiffness;
+    ray_area[i] = s.radial ? b->tire_width * b->radius * sector * ray_cos[i] : b->contact_area;
+  }
+  b->ray_sin = ray_sin;
+  b->ray_cos = ray_cos;
+  b->ray_stiffness = ray_stiffness_each;
+  b->ray_area = ray_area;
+
+  // The snow's constants (snow.wong_max_sinkage_m, params.snow_strength_pa, snow.wong_kappa_per_m): uniform.
+  double max_sinkage = depth * (1.0 - density / (depth > 0 ? final_density : 1.0));
+  double strength = strength_per_gcc * density;
+  double kappa = max_sinkage > 0 ? b->tire_stiffness / (b->contact_area * strength) : 1.0;
+  double log_term = max_sinkage > 0 ? log(kappa * max_sinkage) : 0.0;
+  double* z = (double*)b->surface_z;
+  for (int64_t k = 0; k < n; k++) {
+    ((double*)b->surface_x)[k] = s.start + s.spacing * (double)k;
+    z[k] = depth;  // over the ground, which sw_sample_track adds
+    ((double*)b->strength)[k] = strength;
+    ((double*)b->max_sinkage)[k] = max_sinkage;
+    ((double*)b->kappa)[k] = kappa;
+    ((double*)b->log_kappa_max_sinkage)[k] = log_term;
+  }
+  self->ground_top = SW_GROUND_RAY_HEIGHT_M;
+
+  // The ruts, in plugin state: the track's, then what each wheel behind the first meets (the first meets the
+  // virgin snow: its met rut is never pressed).
+  if (s.plastic) {
+    mjtNum* ruts = d->plugin_state + m->plugin_stateadr[instance] + SW_STATE_SIZE;
+    b->rut_nodes = s.rut_nodes;
+    b->rut_first = 0;
+    b->rut_start = s.start;
+    b->rut_spacing = s.rut_spacing;
+    b->rut = ruts;
+    b->met_rut[0] = take(&cursor, s.rut_nodes);  // zeros, never pressed
+    for (int w = 1; w < wheels; w++) b->met_rut[w] = ruts + w * s.rut_nodes;
+  }
+  b->commits = 1;
+  self->instance = instance;
+  self->configured = 1;
+  return 0;
+}
+
+void sw_block_tops(const double* surface, int64_t samples, double* tops) {
+  for (int64_t start = 0; start < samples; start += SW_SURFACE_BLOCK) {
+    double top = surface[start];
+    for (int64_t k = start + 1; k < samples && k < start + SW_SURFACE_BLOCK; k++) {
+      if (surface[k] > top) top = surface[k];
+    }
+    tops[start / SW_SURFACE_BLOCK] = top;
+  }
+}
+
+// The highest ground under (x, y): the nearest hit of a ray straight down on the world's colliding geoms.
+static int ground_height(const mjModel* m, const mjData* d, double top, double x, double y, double* z) {
+  const mjtNum start[3] = {x, y, top}, down[3] = {0.0, 0.0, -1.0};
+  double nearest = -1.0;
+  for (int g = 0; g < m->ngeom; g++) {
+    if (m->geom_bodyid[g] != 0 || !(m->geom_contype[g] || m->geom_conaffinity[g])) continue;
+    double distance;
+    if (m->geom_type[g] == mjGEOM_MESH) {
+      distance = mj_rayMesh(m, d, g, start, down, NULL);
+    } else if (m->geom_type[g] == mjGEOM_HFIELD) {
+      distance = mj_rayHfield(m, d, g, start, down, NULL);
+    } else {
+      distance = mju_rayGeom(d->geom_xpos + 3 * g, d->geom_xmat + 9 * g, m->geom_size + 3 * g, start, down,
+                             m->geom_type[g], NULL);
+    }
+    if (distance >= 0 && (nearest < 0 || distance < nearest)) nearest = distance;
+  }
+  if (nearest < 0) return -1;
+  *z = top - nearest;
+  return 0;
+}
+
+int sw_sample_track(const mjModel* m, const mjData* d, SwInstance* self, char* error, int error_size) {
+  SwBinding* b = &self->binding;
+  int64_t n = b->samples;
+  double* z = (double*)b->surface_z;
+  double* top = (double*)b->snow_top;
+  double* slope = (double*)b->surface_slope;
+  for (int64_t k = 0; k < n; k++) {
+    double ground;
+    if (ground_height(m, d, self->ground_top, b->surface_x[k], self->track_y, &ground)) {
+      snprintf(error, error_size,
+               "snowcontact.wong instance '%s': no colliding world geom under its track at x = %g m, y = %g m "
+               "(below %g m): give the scene a ground there or set track_start_m, track_end_m, track_y_m",
+               m->names + m->name_pluginadr[self->instance], b->surface_x[k], self->track_y, self->ground_top);
+      return -1;
+    }
+    z[k] += ground;  // the virgin snow surface: the ground plus the depth put there by sw_configure
+    top[k] = z[k];
+  }
+  // np.gradient on a uniform grid: central differences inside, one-sided at the ends.
+  double h = b->surface_x[1] - b->surface_x[0];
+  for (int64_t k = 1; k < n - 1; k++) slope[k] = (z[k + 1] - z[k - 1]) / (2.0 * h);
+  slope[0] = (z[1] - z[0]) / h;
+  slope[n - 1] = (z[n - 1] - z[n - 2]) / h;
+  sw_block_tops(z, n, (double*)b->block_top);
+  self->sampled = 1;
+  return 0;
+}
+
+void sw_start(const SwInstance* self, mjtNum* plugin_state, int lead) {
+  const SwBinding* b = &self->binding;
+  if (!self->configured) return;
+  if (b->torque_drive) {
+    // SpeedController.for_vehicle: the integral that gives the holding force at zero error, and its command.
+    if (lead) plugin_state[SW_STATE_INTEGRAL] = self->holding_force / b->integral_gain;
+    double command = b->integral_gain * (self->holding_force / b->integral_gain) / (double)b->all_wheels;
+    command = command < -b->force_limit_n ? -b->force_limit_n : command > b->force_limit_n ? b->force_limit_n : command;
+    for (int64_t w = 0; w < b->wheels; w++) plugin_state[SW_STATE_COMMAND + w] = command;
+  }
+  if (b->rut_nodes == 0 || !(self->run_in_sinkage > 0)) return;
+  // RutMemory.commit from the track's start to x = 0: the nodes after the first, up to x = 0.
+  int64_t last = (int64_t)floor((0.0 - b->rut_start) / b->rut_spacing);
+  if (last > b->rut_nodes - 1) last = b->rut_nodes - 1;
+  mjtNum* ruts = plugin_state + SW_STATE_SIZE;
+  for (int64_t w = 0; w < b->wheels; w++) {  // the rut itself, then what each wheel behind the first meets
+    for (int64_t k = 1; k <= last; k++) ruts[w * b->rut_nodes + k] = self->run_in_sinkage;
+  }
+}

@@ -1,0 +1,144 @@
+// The Wong snow contact plugin's shared declarations: the binding an instance reads, its plugin state, and
+// the MJCF configuration (config.c) with which an instance binds itself.
+
+#ifndef SNOWCONTACT_WONG_H_
+#define SNOWCONTACT_WONG_H_
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <mujoco/mujoco.h>
+
+#define SW_MAX_WHEELS 4
+#define SW_MAX_CHAIN 8
+#define SW_SURFACE_BLOCK 16
+#define SW_PAIRWISE_BLOCK 128
+#define SW_RAY_CLEARANCE_M 1e-9
+#define SW_OUTPUTS 6
+
+// Plugin state of one instance (mjtNum entries).
+enum {
+  SW_STATE_OUTPUT = 0,                                         // SW_OUTPUTS x SW_MAX_WHEELS, output-major
+  SW_STATE_COMMAND = SW_STATE_OUTPUT + SW_OUTPUTS * SW_MAX_WHEELS,  // each wheel's traction command, N
+  SW_STATE_PREVIOUS_X = SW_STATE_COMMAND + SW_MAX_WHEELS,       // each wheel's x at the last state, m
+  SW_STATE_PREVIOUS_SINKAGE = SW_STATE_PREVIOUS_X + SW_MAX_WHEELS,  // and its sinkage there, m
+  SW_STATE_HAS_PREVIOUS = SW_STATE_PREVIOUS_SINKAGE + SW_MAX_WHEELS,
+  SW_STATE_INTEGRAL,                                           // the speed controller's integral, m
+  SW_STATE_SIZE
+};
+
+// Outputs per wheel, in the order of `WheelForces` (fx, fz, normal force, sinkage, resistance, traction).
+enum { SW_FX, SW_FZ, SW_NORMAL, SW_SINKAGE, SW_RESISTANCE, SW_TRACTION };
+
+typedef struct {
+  int64_t bound;    // 0: the instance adds no force and keeps no state
+  int64_t commits;  // advance records, presses the ruts and drives (0: the ruts are only read)
+  int64_t wheels;
+  int64_t wheel_body[SW_MAX_WHEELS];
+  int64_t chain_length[SW_MAX_WHEELS];
+  int64_t chain_dof[SW_MAX_WHEELS][SW_MAX_CHAIN];
+  int64_t chain_joint[SW_MAX_WHEELS][SW_MAX_CHAIN];
+  int64_t chain_type[SW_MAX_WHEELS][SW_MAX_CHAIN];
+
+  // The track sampled at `samples` points (TrackWindow), and the highest surface of each SW_SURFACE_BLOCK.
+  int64_t samples;
+  const double* surface_x;
+  const double* surface_z;
+  const double* surface_slope;
+  const double* strength;
+  const double* max_sinkage;
+  const double* kappa;
+  const double* log_kappa_max_sinkage;
+  const double* snow_top;
+  const double* block_top;
+
+  // The tyre.
+  int64_t radial;
+  int64_t normal_force;
+  int64_t torque_drive;
+  int64_t unilateral;
+  int64_t rays;
+  const double* ray_sin;
+  const double* ray_cos;
+  const double* ray_stiffness;
+  const double* ray_area;
+  double tire_stiffness;
+  double radius;
+  double contact_area;
+  double tire_width;
+
+  // The laws' constants (snowcontact.params, snowcontact.tire).
+  double min_incidence;
+  double rolling_coefficient;
+  double cohesion_pa;
+  double tan_friction;
+  double bare_friction;
+
+  // The belly (body -1: none).
+  int64_t belly_body;
+  double belly_offset[3];
+  double belly_width;
+
+  // Ruts on one node layout: the track's, the one each wheel meets; on a snow field its strips under the track.
+  int64_t rut_nodes;  // 0: elastic snow
+  int64_t rut_first;
+  double rut_start;
+  double rut_spacing;
+  double* rut;
+  double* met_rut[SW_MAX_WHEELS];
+  int64_t field_strips;
+  double* field_rows;         // field_strips x rut_nodes
+  const double* field_caps;   // field_strips x rut_nodes
+
+  // This mjData's own buffers.
+  double* scratch;  // 3 x rays: each ray's fx, fz, loaded column area
+  double* output;   // SW_OUTPUTS x wheels, then column x and column sinkage (wheels x rays each)
+
+  // The speed controller (drive.pi_step), run by the last instance for every track's wheels.
+  int64_t travel_dof;
+  int64_t all_wheels;
+  double target_mps;
+  double proportional;
+  double integral_gain;
+  double force_limit_n;
+} SwBinding;
+
+// An instance's own data (d->plugin_data): the binding first, which snowcontact's Python side may overwrite
+// (multibody/plugin.py), then what an instance configured from MJCF owns.
+typedef struct {
+  SwBinding binding;
+  int configured;    // its <config> names its wheels: it binds itself (config.c)
+  int instance;      // its plugin instance
+  int sampled;       // the track's samples are taken (at the first evaluation: they need the geoms' poses)
+  double track_y;    // where the track runs across the ground, m
+  double run_in_sinkage;  // the front wheel's rut behind x = 0 at reset, m
+  double holding_force;   // the drive force, all wheels, that holds the speed at reset, N
+  double ground_top;  // the rays that find the ground start here, m
+  double* owned;     // one allocation for every array of a configured instance
+} SwInstance;
+
+// The config keys (attributes) of snowcontact.wong into `names` (room for `room`); their count.
+int sw_config_names(const char** names, int room);
+
+// The plugin state an instance needs: SW_STATE_SIZE, plus the ruts of a configured instance on plastic snow.
+// On a config error: -1 and a one-line message in `error`.
+int sw_state_size(const mjModel* m, int instance, char* error, int error_size);
+
+// Configure an instance from its <config> into `self` (allocated, zeroed by the caller), its ruts in the
+// instance's plugin state of d. 0, or -1 with a one-line message in `error`.
+int sw_configure(const mjModel* m, mjData* d, int instance, SwInstance* self, char* error, int error_size);
+
+// Take the track's samples of a configured instance: the scene's ground under the track (its world geoms
+// that collide), with the snow on it. 0, or -1 with a message in `error`.
+int sw_sample_track(const mjModel* m, const mjData* d, SwInstance* self, char* error, int error_size);
+
+// A configured instance's plugin state at reset: the speed controller holding the speed (its integral in the
+// `lead` instance), and the front wheel's rut behind x = 0 (a vehicle that arrived rolling in its own track).
+void sw_start(const SwInstance* self, mjtNum* plugin_state, int lead);
+
+// The highest surface of each SW_SURFACE_BLOCK samples.
+void sw_block_tops(const double* surface, int64_t samples, double* tops);
+
+#endif  // SNOWCONTACT_WONG_H_

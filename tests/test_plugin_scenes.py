@@ -1,0 +1,254 @@
+"""Scenes that bind the snow contact plugin themselves (MJCF ``<config>``), stepped by a stock MuJoCo loop.
+
+No snowcontact code runs between ``MjModel.from_xml_path`` and the last ``mj_step``: the plugin samples the
+scene's own ground geoms, lays the snow on them, presses its ruts in MuJoCo's plugin state and drives the
+wheels. The same runs through ``simulate`` (snowcontact's track sampling, the bound plugin) are the reference:
+on the plane the two agree to the 12 digits a scene writes its numbers with; over a bump the scene's ground is
+its 48-facet mesh and the run's the exact circle, so they agree to a fraction of a percent.
+"""
+
+from __future__ import annotations
+
+import copy
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+
+from snowcontact import SnowCover, VehicleSetup, obstacle_scenario, simulate, vehicle
+from snowcontact.models import MODELS
+from snowcontact.multibody import mjcf, scenes
+from snowcontact.multibody.plugin import (
+    MAX_WHEELS,
+    OUTPUT_NAMES,
+    STATE_INTEGRAL,
+    STATE_SIZE,
+    instance_config,
+    scene_config,
+)
+from snowcontact.multibody.prepare import prepare_run
+from snowcontact.multibody.publish import FOLDER_MODELS, MODELS_DIR, SNOW_BUMP_SCENE, snow_bump_run
+from snowcontact.multibody.stepping import _speed_controller
+from snowcontact.runs import resolve_run
+
+NORMAL, SINKAGE = OUTPUT_NAMES.index("normal_force_n"), OUTPUT_NAMES.index("sinkage_m")
+
+
+def stock_run(mj_model: mujoco.MjModel, steps: int) -> tuple[dict[str, np.ndarray], mujoco.MjData]:
+    """Each wheel's normal force and sinkage after every step, by wheel name (as ``Result.wheels``), read from
+    the plugin state: mj_resetDataKeyframe to ``start``, then mj_step alone."""
+    data = mujoco.MjData(mj_model)
+    mujoco.mj_resetDataKeyframe(mj_model, data, mj_model.key("start").id)
+    outputs = []
+    for _ in range(steps):
+        mujoco.mj_step(mj_model, data)
+        outputs.append(data.plugin_state.copy())
+    states = np.array(outputs)
+    wheels = {}
+    for instance in range(mj_model.nplugin):
+        names = instance_config(mj_model, instance)["wheels"].split()
+        address = mj_model.plugin_stateadr[instance]
+        for index, name in enumerate(names):
+            wheel = name.removesuffix("wheel").removesuffix("_") or "front"  # the quarter-car's one wheel
+            at = address + index
+            wheels[wheel] = states[:, [at + NORMAL * MAX_WHEELS, at + SINKAGE * MAX_WHEELS]]
+    return wheels, data
+
+
+def _reference(run) -> dict[str, np.ndarray]:
+    result = simulate(run.scenario, run.model.name, setup=run.setup)
+    return {name: np.column_stack([w["normal_force_n"], w["sinkage_m"]])[1:] for name, w in result.wheels.items()}
+
+
+@pytest.mark.parametrize(
+    "folder",
+    [
+        pytest.param("hmmwv_quarter", marks=pytest.mark.slow),
+        "hmmwv_half",
+        pytest.param("hmmwv_full", marks=pytest.mark.slow),
+    ],
+)
+def test_the_snow_bump_scene_runs_in_a_stock_loop_as_simulate_runs_it(folder):
+    """``models/*/scene_snow_bump1.xml`` in a stock loop against ``simulate`` of the run it stands for: every
+    wheel's normal force within 1 % of its peak at every step (the mesh's facets), its peak within 0.3 %, and
+    the ruts it leaves to 1 micrometre; the ruts grow in the plugin state as the wheels advance."""
+    mj_model = mujoco.MjModel.from_xml_path(str(MODELS_DIR / folder / SNOW_BUMP_SCENE))
+    run = snow_bump_run(folder)
+    reference = _reference(run)
+    steps = min(len(r) for r in reference.values())
+    stock, data = stock_run(mj_model, steps)
+    assert sorted(stock) == sorted(reference)
+    for name, expected in reference.items():
+        force, peak = stock[name][:, 0], np.max(expected[:steps, 0])
+        np.testing.assert_allclose(force, expected[:steps, 0], atol=0.01 * peak, err_msg=name)
+        assert np.max(force) == pytest.approx(peak, rel=3e-3), name
+        np.testing.assert_allclose(stock[name][-1, 1], expected[steps - 1, 1], atol=1e-6, err_msg=name)
+        assert stock[name][-1, 1] > 0.05  # sunk into the 14.5 cm of snow
+    config = instance_config(mj_model, 0)
+    spacing, start, end = (float(config[k]) for k in ("rut_spacing_m", "track_start_m", "track_end_m"))
+    nodes = int(np.ceil((end - start) / spacing)) + 1
+    rut = data.plugin_state[mj_model.plugin_stateadr[0] + STATE_SIZE :][:nodes]  # the track's, then the met ruts
+    pressed_to_m = start + spacing * np.flatnonzero(rut > 0.05).max()
+    front_x = data.body(config["wheels"].split()[0]).xpos[0]
+    assert pressed_to_m == pytest.approx(front_x, abs=0.3)  # the rut reaches the front wheel
+
+
+def _flat_scene(model: str, setup: VehicleSetup):
+    """A configured scene of a short plastic run on flat ground, and the run it stands for."""
+    corner = vehicle("hmmwv")
+    snow = SnowCover(0.145, memory="plastic")
+    scenario = obstacle_scenario(corner, "flat", snow=snow, run_up_m=1.0, run_out_m=1.0)
+    run = resolve_run(scenario, model, "wong", setup)
+    prepared = prepare_run(run)
+    controller = _speed_controller(prepared) if setup.drive == "torque" else None
+    configs = [scene_config(c, prepared.mj_model, controller) for c in prepared.contacts]
+    driven = setup.drive == "torque"
+    vehicle_xml = MODELS[model].vehicle_xml(corner, scenes.native_solref(model, corner), driven=driven, cab_mounts=True)
+    data = prepared.data
+    scene = mjcf.scene_xml(
+        "vehicle.xml", snow_depth_m=0.145, snow_contact_configs=configs, start_key=("start", data.qpos, data.qvel)
+    )
+    mj_model = mjcf.compile_scene(vehicle_xml, scene)
+    return mj_model, run, scene, vehicle_xml
+
+
+@pytest.mark.parametrize(
+    "model, setup",
+    [
+        ("half-mujoco", VehicleSetup(drive="constant-speed")),
+        ("quarter-mujoco", VehicleSetup()),  # the defaults: radial tyre, torque drive, belly
+        ("quarter-mujoco", VehicleSetup("point", "normal", "torque")),
+    ],
+    ids=["half-radial-constant-speed", "quarter-defaults", "quarter-point-torque"],
+)
+def test_on_a_plane_the_configured_plugin_is_the_bound_one_to_the_digits_of_its_config(model, setup):
+    mj_model, run, _, _ = _flat_scene(model, setup)
+    reference = _reference(run)
+    steps = min(len(r) for r in reference.values())
+    stock, _ = stock_run(mj_model, steps)
+    for name, expected in reference.items():
+        peak = np.max(np.abs(expected[:steps, 0]))
+        np.testing.assert_allclose(stock[name][:, 0], expected[:steps, 0], atol=1e-8 * peak, rtol=0, err_msg=name)
+        np.testing.assert_allclose(stock[name][:, 1], expected[:steps, 1], atol=1e-10, rtol=0, err_msg=name)
+
+
+def test_reset_restarts_the_run_and_a_copy_carries_its_ruts():
+    """mj_resetDataKeyframe brings back the start (the run-in rut, the controller holding the speed): the run
+    repeats bit for bit; a copied mjData carries on from the same ruts as the original."""
+    mj_model, _, _, _ = _flat_scene("quarter-mujoco", VehicleSetup())
+    first, data = stock_run(mj_model, 400)
+    start_key = mj_model.key("start").id
+    mujoco.mj_resetDataKeyframe(mj_model, data, start_key)
+    rut = data.plugin_state[mj_model.plugin_stateadr[0] + STATE_SIZE :]  # one wheel: the track's rut alone
+    assert rut.max() > 0.05 and rut[-1] == 0.0  # the run-in behind x = 0, virgin ahead
+    assert data.plugin_state[mj_model.plugin_stateadr[0] + STATE_INTEGRAL] > 0.0  # holding the speed
+    again, data = stock_run(mj_model, 400)
+    for name in first:
+        np.testing.assert_array_equal(again[name], first[name])
+    twin = copy.copy(data)
+    for _ in range(200):
+        mujoco.mj_step(mj_model, data)
+        mujoco.mj_step(mj_model, twin)
+    np.testing.assert_array_equal(twin.plugin_state, data.plugin_state)
+    np.testing.assert_array_equal(twin.qpos, data.qpos)
+
+
+def test_rollout_on_two_threads_steps_configured_scenes_as_mj_step_does():
+    from mujoco import rollout
+
+    mj_model, _, _, _ = _flat_scene("quarter-mujoco", VehicleSetup())
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    data = mujoco.MjData(mj_model)
+    mujoco.mj_resetDataKeyframe(mj_model, data, mj_model.key("start").id)
+    start = np.empty(mujoco.mj_stateSize(mj_model, spec))
+    mujoco.mj_getState(mj_model, data, start, spec)
+    steps = 300
+    stepped = np.empty((steps, start.size))
+    for step in range(steps):
+        mujoco.mj_step(mj_model, data)
+        mujoco.mj_getState(mj_model, data, stepped[step], spec)
+    datas = [mujoco.MjData(mj_model) for _ in range(2)]
+    rolled, _ = rollout.rollout(mj_model, datas, np.stack([start, start]), nstep=steps)
+    for thread in range(2):
+        np.testing.assert_array_equal(rolled[thread], stepped)
+
+
+GOOD = {
+    "wheels": "wheel", "tire": "point", "snow_memory": "plastic", "track_start_m": "-2", "track_end_m": "5",
+    "sample_spacing_m": "0.0005", "tire_radius_m": "0.47", "tire_stiffness_n_per_m": "339000",
+    "contact_area_m2": "0.13", "tire_width_m": "0.33", "snow_depth_m": "0.145", "snow_density_gcc": "0.25",
+    "final_density_gcc": "0.5", "strength_pa_per_gcc": "48360", "rolling_resistance": "0.015",
+    "snow_cohesion_pa": "1000", "snow_friction_deg": "20", "bare_friction": "0.8", "min_ray_incidence": "0.2",
+}  # fmt: skip
+
+
+def _quarter_scene(config: dict[str, str]) -> str:
+    keys = "".join(f'<config key="{key}" value="{value}"/>' for key, value in config.items())
+    vehicle_xml = (MODELS_DIR / "hmmwv_quarter" / "hmmwv_quarter.xml").read_text()
+    body = vehicle_xml.split("<mujoco", 1)[1].split(">", 1)[1].rsplit("</mujoco>", 1)[0]
+    return (
+        f'<mujoco><extension><plugin plugin="snowcontact.wong"><instance name="track">{keys}</instance></plugin>'
+        f'</extension>{body}<worldbody><geom name="ground" type="plane" size="0 0 1"/></worldbody></mujoco>'
+    )
+
+
+def test_a_good_config_compiles_and_its_wheel_sinks():
+    mj_model = mujoco.MjModel.from_xml_string(_quarter_scene(GOOD))
+    data = mujoco.MjData(mj_model)
+    for _ in range(2000):
+        mujoco.mj_step(mj_model, data)
+    assert 0.02 < data.plugin_state[SINKAGE * MAX_WHEELS] < 0.0725  # below z_w = 14.5 cm x (1 - 0.25 / 0.5)
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"colour": "red"}, "unrecognized attribute 'plugin:colour'"),
+        ({"tire": "square"}, "config key 'tire' is 'square': expected one of: radial point"),
+        ({"snow_depth_m": "-1"}, r"config key 'snow_depth_m' is '-1': expected a number in \[0, 5\]"),
+        ({"snow_depth_m": "deep"}, r"config key 'snow_depth_m' is 'deep': expected a number in \[0, 5\]"),
+        ({"snow_depth_m": None}, r"config key 'snow_depth_m' is missing: expected a number in \[0, 5\]"),
+        ({"wheels": "tyre"}, "config key 'wheels' is 'tyre': expected the name of a body in the model"),
+        ({"final_density_gcc": "0.2"}, "config key 'final_density_gcc' is '0.2': expected a density above"),
+        ({"tire": "radial", "ray_count": "45.5"}, "config key 'ray_count' is '45.5': expected a whole number"),
+        ({"track_end_m": "-3"}, "config key 'track_end_m' is '-3': expected a number above track_start_m"),
+    ],
+)
+def test_a_bad_config_is_refused_at_compile_naming_the_key_its_value_and_the_valid_range(change, message):
+    config = {**GOOD, **{k: v for k, v in change.items() if v is not None}}
+    for key in (k for k, v in change.items() if v is None):
+        del config[key]
+    with pytest.raises(ValueError, match=message) as error:
+        mujoco.MjModel.from_xml_string(_quarter_scene(config))
+    assert "snowcontact.wong" in str(error.value).splitlines()[0]
+
+
+def test_no_ground_under_the_track_is_refused_at_compile_naming_where():
+    scene = _quarter_scene(GOOD).replace('<geom name="ground" type="plane" size="0 0 1"/>', "")
+    with pytest.raises(ValueError, match=r"instance 'track': no colliding world geom under its track at x = -2 m"):
+        mujoco.MjModel.from_xml_string(scene)
+
+
+def test_import_mujoco_alone_loads_the_plugin_and_without_snowcontact_the_scene_is_refused_naming_it():
+    """snowcontact registers the plugin as a ``mujoco.plugins`` entry point: ``import mujoco`` in this
+    environment loads it (so ``python -m mujoco.viewer`` opens the snow scenes). Where snowcontact is not
+    installed (here: its entry point hidden), MuJoCo refuses the scene in one line naming the plugin."""
+    scene = MODELS_DIR / "hmmwv_half" / SNOW_BUMP_SCENE
+    with_entry_point = f"import mujoco; print(mujoco.MjModel.from_xml_path({str(scene)!r}).nplugin)"
+    hidden = (
+        "import importlib.metadata as m; m.entry_points = lambda **kw: []\n"
+        "import mujoco\n"
+        f"try:\n    mujoco.MjModel.from_xml_path({str(scene)!r})\n"
+        "except ValueError as error:\n    print(str(error).splitlines()[0])\n"
+    )
+    loaded = subprocess.run([sys.executable, "-c", with_entry_point], capture_output=True, text=True, timeout=300)
+    assert loaded.returncode == 0, loaded.stderr
+    assert loaded.stdout.strip() == "1"
+    refused = subprocess.run([sys.executable, "-c", hidden], capture_output=True, text=True, timeout=300)
+    assert refused.stdout.strip() == "XML Error: plugin snowcontact.wong not found"
+
+
+def test_every_model_folder_has_its_snow_bump_scene():
+    assert sorted(p.parent.name for p in MODELS_DIR.glob(f"*/{SNOW_BUMP_SCENE}")) == sorted(FOLDER_MODELS)
