@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
@@ -217,14 +218,17 @@ def _python_steps(run: PreparedRun, ground_contact: str, controller, progress, b
 
 
 def _plugin_steps(run: PreparedRun, tracks: list[BoundContact], controller, progress, block_steps: int):
-    """``_python_steps`` with the snow contact plugin: per step one ``mj_step``, whose ``advance`` records the
-    outputs at the state it reaches, presses the ruts over the step and runs the speed controller.
+    """``_python_steps`` with the snow contact plugin: the steps taken by ``mujoco.rollout`` in chunks, each
+    ``mj_step``'s ``advance`` recording the outputs at the state it reaches, pressing the ruts over the step and
+    running the speed controller; the rows are read off the rolled-out states.
 
-    The loop here only keeps rows (the outputs as the plugin state holds them, sorted per block) and decides
-    when a run ends and when the track window moves. The reference
-    moves the window before the outputs at the state after the move point; here they were taken before, in
-    the old window: the same values, as every sample is a function of its x and the old window still holds
-    the wheels' reach there.
+    The loop here only keeps rows (the outputs as the plugin state holds them) and decides, row by row as the
+    reference does, when a block is full, when the track window moves and when the run ends. A chunk is rolled
+    out ahead of those decisions: no further than ``CHUNK_TRAVEL_M`` (so that the wheels stay inside the
+    window it began in: every sample is a function of its x, so rows taken in the old window after the move
+    point are the new window's), and where a chunk overran the end of the run, a stuck vehicle or a MuJoCo
+    warning, the ruts and the state go back to the chunk's start and it is stepped again one ``mj_step`` at a
+    time, as far as the reference steps: the same rows and ruts, bit for bit.
     """
     mj_model, data, contacts, steps = run.mj_model, run.data, run.contacts, run.steps
     travel = mj_model.joint("travel").dofadr[0]
@@ -247,6 +251,8 @@ def _plugin_steps(run: PreparedRun, tracks: list[BoundContact], controller, prog
     columns = np.array([[MAX_WHEELS * OUTPUT_NAMES.index(name) + column for column in wheel_columns] for name in names])
     plugin_rows = np.empty((block_steps, data.plugin_state.size))
     front = mj_model.plugin_stateadr[tracks[0].instance] + STATE_PREVIOUS_X  # the front wheel's x
+    chunk = _Chunks(mj_model, data, contacts)
+    front_at = chunk.plugin_at + front
     previous_front_x = None
     move_at_m = contacts[0].window.move_at_m
     count = 0
@@ -255,7 +261,14 @@ def _plugin_steps(run: PreparedRun, tracks: list[BoundContact], controller, prog
         rows["outputs"][:count] = plugin_rows[:count][:, columns]
         return rows, count
 
-    for step in range(last_step + 1):
+    def stops(row_state: np.ndarray, step: int) -> bool:
+        """Whether the reference ends the run at this row (it records it and steps no further)."""
+        if controller is None:
+            return step == steps
+        return row_state[front_at] >= run.end_m or row_state[chunk.qvel_at + travel] <= 0.0 or step == last_step
+
+    step = 0
+    while True:
         moving = previous_front_x is not None and previous_front_x > move_at_m
         if moving:
             previous = plugin_rows[count - 1].copy()
@@ -270,27 +283,122 @@ def _plugin_steps(run: PreparedRun, tracks: list[BoundContact], controller, prog
             move_at_m = contacts[0].window.move_at_m
         if progress is not None and step % BLOCK_STEPS == 0:
             progress(min(step, steps), steps)
-        rows["time"][count] = data.time
-        rows["qpos"][count] = data.qpos
-        rows["qvel"][count] = data.qvel
-        plugin_rows[count] = data.plugin_state
-        count += 1
-        previous_front_x = float(data.plugin_state[front])
-        if controller is None:
-            if step == steps:
-                yield *filled(count), True, False
-                return
-        else:
-            if previous_front_x >= run.end_m:
-                yield *filled(count), True, False
-                return
-            speed = float(data.qvel[travel])
-            if speed <= 0.0 or step == last_step:
-                yield *filled(count), True, True
-                return
-        mujoco.mj_step(mj_model, data)
-        _check_warnings(data, step)
-        rows["sensors"][count - 1] = data.sensordata
+        if not chunk.rows_left:
+            chunk.roll(block_steps - count, (steps if controller is None else last_step) - step, stops, step)
+        # The rows up to the next one at which the reference acts: a full block, progress, the window's move.
+        states, sensors = chunk.take(min(block_steps - count, BLOCK_STEPS - step % BLOCK_STEPS))
+        over = np.flatnonzero(states[:, front_at] > move_at_m)
+        if over.size:
+            chunk.give_back(states.shape[0] - over[0] - 1)
+            states, sensors = states[: over[0] + 1], sensors[: over[0] + 1]
+        taken = slice(count, count + states.shape[0])
+        rows["time"][taken] = states[:, 0]
+        rows["qpos"][taken] = states[:, chunk.qpos_at : chunk.qpos_at + mj_model.nq]
+        rows["qvel"][taken] = states[:, chunk.qvel_at : chunk.qvel_at + mj_model.nv]
+        plugin_rows[taken] = states[:, chunk.plugin_at :]
+        count += states.shape[0]
+        step += states.shape[0]
+        previous_front_x = float(states[-1, front_at])
+        if sensors is None:  # the run's last row
+            stuck = controller is not None and previous_front_x < run.end_m
+            yield *filled(count), True, stuck
+            return
+        rows["sensors"][taken] = sensors
+
+
+CHUNK_TRAVEL_M = 0.5
+"""How far the wheels may travel in one rolled-out chunk of steps, m: less than the track window's margin
+(``track.WINDOW_MARGIN_M``) beyond their reach, so that a chunk begun before the window's move point stays
+inside the window it began in."""
+
+
+class _Chunks:
+    """Rows rolled out ahead (``mujoco.rollout``), taken in order: each row's full physics state and the sensors
+    of the step taken from it (None for the run's last row, from which no step is taken); ``data`` is at the
+    state after the last row rolled out."""
+
+    def __init__(self, mj_model: mujoco.MjModel, data: mujoco.MjData, contacts) -> None:
+        self.mj_model, self.data = mj_model, data
+        self.spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        size = functools.partial(mujoco.mj_stateSize, mj_model)
+        self.qpos_at = size(mujoco.mjtState.mjSTATE_TIME)
+        self.qvel_at = size(mujoco.mjtState.mjSTATE_TIME | mujoco.mjtState.mjSTATE_QPOS)
+        self.plugin_at = size(int(self.spec) & ~int(mujoco.mjtState.mjSTATE_PLUGIN))  # the state's last part
+        self.states = np.empty((0, size(self.spec)))
+        self.sensors: np.ndarray | None = np.empty((0, mj_model.nsensordata))
+        self.next = 0
+        # What the plugin writes besides the state: each track's rut, the ruts its wheels meet, the field's strips.
+        self.ruts = [
+            nodes.sinkage_nodes_m
+            for contact in contacts
+            if contact.ruts.rut is not None
+            for nodes in (contact.ruts.rut, *contact.ruts.met_ruts, *contact.ruts.field_strips)
+        ]
+        self.travel = mj_model.joint("travel").dofadr[0]
+        self.target_mps = contacts[0].scenario_speed_mps
+
+    @property
+    def rows_left(self) -> int:
+        return self.states.shape[0] - self.next
+
+    def take(self, most: int) -> tuple[np.ndarray, np.ndarray | None]:
+        """The next rows, at most ``most``; the last row alone, with no sensors."""
+        if self.sensors is None:
+            self.next += 1
+            return self.states[self.next - 1 : self.next], None
+        end = min(self.next + most, self.states.shape[0])
+        taken = slice(self.next, end)
+        self.next = end
+        return self.states[taken], self.sensors[taken]
+
+    def give_back(self, count: int) -> None:
+        self.next -= count
+
+    def _keep(self, states: np.ndarray, sensors: np.ndarray | None) -> None:
+        self.states, self.sensors, self.next = states, sensors, 0
+
+    def roll(self, room: int, limit: int, stops, step: int) -> None:
+        """Roll out from the data's state, row ``step``, at most ``room`` rows and ``limit`` steps (to a row at
+        which the run ends), and none past another row at which ``stops(state, row)`` ends it, nor past a
+        MuJoCo warning (stepped then one at a time, so that ``_check_warnings`` names the step)."""
+        from mujoco import rollout  # here: runs on the analytic model do not load it
+
+        mj_model, data = self.mj_model, self.data
+        start = np.empty(self.states.shape[1])
+        mujoco.mj_getState(mj_model, data, start, self.spec)
+        if stops(start, step):
+            self._keep(start[None], None)
+            return
+        # A bound on the speed over the chunk: constant speed holds it, a driven vehicle may gain some.
+        speed_bound_mps = 1.5 * max(abs(float(data.qvel[self.travel])), self.target_mps) + 1.0
+        count = max(1, min(room, limit, int(CHUNK_TRAVEL_M / (speed_bound_mps * mj_model.opt.timestep))))
+        saved = [nodes.copy() for nodes in self.ruts]
+        states, sensors = rollout.rollout(mj_model, data, start[None], nstep=count)
+        states, sensors = states[0], sensors[0]
+        end = next((k + 1 for k in range(count - 1) if stops(states[k], step + k + 1)), None)
+        warned = bool(np.any(data.warning.number))
+        travel_at = self.qpos_at + self.travel
+        too_far = float(states[-1][travel_at] - start[travel_at]) > CHUNK_TRAVEL_M
+        if end is None and not warned and not too_far:
+            self._keep(np.concatenate([start[None], states[:-1]]), sensors)
+            return
+        # Back to the chunk's start; step as far as the reference steps.
+        for nodes, before in zip(self.ruts, saved, strict=True):
+            nodes[:] = before
+        mujoco.mj_setState(mj_model, data, start, self.spec)
+        for warning in data.warning:  # none before the chunk: _check_warnings stops at the first
+            warning.number = 0
+        if too_far and end is None and not warned:
+            self.roll(max(1, count // 4), limit, stops, step)
+            return
+        stepped = end if end is not None else count
+        kept_states, kept_sensors = np.empty((stepped, start.size)), np.empty((stepped, mj_model.nsensordata))
+        for k in range(stepped):
+            mujoco.mj_getState(mj_model, data, kept_states[k], self.spec)
+            mujoco.mj_step(mj_model, data)
+            _check_warnings(data, step + k)
+            kept_sensors[k] = data.sensordata
+        self._keep(kept_states, kept_sensors)
 
 
 def _drive_first_step(tracks: list[BoundContact], controller: SpeedController, speed: float, dt_s: float) -> None:
