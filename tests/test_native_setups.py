@@ -149,3 +149,30 @@ def test_compiled_run_gives_the_python_run(model, setup_name, snow_name, monkeyp
     if snow.memory == "plastic":
         np.testing.assert_allclose(ruts["compiled"].sinkage_nodes_m, ruts["python"].sinkage_nodes_m, rtol=0, atol=1e-14)
     assert mujoco.get_mjcb_passive() is None
+
+
+@pytest.mark.parametrize(
+    "setup", [VehicleSetup.as_in_report(), VehicleSetup(drive="constant-speed")], ids=["report", "radial"]
+)
+def test_a_run_that_goes_unstable_stops_at_the_same_step_and_time_on_both_backends(setup):
+    """A ground 1000 km high ahead of x = 0.5 m throws the wheels off: MuJoCo warns of a huge velocity. The compiled
+    loop, which rolls steps out in chunks, goes back and steps the chunk one at a time to name the step, as
+    the reference does, and both give the time that step reached (not the reset state's)."""
+    from snowcontact.errors import SimulationDiverged
+    from snowcontact.multibody.stepping import _step_blocks
+
+    snow = SnowCover(0.145, memory="plastic")
+    scenario = obstacle_scenario(vehicle("hmmwv"), "bump1", snow=snow, run_up_m=1.0, run_out_m=1.0)
+    errors = []
+    for backend in ("compiled", "python"):
+        run = prepare_run(resolve_run(scenario, "half-mujoco", "wong", setup))
+        window = run.contact.window
+        window.virgin_surface_m[window.surface_x_m > 0.5] = 1e6
+        with pytest.raises(SimulationDiverged, match="MuJoCo warning mjWARN_BAD") as error:
+            for _ in _step_blocks(run, "wong", backend):
+                pass
+        errors.append(str(error.value))
+    assert errors[0] == errors[1]
+    step = int(errors[0].split("(step ")[1].split(")")[0])
+    time_s = float(errors[0].split("at t = ")[1].split(" s")[0])
+    assert time_s == pytest.approx((step + 1) * scenario.dt_s, abs=1e-4)

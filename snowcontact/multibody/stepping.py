@@ -72,13 +72,15 @@ def mujoco_blocks(run: ResolvedRun, progress=None) -> Iterator[Result]:
         first_step += rows["time"].size
 
 
-def _check_warnings(data: mujoco.MjData, step: int) -> None:
+def _check_warnings(data: mujoco.MjData, step: int, start_time_s: float, dt_s: float) -> None:
+    """Stop at a MuJoCo warning of the step taken from row ``step`` (at ``start_time_s``): its time is the one
+    that step reached (MuJoCo has reset an unstable data to its initial state by then)."""
     if not np.any(data.warning.number):  # a view of the counters: the loop below costs 0.2 ms a step
         return
     for index, warning in enumerate(data.warning):
         if warning.number:
             name = mujoco.mjtWarning(index).name
-            raise SimulationDiverged(data.time, step, f"MuJoCo warning {name}", warning.lastinfo)
+            raise SimulationDiverged(start_time_s + dt_s, step, f"MuJoCo warning {name}", warning.lastinfo)
 
 
 STUCK_TIME_FACTOR = 4.0
@@ -213,7 +215,7 @@ def _python_steps(run: PreparedRun, ground_contact: str, controller, progress, b
             for contact in contacts:
                 contact.traction_command_n[:] = command[: len(contact.wheel_body_ids)]
         mujoco.mj_step(mj_model, data)
-        _check_warnings(data, step)
+        _check_warnings(data, step, rows["time"][count - 1], mj_model.opt.timestep)
         rows["sensors"][count - 1] = data.sensordata
 
 
@@ -396,7 +398,7 @@ class _Chunks:
         for k in range(stepped):
             mujoco.mj_getState(mj_model, data, kept_states[k], self.spec)
             mujoco.mj_step(mj_model, data)
-            _check_warnings(data, step + k)
+            _check_warnings(data, step + k, kept_states[k][0], mj_model.opt.timestep)
             kept_sensors[k] = data.sensordata
         self._keep(kept_states, kept_sensors)
 
