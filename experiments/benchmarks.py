@@ -195,7 +195,8 @@ def bench_plastic_run(run_out_m: float) -> dict:
         "compiled_over_no_contact": figures["steps_per_s_report_setup"] / no_contact,
         "whole_run_over_no_contact": figures["whole_run_steps_per_s_report_setup"] / no_contact,
         "default_setup_over_no_contact": figures["steps_per_s_default_setup"] / no_contact,
-        "target_compiled_over_no_contact": 0.7,
+        "target_compiled_over_no_contact": 0.9,
+        "target_default_setup_over_no_contact": 0.5,
     }
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from snowcontact.cli import build_parser
+from snowcontact.multibody.publish import MODELS_DIR
 
 README = (Path(__file__).resolve().parent.parent / "README.md").read_text()
 BLOCKS = re.findall(r"```(sh|python)\n(.*?)```", README, re.S)
@@ -46,4 +47,5 @@ def test_readme_command_parses(argv, capsys):
 @pytest.mark.parametrize("code", [code for kind, code in BLOCKS if kind == "python"])
 def test_readme_python_runs(code, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
+    (tmp_path / "models").symlink_to(MODELS_DIR)  # the snippets run from a checkout's root
     exec(compile(code, "README.md", "exec"), {})

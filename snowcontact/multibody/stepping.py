@@ -263,11 +263,14 @@ def _plugin_steps(run: PreparedRun, tracks: list[BoundContact], controller, prog
         rows["outputs"][:count] = plugin_rows[:count][:, columns]
         return rows, count
 
-    def stops(row_state: np.ndarray, step: int) -> bool:
-        """Whether the reference ends the run at this row (it records it and steps no further)."""
+    def stops(row_states: np.ndarray, first_step: int) -> np.ndarray:
+        """Whether the reference ends the run at each of these consecutive rows (it records such a row and steps
+        no further), the first of them row ``first_step``."""
+        at = first_step + np.arange(row_states.shape[0])
         if controller is None:
-            return step == steps
-        return row_state[front_at] >= run.end_m or row_state[chunk.qvel_at + travel] <= 0.0 or step == last_step
+            return at == steps
+        ended = row_states[:, front_at] >= run.end_m
+        return ended | (row_states[:, chunk.qvel_at + travel] <= 0.0) | (at == last_step)
 
     step = 0
     while True:
@@ -338,6 +341,7 @@ class _Chunks:
         ]
         self.travel = mj_model.joint("travel").dofadr[0]
         self.target_mps = contacts[0].scenario_speed_mps
+        self.driven = contacts[0].setup.drive == "torque"
 
     @property
     def rows_left(self) -> int:
@@ -361,23 +365,26 @@ class _Chunks:
 
     def roll(self, room: int, limit: int, stops, step: int) -> None:
         """Roll out from the data's state, row ``step``, at most ``room`` rows and ``limit`` steps (to a row at
-        which the run ends), and none past another row at which ``stops(state, row)`` ends it, nor past a
+        which the run ends), and none past another row at which ``stops(states, first row)`` ends it, nor past a
         MuJoCo warning (stepped then one at a time, so that ``_check_warnings`` names the step)."""
         from mujoco import rollout  # here: runs on the analytic model do not load it
 
         mj_model, data = self.mj_model, self.data
         start = np.empty(self.states.shape[1])
         mujoco.mj_getState(mj_model, data, start, self.spec)
-        if stops(start, step):
+        if stops(start[None], step)[0]:
             self._keep(start[None], None)
             return
-        # A bound on the speed over the chunk: constant speed holds it, a driven vehicle may gain some.
-        speed_bound_mps = 1.5 * max(abs(float(data.qvel[self.travel])), self.target_mps) + 1.0
+        # A bound on the speed over the chunk: the travel slide's armature holds a constant speed (to well
+        # within 10 %), a driven vehicle may gain some.
+        speed_mps = abs(float(data.qvel[self.travel]))
+        speed_bound_mps = 1.5 * max(speed_mps, self.target_mps) + 1.0 if self.driven else 1.1 * speed_mps + 0.1
         count = max(1, min(room, limit, int(CHUNK_TRAVEL_M / (speed_bound_mps * mj_model.opt.timestep))))
         saved = [nodes.copy() for nodes in self.ruts]
         states, sensors = rollout.rollout(mj_model, data, start[None], nstep=count)
         states, sensors = states[0], sensors[0]
-        end = next((k + 1 for k in range(count - 1) if stops(states[k], step + k + 1)), None)
+        stopping = np.flatnonzero(stops(states[:-1], step + 1))
+        end = int(stopping[0]) + 1 if stopping.size else None
         warned = bool(np.any(data.warning.number))
         travel_at = self.qpos_at + self.travel
         too_far = float(states[-1][travel_at] - start[travel_at]) > CHUNK_TRAVEL_M
