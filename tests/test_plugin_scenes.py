@@ -252,3 +252,36 @@ def test_import_mujoco_alone_loads_the_plugin_and_without_snowcontact_the_scene_
 
 def test_every_model_folder_has_its_snow_bump_scene():
     assert sorted(p.parent.name for p in MODELS_DIR.glob(f"*/{SNOW_BUMP_SCENE}")) == sorted(FOLDER_MODELS)
+
+
+@pytest.mark.parametrize(
+    "ground",
+    [
+        '<geom name="ground" type="box" size="20 2 0.5" pos="0 0 -0.4"/>',
+        '<geom name="ground" type="hfield" hfield="terrain" pos="0 0 -0.4"/>',
+        '<geom name="ground" type="mesh" mesh="slab" pos="0 0 0.1"/>',
+    ],
+    ids=["box", "hfield", "mesh"],
+)
+def test_the_ground_is_whatever_colliding_geom_the_scene_has(ground):
+    """The plugin finds the ground by casting rays on the scene's own geoms: a wheel settling on the top of a
+    box, a MuJoCo height field (a ridge whose crest, its middle row, is under the track) or a mesh 0.1 m up
+    sinks as on a plane at 0.1 m, to round-off."""
+    assets = (
+        '<asset><hfield name="terrain" nrow="3" ncol="3" size="20 2 0.5 0.1" elevation="0 0 0 1 1 1 0 0 0"/>'
+        '<mesh name="slab" vertex="-20 -2 -0.5  20 -2 -0.5  20 2 -0.5  -20 2 -0.5'
+        '  -20 -2 0  20 -2 0  20 2 0  -20 2 0"/></asset>'
+    )
+    plane = '<geom name="ground" type="plane" size="0 0 1"/>'
+
+    def settled_height_m(geom: str) -> float:
+        scene = _quarter_scene(GOOD).replace(plane, geom).replace("<worldbody>", assets + "<worldbody>", 1)
+        mj_model = mujoco.MjModel.from_xml_string(scene)
+        data = mujoco.MjData(mj_model)
+        for _ in range(2000):
+            mujoco.mj_step(mj_model, data)
+        return float(data.body("wheel").xpos[2])
+
+    on_plane = settled_height_m(plane.replace('size="0 0 1"', 'size="0 0 1" pos="0 0 0.1"'))
+    assert settled_height_m(ground) == pytest.approx(on_plane, abs=1e-9)
+    assert on_plane > settled_height_m(plane) + 0.09  # it did stand 0.1 m higher
