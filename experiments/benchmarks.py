@@ -51,9 +51,11 @@ from snowcontact import (
     simulate,
     vehicle,
 )
+from snowcontact.multibody import mjcf
 from snowcontact.multibody.contact import passive_callback
 from snowcontact.multibody.plugin import bound_contacts
 from snowcontact.multibody.prepare import prepare_run, run_steps
+from snowcontact.multibody.scenes import configured_scene
 from snowcontact.quarter_car import simulate_quarter_car_batch
 from snowcontact.runs import lane_field
 from snowcontact.scenario import DEFAULT_DT_S
@@ -301,12 +303,31 @@ def bench_rollout_threads(states: int) -> dict:
             for data in datas:
                 stack.enter_context(bound_contacts([contact], model, data, commits=False))
             timings[threads] = _best_of(lambda datas=datas: rollout.rollout(model, datas, starts, nstep=steps), 3)
+    # Plastic snow and the drive: a scene whose plugin instance binds itself and keeps its ruts in the
+    # plugin state, so that each thread's data presses its own (the default setup on the quarter-car).
+    snow = SnowCover(0.145, 0.25, memory="plastic")
+    scenario = obstacle_scenario(vehicle("hmmwv"), "bump1", snow=snow, run_up_m=0.5, run_out_m=0.5)
+    vehicle_xml, scene, meshes = configured_scene(resolve_run(scenario, "quarter-mujoco", "wong", VehicleSetup()))
+    configured = mjcf.compile_scene(vehicle_xml, scene, meshes)
+    start_data = mujoco.MjData(configured)
+    mujoco.mj_resetDataKeyframe(configured, start_data, configured.key("start").id)
+    initial = np.empty(mujoco.mj_stateSize(configured, spec))
+    mujoco.mj_getState(configured, start_data, initial, spec)
+    plastic_starts, plastic_steps = np.tile(initial, (4, 1)), 300  # the states hold the ruts: keep them few
+    plastic = {}
+    for threads in (1, 2):
+        datas = [mujoco.MjData(configured) for _ in range(threads)]
+        plastic[threads] = _best_of(
+            lambda datas=datas: rollout.rollout(configured, datas, plastic_starts, nstep=plastic_steps), 3
+        )
     return {
         "rollouts": states,
         "steps_each": steps,
         "steps_per_s_1_thread": states * steps / timings[1],
         "steps_per_s_2_threads": states * steps / timings[2],
         "speedup_1_to_2_threads": timings[1] / timings[2],
+        "plastic_drive_speedup_1_to_2_threads": plastic[1] / plastic[2],
+        "target_plastic_drive_speedup": 1.8,
     }
 
 

@@ -18,7 +18,6 @@ import numpy as np
 import pytest
 
 from snowcontact import SnowCover, VehicleSetup, obstacle_scenario, simulate, vehicle
-from snowcontact.models import MODELS
 from snowcontact.multibody import mjcf, scenes
 from snowcontact.multibody.plugin import (
     MAX_WHEELS,
@@ -26,11 +25,8 @@ from snowcontact.multibody.plugin import (
     STATE_INTEGRAL,
     STATE_SIZE,
     instance_config,
-    scene_config,
 )
-from snowcontact.multibody.prepare import prepare_run
 from snowcontact.multibody.publish import FOLDER_MODELS, MODELS_DIR, SNOW_BUMP_SCENE, snow_bump_run
-from snowcontact.multibody.stepping import _speed_controller
 from snowcontact.runs import resolve_run
 
 NORMAL, SINKAGE = OUTPUT_NAMES.index("normal_force_n"), OUTPUT_NAMES.index("sinkage_m")
@@ -97,21 +93,11 @@ def test_the_snow_bump_scene_runs_in_a_stock_loop_as_simulate_runs_it(folder):
 
 def _flat_scene(model: str, setup: VehicleSetup):
     """A configured scene of a short plastic run on flat ground, and the run it stands for."""
-    corner = vehicle("hmmwv")
     snow = SnowCover(0.145, memory="plastic")
-    scenario = obstacle_scenario(corner, "flat", snow=snow, run_up_m=1.0, run_out_m=1.0)
+    scenario = obstacle_scenario(vehicle("hmmwv"), "flat", snow=snow, run_up_m=1.0, run_out_m=1.0)
     run = resolve_run(scenario, model, "wong", setup)
-    prepared = prepare_run(run)
-    controller = _speed_controller(prepared) if setup.drive == "torque" else None
-    configs = [scene_config(c, prepared.mj_model, controller) for c in prepared.contacts]
-    driven = setup.drive == "torque"
-    vehicle_xml = MODELS[model].vehicle_xml(corner, scenes.native_solref(model, corner), driven=driven, cab_mounts=True)
-    data = prepared.data
-    scene = mjcf.scene_xml(
-        "vehicle.xml", snow_depth_m=0.145, snow_contact_configs=configs, start_key=("start", data.qpos, data.qvel)
-    )
-    mj_model = mjcf.compile_scene(vehicle_xml, scene)
-    return mj_model, run, scene, vehicle_xml
+    vehicle_xml, scene, meshes = scenes.configured_scene(run)
+    return mjcf.compile_scene(vehicle_xml, scene, meshes), run
 
 
 @pytest.mark.parametrize(
@@ -124,7 +110,7 @@ def _flat_scene(model: str, setup: VehicleSetup):
     ids=["half-radial-constant-speed", "quarter-defaults", "quarter-point-torque"],
 )
 def test_on_a_plane_the_configured_plugin_is_the_bound_one_to_the_digits_of_its_config(model, setup):
-    mj_model, run, _, _ = _flat_scene(model, setup)
+    mj_model, run = _flat_scene(model, setup)
     reference = _reference(run)
     steps = min(len(r) for r in reference.values())
     stock, _ = stock_run(mj_model, steps)
@@ -137,7 +123,7 @@ def test_on_a_plane_the_configured_plugin_is_the_bound_one_to_the_digits_of_its_
 def test_reset_restarts_the_run_and_a_copy_carries_its_ruts():
     """mj_resetDataKeyframe brings back the start (the run-in rut, the controller holding the speed): the run
     repeats bit for bit; a copied mjData carries on from the same ruts as the original."""
-    mj_model, _, _, _ = _flat_scene("quarter-mujoco", VehicleSetup())
+    mj_model, _ = _flat_scene("quarter-mujoco", VehicleSetup())
     first, data = stock_run(mj_model, 400)
     start_key = mj_model.key("start").id
     mujoco.mj_resetDataKeyframe(mj_model, data, start_key)
@@ -158,7 +144,7 @@ def test_reset_restarts_the_run_and_a_copy_carries_its_ruts():
 def test_rollout_on_two_threads_steps_configured_scenes_as_mj_step_does():
     from mujoco import rollout
 
-    mj_model, _, _, _ = _flat_scene("quarter-mujoco", VehicleSetup())
+    mj_model, _ = _flat_scene("quarter-mujoco", VehicleSetup())
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     data = mujoco.MjData(mj_model)
     mujoco.mj_resetDataKeyframe(mj_model, data, mj_model.key("start").id)

@@ -92,3 +92,33 @@ def warm_up(model: str, corner: VehicleCorner) -> None:
     snow = SnowCover(0.05, memory="plastic")
     short = obstacle_scenario(corner, "flat", run_up_m=reach_m, run_out_m=reach_m, snow=snow)
     simulate(short, model, setup=VehicleSetup.as_in_report())
+
+
+def configured_scene(run) -> tuple[str, str, dict[str, bytes]]:
+    """A resolved run (``runs.resolve_run``: uniform snow, its vehicle, its bump or flat ground) as a scene that
+    binds the snow contact plugin itself (``plugin.scene_config``), for any MuJoCo program: the vehicle XML, the
+    scene XML (with the keyframe ``start`` the run starts from) and the meshes, as ``mjcf.compile_scene`` takes
+    them."""
+    from snowcontact.multibody.plugin import scene_config
+    from snowcontact.multibody.prepare import prepare_run
+    from snowcontact.multibody.stepping import _speed_controller
+
+    prepared = prepare_run(run)
+    controller = _speed_controller(prepared) if run.setup.drive == "torque" else None
+    configs = [scene_config(contact, prepared.mj_model, controller) for contact in prepared.contacts]
+    scenario, model = run.scenario, run.model.name
+    bump = scenario.ground if isinstance(scenario.ground, CircularBump) else None
+    driven = run.setup.drive == "torque"
+    vehicle = MODELS[model].vehicle_xml(
+        scenario.corner, native_solref(model, scenario.corner), driven=driven, cab_mounts=run.setup.cab_mounts
+    )
+    data = prepared.data
+    scene = mjcf.scene_xml(
+        "vehicle.xml",
+        bump,
+        "bump.stl" if bump else None,
+        scenario.snow.depth_m,
+        snow_contact_configs=configs,
+        start_key=("start", data.qpos, data.qvel),
+    )
+    return vehicle, scene, {"bump.stl": _bump_stl(bump)} if bump else {}
