@@ -122,6 +122,8 @@ class _Command:
                 settings = tomllib.load(handle)
         except OSError as error:
             raise ParameterError("config", path, f"a readable TOML file ({error.strerror})") from None
+        except UnicodeDecodeError:
+            raise ParameterError("config", path, "a TOML file in UTF-8, TOML's encoding") from None
         except tomllib.TOMLDecodeError as error:
             raise ParameterError("config", path, f"a valid TOML file ({error})") from None
         defaults = {}
@@ -295,11 +297,16 @@ def _warn(line: str) -> None:
     print(f"snowcontact: warning: {line}", file=sys.stderr)
 
 
+def _inputs(args: argparse.Namespace) -> dict[str, str | None]:
+    """The files a command reads, which it never writes over."""
+    return {name: getattr(args, name, None) for name in ("terrain_file", "config")}
+
+
 def _run(args: argparse.Namespace) -> None:
     if args.out is not None:
-        check_output("out", args.out, TABLE_OUTPUTS)
+        check_output("out", args.out, TABLE_OUTPUTS, _inputs(args))
     if args.rrd is not None:
-        check_output("rrd", args.rrd, (".rrd",))
+        check_output("rrd", args.rrd, (".rrd",), _inputs(args))
     if args.decimate < 1:
         raise ParameterError("decimate", args.decimate, "an integer >= 1")
     spec = _spec(args)
@@ -422,7 +429,7 @@ def _sweep(args: argparse.Namespace) -> None:
 
     if args.out is None:
         raise ParameterError("out", None, "an output table path (.csv or .parquet)")
-    out = check_output("out", args.out, TABLE_OUTPUTS)
+    out = check_output("out", args.out, TABLE_OUTPUTS, _inputs(args))
     specs = _grid(args)
 
     def notice(line: str) -> None:
@@ -437,7 +444,7 @@ def _speed_limit(args: argparse.Namespace) -> None:
     from snowcontact.planner import check_search, speed_limits
 
     if args.out is not None:
-        check_output("out", args.out, TABLE_OUTPUTS)
+        check_output("out", args.out, TABLE_OUTPUTS, _inputs(args))
     search = (args.accel_limit_g, args.min_speed_kmh, args.max_speed_kmh)
     check_search(*search, absorbed_power_limit_w=args.absorbed_power_limit_w)
     args.speed_kmh = str(args.min_speed_kmh)
@@ -470,6 +477,8 @@ def _speed_limit(args: argparse.Namespace) -> None:
 def _reproduce(args: argparse.Namespace) -> None:
     from snowcontact import studies
 
+    if not args.out.strip():
+        raise ParameterError("out", args.out, "a non-empty directory path")
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise ParameterError("out", args.out, "a directory (existing or new)")
@@ -504,6 +513,8 @@ def _generate_models(args: argparse.Namespace) -> None:
 
     if args.out is None and not in_source_tree():
         raise ParameterError("out", None, "a folder to write the models to (this installation has no source tree)")
+    if args.out is not None and not args.out.strip():
+        raise ParameterError("out", args.out, "a non-empty folder path")
     root = Path(args.out) if args.out is not None else MODELS_DIR
     if root.exists() and not root.is_dir():
         raise ParameterError("out", str(root), "a folder (existing or new)")

@@ -16,13 +16,24 @@ import numpy as np
 from snowcontact.errors import ParameterError
 
 
-def check_output(name: str, path: str | os.PathLike, suffixes: Sequence[str] | None = None) -> Path:
-    """Fail before any work if ``path`` has the wrong extension or cannot be written.
+def check_output(
+    name: str,
+    path: str | os.PathLike,
+    suffixes: Sequence[str] | None = None,
+    inputs: Mapping[str, str | os.PathLike | None] | None = None,
+) -> Path:
+    """Fail before any work if ``path`` is empty, has the wrong extension, cannot be written or is one of the
+    run's ``inputs`` (option name: path; an input is never overwritten).
 
     The folder is tried by creating (and removing) a file in it, so that a folder
     that looks writable but is not (read-only mount, full disk, ACLs) is found now.
     """
+    if not str(path).strip():
+        raise ParameterError(name, str(path), "a non-empty file path")
     path = Path(path)
+    for input_name, input_path in (inputs or {}).items():
+        if input_path is not None and str(input_path).strip() and _same_file(path, Path(input_path)):
+            raise ParameterError(name, str(path), f"a file other than the --{input_name.replace('_', '-')} input")
     if suffixes is not None and path.suffix.lower() not in suffixes:
         raise ParameterError(name, str(path), "a file ending in " + " or ".join(suffixes))
     folder = path.parent if str(path.parent) else Path(".")
@@ -35,6 +46,12 @@ def check_output(name: str, path: str | os.PathLike, suffixes: Sequence[str] | N
     os.close(handle)
     os.unlink(probe)
     return path
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    if a.exists() and b.exists():
+        return os.path.samefile(a, b)
+    return a.resolve() == b.resolve()
 
 
 @contextlib.contextmanager

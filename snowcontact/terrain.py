@@ -547,6 +547,14 @@ def read_terrain_file(path) -> SurveyedTerrain | SurveyedField:
         raise ParameterError("terrain_file", str(path), f"a readable CSV file ({error.strerror})") from None
     except (UnicodeDecodeError, csv.Error) as error:
         raise ParameterError("terrain_file", str(path), f"a UTF-8 CSV text file ({type(error).__name__})") from None
+    known = (*SURVEY_COLUMNS, "snow_density_gcc", "y_m")
+    unknown = [name for name in header if name not in known]
+    repeated = sorted({name for name in header if header.count(name) > 1})
+    if unknown or repeated:
+        what = f"unknown column {', '.join(unknown)}" if unknown else f"column {', '.join(repeated)} twice"
+        raise ParameterError(
+            "terrain_file", str(path), f"a CSV whose columns are each one of {', '.join(known)} ({what})"
+        )
     missing = [name for name in SURVEY_COLUMNS if name not in header]
     if missing or len(rows) < 2:
         raise ParameterError(

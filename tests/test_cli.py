@@ -121,6 +121,8 @@ BAD_INPUTS = [
     (["--drive", "torque"], "--drive"),
     (["--model", "quarter-mujoco", "--wheel-torque-limit-nm", "0"], "--wheel-torque-limit-nm"),
     (["--model", "quarter-mujoco", "--ground-contact", "native", "--drive", "torque"], "--ground-contact"),
+    (["--obstacle", ""], "--obstacle"),  # an empty value is not the default
+    (["--obstacle", " "], "--obstacle"),
 ]
 NO_BAD_VALUE = {"--chirp", "--out", "--spawn", "--quiet"}  # flags, and --out, tested on its own below
 
@@ -359,3 +361,35 @@ def test_a_stream_that_fails_leaves_no_file(tmp_path):
         writer.append({"a": np.ones(3)})
         writer.append({"a": np.array([1.0, np.nan])})
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_input_is_never_an_output_and_empty_paths_are_refused(tmp_path, capsys):
+    survey = tmp_path / "survey.csv"
+    survey.write_text("x_m,ground_m,snow_depth_m\n0,0,0.1\n10,0,0.1\n")
+    before = survey.read_bytes()
+    config = tmp_path / "run.toml"
+    config.write_text('obstacle = "bump2"\n')
+    cases = [
+        (["run", "--terrain-file", str(survey), "--out", str(survey)], "--out", "--terrain-file input"),
+        (["run", "--config", str(config), "--rrd", str(config)], "--rrd", "--config input"),
+        (["sweep", "--terrain-file", str(survey), "--out", str(survey)], "--out", "--terrain-file input"),
+        (["speed-limit", "--terrain-file", str(survey), "--out", str(survey)], "--out", "--terrain-file input"),
+        (["run", "--out", ""], "--out", "non-empty"),
+        (["sweep", "--out", "", "--snow-depth-m", "0,0.1"], "--out", "non-empty"),
+        (["reproduce", "--out", ""], "--out", "non-empty"),
+        (["generate-models", "--out", " "], "--out", "non-empty"),
+    ]
+    for argv, option, reason in cases:
+        assert main(argv) == 2, argv
+        (line,) = capsys.readouterr().err.strip().splitlines()
+        assert option in _flags(line) and reason in line, line
+    assert survey.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.toml", "survey.csv"]
+
+
+def test_a_config_file_not_in_utf8_is_refused_in_one_line(tmp_path, capsys):
+    config = tmp_path / "run.toml"
+    config.write_bytes("snow_depth_m = 0.1\n".encode("utf-16"))
+    assert main(["run", "--config", str(config)]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "--config" in line and "UTF-8" in line

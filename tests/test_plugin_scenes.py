@@ -61,8 +61,8 @@ def _reference(run) -> dict[str, np.ndarray]:
 @pytest.mark.parametrize(
     "folder",
     [
-        pytest.param("hmmwv_quarter", marks=pytest.mark.slow),
-        "hmmwv_half",
+        "hmmwv_quarter",
+        pytest.param("hmmwv_half", marks=pytest.mark.slow),
         pytest.param("hmmwv_full", marks=pytest.mark.slow),
     ],
 )

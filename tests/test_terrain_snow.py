@@ -155,3 +155,20 @@ def test_sweeps_and_speed_limits_take_a_terrain_file(tmp_path):
     argv = ["speed-limit", "--terrain-file", str(path), "--max-speed-kmh", "6", "--out", str(limits), "--quiet"]
     assert main(argv) == 0
     assert next(csv.DictReader(limits.open()))["limited_by"] == "none"
+
+
+@pytest.mark.parametrize(
+    "header, reason",
+    [
+        ("x_m,ground_m,snow_depth_m,snow_density_g_cc", "unknown column snow_density_g_cc"),
+        ("x_m,ground_m,snow_depth_m,snow_depth_m", "column snow_depth_m twice"),
+    ],
+)
+def test_a_misspelled_or_repeated_column_is_refused_not_dropped(tmp_path, header, reason):
+    from snowcontact.terrain import read_terrain_file
+
+    path = tmp_path / "survey.csv"
+    path.write_text(f"{header}\n0,0,0.1,0.2\n1,0,0.1,0.2\n")
+    with pytest.raises(ParameterError, match=reason) as error:
+        read_terrain_file(path)
+    assert error.value.name == "terrain_file"
