@@ -48,6 +48,44 @@ def check_output(
     return path
 
 
+@contextlib.contextmanager
+def output_lock(name: str, path: str | os.PathLike) -> Iterator[None]:
+    """Own ``path`` for the block: a lock file beside it (``<path>.lock``, holding this process's id), held with
+    ``flock`` (released by the system if the process dies), removed at the end. A second process asking for the
+    same output is refused in one line naming the process that holds it."""
+    import fcntl
+
+    lock_path = Path(path).with_name(Path(path).name + ".lock")
+    while True:
+        handle = open(lock_path, "a+")  # noqa: SIM115 - held for the block
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.seek(0)
+            holder = handle.read().strip() or "another process"
+            handle.close()
+            raise ParameterError(
+                name, str(path), f"an output no other process is writing (process {holder} holds {lock_path})"
+            ) from None
+        # The holder before may have removed the file between our open and our lock: lock the file on disk.
+        try:
+            same = os.stat(lock_path).st_ino == os.fstat(handle.fileno()).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        handle.close()
+    try:
+        handle.seek(0)
+        handle.truncate()
+        handle.write(str(os.getpid()))
+        handle.flush()
+        yield
+    finally:
+        lock_path.unlink(missing_ok=True)
+        handle.close()
+
+
 def _same_file(a: Path, b: Path) -> bool:
     if a.exists() and b.exists():
         return os.path.samefile(a, b)

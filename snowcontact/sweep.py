@@ -31,7 +31,7 @@ import numpy as np
 
 from snowcontact.errors import ParameterError
 from snowcontact.models import MODELS
-from snowcontact.output import atomic_path, write_rows
+from snowcontact.output import atomic_path, output_lock, write_rows
 from snowcontact.quarter_car import simulate_quarter_car_batch
 from snowcontact.ride import CrossingMetrics, RunTally
 from snowcontact.run_spec import SWEEP_FIELDS, RunSpec
@@ -153,8 +153,9 @@ def _journal_dir(out_path: Path) -> Path:
 
 
 def _write_part(path: Path, row: dict) -> None:
+    """A journal entry: the row under its scenario's key (the entry's file name), checked on resume."""
     with atomic_path(path) as temporary:
-        temporary.write_text(json.dumps(row))
+        temporary.write_text(json.dumps({"key": path.stem, "row": row}))
 
 
 class SweepInterrupted(Exception):
@@ -228,17 +229,22 @@ def _interruptible() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
-def _journal_rows(parts: Sequence[Path]) -> tuple[dict[int, dict], int]:
-    """The journalled rows by index, and how many entries were damaged (removed: they are recomputed)."""
+def _journal_rows(parts: Sequence[Path], specs: Sequence[RunSpec]) -> tuple[dict[int, dict], int]:
+    """The journalled rows by index, and how many entries were damaged (removed: they are recomputed): cut
+    short, or not this scenario's (another key, or settings other than the spec's: a copied entry)."""
     expected = set(SPEC_FIELDS) | set(METRIC_COLUMNS)
     rows, damaged = {}, 0
     for index, path in enumerate(parts):
         if not path.exists():
             continue
         try:
-            row = json.loads(path.read_text())
+            entry = json.loads(path.read_text())
+            row = entry.get("row") if isinstance(entry, dict) and entry.get("key") == path.stem else None
             if not isinstance(row, dict) or not expected <= set(row):
-                raise ValueError("incomplete row")
+                raise ValueError("incomplete row, or another scenario's")
+            settings = json.loads(json.dumps(settings_of(specs[index])))  # as the entry holds them
+            if any(row[name] != value for name, value in settings.items()):
+                raise ValueError("another scenario's row")
         except (ValueError, OSError):
             path.unlink(missing_ok=True)
             damaged += 1
@@ -271,11 +277,16 @@ def run_sweep(
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ParameterError("workers", workers, ">= 1")
     out_path = Path(out_path)
+    with output_lock("out", out_path):  # the journal is this sweep's alone while it runs
+        return _run_sweep(specs, out_path, workers, scheduler, progress, notice)
+
+
+def _run_sweep(specs, out_path: Path, workers: int, scheduler, progress, notice) -> list[dict]:
     client = _dask_client(scheduler) if scheduler is not None else None
     journal = _journal_dir(out_path)
     journal.mkdir(parents=True, exist_ok=True)
     parts = part_paths(journal, specs)
-    rows, damaged = _journal_rows(parts)
+    rows, damaged = _journal_rows(parts, specs)
     if damaged and notice is not None:
         notice(f"{damaged} damaged journal entries in {journal} are recomputed")
     todo = [i for i in range(len(specs)) if i not in rows]

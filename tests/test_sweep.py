@@ -1,6 +1,5 @@
 """Sweeps: grid parsing, identical rows for any parallelism, resume after SIGKILL; speed limits."""
 
-import json
 import os
 import signal
 import subprocess
@@ -308,14 +307,44 @@ def test_a_damaged_journal_entry_is_found_recomputed_and_reported(tmp_path, caps
     journal.mkdir()
     # A resumed sweep whose journal holds one whole entry and one cut short (a failing disk, say).
     specs = _sweep_specs()
-    from snowcontact.sweep import part_paths, run_case
+    from snowcontact.sweep import _write_part, part_paths, run_case
 
-    good, bad = part_paths(journal, specs)[:2]
-    good.write_text(json.dumps(run_case(specs[0])))
-    bad.write_text(json.dumps(run_case(specs[1]))[:40])
+    good, bad, copied = part_paths(journal, specs)[:3]
+    _write_part(good, run_case(specs[0]))
+    _write_part(bad, run_case(specs[1]))
+    bad.write_text(bad.read_text()[:40])
+    # Another scenario's entry under this one's name: its key and its settings are another's.
+    _write_part(copied, run_case(specs[0]))
     assert main(["sweep", *argv]) == 0
-    assert "1 damaged journal entries" in capsys.readouterr().err
+    assert "2 damaged journal entries" in capsys.readouterr().err
     assert out.read_bytes() == reference.read_bytes()
+
+
+def test_a_copied_entry_with_its_key_rewritten_is_still_found_by_its_settings(tmp_path):
+    from snowcontact.sweep import _journal_rows, _write_part, part_paths, run_case
+
+    specs = _sweep_specs()
+    parts = part_paths(tmp_path, specs)
+    _write_part(parts[1], run_case(specs[0]))  # the key is right (written under parts[1]), the row is not
+    assert _journal_rows(parts, specs) == ({}, 1)
+    assert not parts[1].exists()
+
+
+def test_a_second_sweep_on_the_same_output_is_refused_while_the_first_runs(tmp_path):
+    from snowcontact.output import output_lock
+
+    out = tmp_path / "shared.csv"
+    with output_lock("out", out):
+        lock = tmp_path / "shared.csv.lock"
+        assert lock.read_text() == str(os.getpid())
+        second = subprocess.run(_sweep_command(out, 1), capture_output=True, text=True, timeout=HANG_S)
+        assert second.returncode == 2 and "Traceback" not in second.stderr
+        (line,) = second.stderr.strip().splitlines()
+        assert f"--out = '{out}'" in line and f"process {os.getpid()} holds {lock}" in line
+        assert not out.exists() and not (tmp_path / "shared.csv.parts").exists()
+    assert not lock.exists()
+    assert subprocess.run(_sweep_command(out, 1), capture_output=True, timeout=HANG_S).returncode == 0
+    assert out.exists() and not lock.exists()
 
 
 def _sweep_specs():
