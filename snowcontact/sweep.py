@@ -23,6 +23,7 @@ import queue
 import shutil
 import signal
 import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import fields, replace
 from pathlib import Path
@@ -41,6 +42,11 @@ from snowcontact.vehicles import vehicle
 METRIC_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(CrossingMetrics))
 SPEC_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(RunSpec))
 MAX_RANGE_VALUES = 100_000
+DASK_NO_WORKERS_S = 30.0
+"""How long a Dask cluster may have no workers before the sweep stops and says so, s (a worker restarting
+after a crash takes a few seconds)."""
+DASK_POLL_S = 0.2
+"""How often the sweep looks at the Dask chunks and workers, s."""
 CHUNK_SIZE = 8
 """Scenarios per unit of work: small enough to lose little when killed, large enough to batch."""
 
@@ -305,8 +311,16 @@ def _run_sweep(specs, out_path: Path, workers: int, scheduler, progress, notice)
     try:
         with _interruptible():
             if client is not None:
+
+                def lost() -> str:
+                    return (
+                        f"the Dask scheduler at {scheduler} has had no workers for {DASK_NO_WORKERS_S:g} s: "
+                        f"{len(rows)} of {len(specs)} scenarios are kept in {journal}; start workers and run the "
+                        "same command to resume"
+                    )
+
                 with client:
-                    _run_dask(work, client, finished)
+                    _run_dask(work, client, finished, lost)
             elif workers > 1 and len(chunks) > 1:
                 _run_processes(work, workers, finished)
             else:
@@ -403,23 +417,38 @@ def _dask_client(scheduler: str):
         ) from None
 
 
-def _run_dask(work, client, finished) -> None:
-    from distributed import as_completed as dask_completed
-
+def _run_dask(work, client, finished, lost) -> None:
+    """The chunks on the Dask cluster, each finished as it comes back. A cluster with no workers for
+    ``DASK_NO_WORKERS_S`` (all lost: killed, out of memory, their machines gone) stops the sweep with
+    ``lost()``'s line; workers that come back within it resume the work."""
     futures = client.map(_run_chunk, work, pure=False)
     by_key = {future.key: item for future, item in zip(futures, work, strict=True)}
+    pending = set(futures)
+    without_workers_since = None
     try:
-        for future in dask_completed(futures):
-            try:
-                chunk, chunk_rows = future.result()
-            except SweepWorkerFailed:
-                raise
-            except Exception as error:  # the worker died (KilledWorker) or the cluster failed
-                chunk, chunk_specs = by_key[future.key]
-                raise SweepWorkerFailed(
-                    _failure_text(chunk, chunk_specs, f"on the Dask cluster: {type(error).__name__}: {error}")
-                ) from None
-            for index, row in zip(chunk, chunk_rows, strict=True):
-                finished(index, row)
+        while pending:
+            done = [future for future in pending if future.done()]
+            for future in done:
+                pending.discard(future)
+                try:
+                    chunk, chunk_rows = future.result()
+                except SweepWorkerFailed:
+                    raise
+                except Exception as error:  # the worker died (KilledWorker) or the cluster failed
+                    chunk, chunk_specs = by_key[future.key]
+                    raise SweepWorkerFailed(
+                        _failure_text(chunk, chunk_specs, f"on the Dask cluster: {type(error).__name__}: {error}")
+                    ) from None
+                for index, row in zip(chunk, chunk_rows, strict=True):
+                    finished(index, row)
+            if done:
+                continue
+            if client.scheduler_info().get("workers"):
+                without_workers_since = None
+            elif without_workers_since is None:
+                without_workers_since = time.monotonic()
+            elif time.monotonic() - without_workers_since > DASK_NO_WORKERS_S:
+                raise SweepWorkerFailed(lost())
+            time.sleep(DASK_POLL_S)
     finally:
         client.cancel(futures)

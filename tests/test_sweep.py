@@ -406,3 +406,41 @@ def test_a_failed_compiled_contact_set_up_leaves_later_runs_intact():
     assert mujoco.get_mjcb_passive() is None
     after = simulate(scenario, "quarter-mujoco", setup=REPORT).front["normal_force_n"]
     np.testing.assert_array_equal(after, before)
+
+
+def test_a_dask_cluster_that_loses_all_its_workers_is_reported_and_the_rerun_resumes(tmp_path, monkeypatch):
+    """All workers gone (here retired; killed or out of memory alike): the sweep stops within its limit,
+    naming the scheduler and what is kept, and exits 1; started again on workers that came back, it resumes
+    from the journal to the rows of an uninterrupted sweep."""
+    import threading
+
+    from distributed import LocalCluster
+
+    from snowcontact import sweep
+
+    monkeypatch.setattr(sweep, "DASK_NO_WORKERS_S", 2.0)
+    specs = _sweep_specs()
+    out = tmp_path / "lost.csv"
+    journal = tmp_path / "lost.csv.parts"
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+
+        def retire_after_the_first_entries() -> None:
+            deadline = time.monotonic() + HANG_S
+            while time.monotonic() < deadline and len(list(journal.glob("*.json"))) < 2:
+                time.sleep(0.05)
+            cluster.scale(0)
+
+        retiring = threading.Thread(target=retire_after_the_first_entries)
+        retiring.start()
+        start = time.monotonic()
+        with pytest.raises(sweep.SweepWorkerFailed, match="has had no workers for 2 s") as error:
+            sweep.run_sweep(specs, out, scheduler=cluster.scheduler_address)
+        retiring.join()
+        assert time.monotonic() - start < HANG_S
+        message = str(error.value)
+        assert cluster.scheduler_address in message and str(journal) in message and "run the same command" in message
+        kept = len(list(journal.glob("*.json")))
+        assert 2 <= kept < len(specs) and f"{kept} of {len(specs)} scenarios are kept" in message
+        cluster.scale(1)
+        rows = sweep.run_sweep(specs, out, scheduler=cluster.scheduler_address)
+    assert rows == sweep.run_sweep(specs, tmp_path / "reference.csv", workers=1)
