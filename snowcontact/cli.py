@@ -293,6 +293,17 @@ def _progress_bar(quiet: bool, desc: str, unit: str, smallest: int = 0, leave: b
             bar.close()
 
 
+def _viewer_command() -> str:
+    """How to start this environment's rerun viewer from the working directory."""
+    from snowcontact.recording import viewer_path
+
+    viewer = viewer_path()
+    if viewer is None:
+        return "rerun"
+    relative = os.path.relpath(viewer)
+    return relative if not relative.startswith("..") and os.sep in relative else viewer
+
+
 def _warn(line: str) -> None:
     print(f"snowcontact: warning: {line}", file=sys.stderr)
 
@@ -309,6 +320,10 @@ def _run(args: argparse.Namespace) -> None:
         check_output("rrd", args.rrd, (".rrd",), _inputs(args))
     if args.decimate < 1:
         raise ParameterError("decimate", args.decimate, "an integer >= 1")
+    if args.spawn:
+        from snowcontact.recording import check_viewer
+
+        check_viewer("spawn")
     spec = _spec(args)
     if args.compare_analytic and not MODELS[spec.model].multibody:
         multibody = ", ".join(name for name, model in MODELS.items() if model.multibody)
@@ -361,7 +376,7 @@ def _run(args: argparse.Namespace) -> None:
     if args.out is not None:
         print(f"wrote {written} rows to {args.out}")
     if args.rrd is not None:
-        print(f"wrote recording {args.rrd} (open with: rerun {args.rrd})")
+        print(f"wrote recording {args.rrd} (open with: {_viewer_command()} {args.rrd})")
 
 
 def _run_passes(args: argparse.Namespace, spec: RunSpec) -> None:
@@ -412,7 +427,7 @@ def _run_passes(args: argparse.Namespace, spec: RunSpec) -> None:
     if args.out is not None:
         print(f"wrote {written} rows of {args.passes} passes to {args.out}")
     if args.rrd is not None:
-        print(f"wrote recording {args.rrd} (open with: rerun {args.rrd})")
+        print(f"wrote recording {args.rrd} (open with: {_viewer_command()} {args.rrd})")
 
 
 def _describe(args: argparse.Namespace) -> None:

@@ -37,6 +37,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from snowcontact.errors import ParameterError
 from snowcontact.output import atomic_path
 from snowcontact.params import HMMWV_TRACK_WIDTH_M
 from snowcontact.result import ALONG_TRACK_COLUMNS, Result, SnowFieldFrames
@@ -431,11 +432,32 @@ def save_recording(path: str | os.PathLike, runs: Mapping[str, Result], scene_ru
         recording.disconnect()
 
 
+def viewer_path() -> str | None:
+    """The rerun viewer of this environment: the ``rerun`` command installed beside this Python (a venv's,
+    found whether or not it is activated), else the one on PATH; None if there is none."""
+    import shutil
+    import sys
+
+    beside = Path(sys.executable).parent / "rerun"
+    return str(beside) if beside.is_file() and os.access(beside, os.X_OK) else shutil.which("rerun")
+
+
+def check_viewer(option: str) -> str:
+    """The viewer ``--spawn`` starts, or a one-line ``ParameterError`` saying what to do (before any work)."""
+    viewer = viewer_path()
+    if viewer is None:
+        raise ParameterError(
+            option, True, "a rerun viewer in this environment (pip install rerun-sdk), or write --rrd FILE.rrd"
+        )
+    return viewer
+
+
 def spawn_recording(runs: Mapping[str, Result], scene_run: str | None = None) -> None:
-    """Stream runs to a rerun viewer started for them (rerun's ``--spawn`` convention)."""
+    """Stream runs to a rerun viewer started for them (rerun's ``--spawn`` convention): this environment's
+    (``viewer_path``)."""
     main = runs[scene_run or next(iter(runs))]
     _check_finite(runs)
     recording = rr.RecordingStream(APPLICATION_ID)
-    recording.spawn(default_blueprint=_blueprint_of(main))
+    rr.spawn(executable_path=check_viewer("spawn"), default_blueprint=_blueprint_of(main), recording=recording)
     _log_runs(recording, runs, main)
     recording.flush()

@@ -393,3 +393,18 @@ def test_a_config_file_not_in_utf8_is_refused_in_one_line(tmp_path, capsys):
     assert main(["run", "--config", str(config)]) == 2
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert "--config" in line and "UTF-8" in line
+
+
+def test_spawn_finds_the_viewer_of_this_environment_or_says_what_to_do(tmp_path, capsys, monkeypatch):
+    from pathlib import Path
+
+    from snowcontact import recording
+
+    monkeypatch.setenv("PATH", "")  # a venv that is not activated: its bin/ is not on PATH
+    assert recording.viewer_path() == str(Path(sys.executable).parent / "rerun")
+    monkeypatch.setattr(recording, "viewer_path", lambda: None)
+    out = tmp_path / "r.csv"
+    assert main(["run", "--spawn", "--out", str(out)]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "--spawn" in _flags(line) and "pip install rerun-sdk" in line and "--rrd" in line
+    assert not out.exists()
