@@ -463,7 +463,16 @@ def _speed_limit(args: argparse.Namespace) -> None:
     search = (args.accel_limit_g, args.min_speed_kmh, args.max_speed_kmh)
     check_search(*search, absorbed_power_limit_w=args.absorbed_power_limit_w)
     args.speed_kmh = str(args.min_speed_kmh)
-    specs = _grid(args)
+    try:
+        specs = _grid(args)  # each case checked at the slowest speed searched
+    except ParameterError as error:
+        if error.name == "speed_kmh":
+            raise ParameterError("min_speed_kmh", args.min_speed_kmh, error.valid) from None
+        if error.name == "dt_s":  # the steps of the slowest run do not fit the memory budget
+            raise ParameterError(
+                "min_speed_kmh", args.min_speed_kmh, f"a speed whose run fits in memory at --dt-s {args.dt_s:g}"
+            ) from None
+        raise
     with _progress_bar(args.quiet, "cases", "case") as progress:
         limits = speed_limits(
             specs,

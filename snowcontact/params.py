@@ -53,6 +53,10 @@ low-ground-pressure preset keeps it (assumption: the report gives it the HMMWV's
 vibration properties)."""
 
 
+MAX_SNOW_DEPTH_M = 10.0
+"""Deepest snow a run accepts, m (assumption): above any seasonal snowpack a wheeled vehicle meets (the
+deepest level snow in the mobility literature, e.g. CRREL 95-7, is under 2 m); the validity warnings say much
+earlier where the laws leave their range. A bound, so that no input is silently extrapolated to nonsense."""
 SNOW_COHESION_PA = 1.0e3
 """Snow cohesion c of the Mohr-Coulomb traction limit: the low end of [W]'s 1-6 kPa (assumption: fresh,
 shallow snow; the report gives no shear data)."""

@@ -195,12 +195,22 @@ def simulate_blocks(
     return run.blocks(progress)
 
 
+MAX_PASSES = 100
+"""Most passes of one ``run --passes`` (a convoy of a hundred vehicles; every pass is held in memory)."""
+MAX_CONVOY_OFFSET_M = 5.0
+"""Largest lateral offset between the vehicles of a convoy, m: wider than a lane is another lane."""
+
+
 def check_passes(scenario: Scenario, passes: int, convoy_offset_m: float = 0.0) -> None:
     """Refuse a number of passes that is not a count >= 1, a convoy offset without a vehicle to offset, or
     passes over snow that keeps no rut."""
-    if isinstance(passes, bool) or not isinstance(passes, int) or passes < 1:
-        raise ParameterError("passes", passes, "an integer >= 1")
+    if isinstance(passes, bool) or not isinstance(passes, int) or not 1 <= passes <= MAX_PASSES:
+        raise ParameterError("passes", passes, f"an integer in [1, {MAX_PASSES}] (every pass is held in memory)")
     check_finite("convoy_offset_m", convoy_offset_m)
+    if abs(convoy_offset_m) > MAX_CONVOY_OFFSET_M:
+        raise ParameterError(
+            "convoy_offset_m", convoy_offset_m, f"[-{MAX_CONVOY_OFFSET_M:g}, {MAX_CONVOY_OFFSET_M:g}] m (one lane)"
+        )
     if passes < 2 and convoy_offset_m != 0.0:
         raise ParameterError("convoy_offset_m", convoy_offset_m, "0 unless passes >= 2")
     if scenario.snow.memory != "plastic":

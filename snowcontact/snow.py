@@ -26,7 +26,13 @@ from typing import TYPE_CHECKING, Literal, get_args
 import numpy as np
 
 from snowcontact.errors import ParameterError, check_below, check_choice, check_non_negative, check_positive
-from snowcontact.params import CRREL_FINAL_DENSITY_GCC, FINAL_DENSITY_GCC, FINAL_DENSITY_WIDTH_M, snow_strength_pa
+from snowcontact.params import (
+    CRREL_FINAL_DENSITY_GCC,
+    FINAL_DENSITY_GCC,
+    FINAL_DENSITY_WIDTH_M,
+    MAX_SNOW_DEPTH_M,
+    snow_strength_pa,
+)
 
 if TYPE_CHECKING:
     from snowcontact.scenario import Scenario
@@ -72,6 +78,8 @@ class SnowCover:
 
     def __post_init__(self) -> None:
         check_non_negative("snow_depth_m", self.depth_m)
+        if self.depth_m > MAX_SNOW_DEPTH_M:
+            raise ParameterError("snow_depth_m", self.depth_m, f"[0, {MAX_SNOW_DEPTH_M:g}] m (params.MAX_SNOW_DEPTH_M)")
         check_positive("snow_density_gcc", self.density_gcc)
         check_choice("final_density", self.final_density, FINAL_DENSITY_READINGS)
         check_choice("snow_memory", self.memory, SNOW_MEMORIES)

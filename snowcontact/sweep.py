@@ -42,6 +42,9 @@ from snowcontact.vehicles import vehicle
 METRIC_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(CrossingMetrics))
 SPEC_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(RunSpec))
 MAX_RANGE_VALUES = 100_000
+MAX_GRID_SCENARIOS = 200_000
+"""Most scenarios of one sweep: 20 times the 10,000-crossing benchmark, some hours on two workers; each
+scenario is checked before any runs, so a larger grid would wait long in silence."""
 DASK_NO_WORKERS_S = 30.0
 """How long a Dask cluster may have no workers before the sweep stops and says so, s (a worker restarting
 after a crash takes a few seconds)."""
@@ -66,8 +69,11 @@ def parse_numbers(name: str, text: str) -> list[float]:
             values.append(numbers[0])
         elif len(numbers) == 3:
             start, stop, step = numbers
-            if not (step > 0 and stop >= start) or (stop - start) / step > MAX_RANGE_VALUES:
+            if not (step > 0 and stop >= start):
                 raise ParameterError(name, text, "start:stop:step with step > 0, stop >= start")
+            if (stop - start) / step > MAX_RANGE_VALUES:
+                count_text = f"{(stop - start) / step + 1:,.0f}"
+                raise ParameterError(name, text, f"a range of at most {MAX_RANGE_VALUES:,} values ({count_text} here)")
             count = int(np.floor((stop - start) / step + 1e-9)) + 1
             values += [round(start + i * step, 12) for i in range(count)]
         else:
@@ -143,6 +149,15 @@ def build_grid(base: RunSpec, values: dict[str, Sequence]) -> list[RunSpec]:
             raise ParameterError(name, values[name], "a single value (lists only for " + ", ".join(SWEEP_FIELDS) + ")")
         if not values[name]:
             raise ParameterError(name, values[name], "at least one value")
+    size = math.prod(len(values[name]) for name in names)
+    if size > MAX_GRID_SCENARIOS:
+        counts = " x ".join(f"{len(values[name])} {name}" for name in names if len(values[name]) > 1)
+        largest = max(names, key=lambda name: len(values[name]))
+        raise ParameterError(
+            largest,
+            f"{len(values[largest])} values",
+            f"a grid of at most {MAX_GRID_SCENARIOS:,} scenarios ({counts} = {size:,}: fewer values or coarser steps)",
+        )
     specs = []
     for combination in itertools.product(*(values[name] for name in names)):
         spec = replace(base, **dict(zip(names, combination, strict=True)))

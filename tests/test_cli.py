@@ -122,6 +122,9 @@ BAD_INPUTS = [
     (["--model", "quarter-mujoco", "--wheel-torque-limit-nm", "0"], "--wheel-torque-limit-nm"),
     (["--model", "quarter-mujoco", "--ground-contact", "native", "--drive", "torque"], "--ground-contact"),
     (["--obstacle", ""], "--obstacle"),  # an empty value is not the default
+    (["--snow-depth-m", "1e308"], "--snow-depth-m"),  # bounded by what is physical, not left to overflow
+    (["--passes", "1000000", "--snow-depth-m", "0.1"], "--passes"),
+    (["--passes", "2", "--convoy-offset-m", "1e308"], "--convoy-offset-m"),
     (["--obstacle", " "], "--obstacle"),
 ]
 NO_BAD_VALUE = {"--chirp", "--out", "--spawn", "--quiet"}  # flags, and --out, tested on its own below
@@ -408,3 +411,24 @@ def test_spawn_finds_the_viewer_of_this_environment_or_says_what_to_do(tmp_path,
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert "--spawn" in _flags(line) and "pip install rerun-sdk" in line and "--rrd" in line
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "argv, option, reason",
+    [
+        (["speed-limit", "--min-speed-kmh", "1e-300"], "--min-speed-kmh", "fits in memory"),
+        (["sweep", "--speed-kmh", "0:100:0.0001"], "--speed-kmh", "at most 100,000 values (1,000,001 here)"),
+        (
+            ["sweep", "--speed-kmh", "1:100:0.01", "--snow-depth-m", "0:1:0.001"],
+            "--speed-kmh",
+            "9901 speed_kmh x 1001 snow_depth_m = 9,910,901",
+        ),
+        (["describe", "--snow-depth-m", "1e308"], "--snow-depth-m", "[0, 10] m"),
+    ],
+)
+def test_sizes_and_magnitudes_are_checked_before_work_naming_the_option_given(tmp_path, capsys, argv, option, reason):
+    out = ["--out", str(tmp_path / "t.csv")] if argv[0] in ("sweep", "speed-limit") else []
+    assert main([*argv, *out]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert option in _flags(line) and reason in line, line
+    assert list(tmp_path.iterdir()) == []
