@@ -57,6 +57,7 @@ class Model:
             MJCF; None for the analytic model.
         body_outputs: what a MuJoCo model logs of its body beyond ``body_z_m`` and ``speed_mps``.
         obstacle_sides: the ``Scenario.obstacle_side`` values it can run (a one-sided bump needs two tracks).
+        cab: it has a cab on body mounts (``VehicleSetup.cab_mounts`` can make it rigid).
     """
 
     name: str
@@ -66,6 +67,7 @@ class Model:
     vehicle_xml: Callable[[VehicleCorner, str, bool, bool], str] | None = None
     body_outputs: tuple[BodyOutput, ...] = ()
     obstacle_sides: tuple[str, ...] = ("both",)
+    cab: bool = False
 
     @property
     def multibody(self) -> bool:
@@ -218,6 +220,7 @@ MODELS: dict[str, Model] = {
             *_CG_AND_SEAT,
         ),
         obstacle_sides=("both", "left", "right"),
+        cab=True,
     ),
 }
 """The vehicle models by name; the first is the default."""

@@ -247,10 +247,18 @@ class RunSpec:
                 self.contact_force,
                 "normal or unset with the radial tyre (its rays set the directions)",
             )
+        drive = self.drive or default.drive
+        if drive != "torque" and self.wheel_torque_limit_nm != HMMWV_WHEEL_TORQUE_LIMIT_NM:
+            raise ParameterError(
+                "wheel_torque_limit_nm", self.wheel_torque_limit_nm, "unset unless the wheels drive (--drive torque)"
+            )
+        if self.cab_mounts != "on" and not MODELS[self.model].cab:
+            with_cab = ", ".join(name for name, model in MODELS.items() if model.cab)
+            raise ParameterError("cab_mounts", self.cab_mounts, f"on (unset) unless --model {with_cab}: it has a cab")
         return VehicleSetup(
             self.tire_model or default.tire_model,
             self.contact_force or default.contact_force,
-            self.drive or default.drive,
+            drive,
             self.wheel_torque_limit_nm,
             cab_mounts=self.cab_mounts == "on",
         )

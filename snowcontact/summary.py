@@ -63,9 +63,11 @@ def run_summary(spec: RunSpec, run: RunTally, ride: CrossingMetrics, warnings: S
         if ride.high_centred
         else f"belly clearance at least {ride.min_belly_clearance_m:.3f} m"
     )
+    radial = MODELS[run.model].multibody and spec.setup.tire_model == "radial"
+    profile = "radial tyre on the ground itself" if radial else f"{scenario.profile} profile"  # rays need none
     text = (
         f"{run.model} {spec.vehicle} ({scenario.corner.static_ground_pressure_pa / 1e3:.4g} kPa) over "
-        f"{spec.ground_label} at {scenario.speed_kmh:g} km/h on {cover}, {scenario.profile} profile, "
+        f"{spec.ground_label} at {scenario.speed_kmh:g} km/h on {cover}, {profile}, "
         f"{scenario.tire_contact} tyre{contact}: " + "; ".join(parts) + f"{motion}; {belly}; at the seat: "
         f"peak acceleration {ride.peak_seat_accel_mps2:.3f} m/s^2 (unfiltered), "
         f"NRMM shock (30 Hz low-pass) {ride.peak_shock_g:.3f} g (limit {SHOCK_LIMIT_G:g} g){vibration}."

@@ -115,6 +115,11 @@ BAD_INPUTS = [
     (["--obstacle-side", "left"], "--obstacle-side"),  # one-sided bumps need the full car's two tracks
     (["--model", "full-mujoco", "--iso-road", "C", "--obstacle-side", "left"], "--obstacle-side"),
     (["--cab-mounts", "loose"], "--cab-mounts"),
+    (["--model", "half-mujoco", "--cab-mounts", "off"], "--cab-mounts"),  # only the full car has a cab
+    (
+        ["--model", "half-mujoco", "--drive", "constant-speed", "--wheel-torque-limit-nm", "100"],
+        "--wheel-torque-limit-nm",
+    ),
     (["--passes", "0"], "--passes"),
     (["--passes", "2", "--snow-memory", "elastic"], "--snow-memory"),  # passes need the snow to remember
     (["--convoy-offset-m", "0.3"], "--convoy-offset-m"),  # an offset needs a second pass
