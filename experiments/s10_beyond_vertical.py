@@ -40,8 +40,9 @@ DRIVES = ("constant-speed", "torque")
 MEASURED_BUMP1 = {"normal_force": 45.0, "body_accel": 43.0}
 """Report section 2: measured reductions with snow on bump 1 (%)."""
 ASSUMPTION = (
-    "HMMWV 55 kPa quarter-car (MuJoCo), test speed, 14.5 cm of 0.25 g/cm^3 snow, CRREL final density, plastic "
-    "snow; point tyres on the envelope profile, radial tyre on the ground; torque drive: PI speed control"
+    "HMMWV 55 kPa quarter-car (MuJoCo) at the bump's test speed; snow cases: 14.5 cm of 0.25 g/cm^3 snow, CRREL "
+    "final density, plastic; point tyres on the envelope profile, the radial tyre on the ground itself; torque "
+    "cases: a PI speed controller drives the wheels, constant-speed cases: the report's carriage keeps the speed"
 )
 
 
@@ -116,7 +117,9 @@ def run(folder: Path, quick: bool = False) -> list[Measure]:
                     ((file, "body_accel_mps2"),),
                     assumptions=ASSUMPTION,
                 ),
-                Measure(STUDY, f"{case}: lowest speed", "m/s", "min", ((file, "speed_mps"),), assumptions=ASSUMPTION),
+                Measure(
+                    STUDY, f"{case}: lowest speed", "km/h", "min_kmh", ((file, "speed_mps"),), assumptions=ASSUMPTION
+                ),
             ]
         for label in TIRES:
             for drive in DRIVES:

@@ -74,8 +74,10 @@ def _time_index(result: Result, rows: slice | np.ndarray = slice(None)) -> list[
 
 
 def log_time_series(recording: rr.RecordingStream, label: str, result: Result) -> None:
-    """Wheel and body quantities of one run, as ``.../<label>`` series."""
+    """Wheel and body quantities of one run, as ``.../<label>`` series (the label escaped as one path part: it
+    may hold spaces and commas, "full, rigid cab")."""
     index = _time_index(result)
+    label = rr.escape_entity_path_part(label)
     for wheel, series in result.wheels.items():
         for name in ("normal_force_n", "sinkage_m", "surface_m", "ground_m", *ALONG_TRACK_COLUMNS):
             if name not in series:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 import importlib.util
 import math
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -97,6 +98,7 @@ METRICS: dict[str, Callable[..., float]] = {
     "ptp": _ptp,
     "max": lambda v: float(np.max(v)),
     "min": lambda v: float(np.min(v)),
+    "min_kmh": lambda v: float(np.min(v)) * 3.6,  # of a speed in m/s
     "max_abs": lambda v: float(np.max(np.abs(v))),
     "reduction_percent": _reduction_percent,
     "nrmse_percent": _nrmse_percent,
@@ -192,20 +194,37 @@ def write_rows_csv(path: Path, rows: Sequence[Row]) -> None:
 
 
 def write_summary_markdown(path: Path, rows: Sequence[Row], artefacts: Sequence[Path], root: Path) -> None:
+    """summary.md: a section per study in study order, its assumptions stated once (a row's own addition, where
+    it has one, in its note), then its figures and recordings."""
     lines = [
         "# snowcontact: the report's studies reproduced",
         "",
         "Every value is computed from the CSV files in the study folders (`snowcontact.studies.evaluate`).",
         "Report values are given where the report states one; its withheld section-5 results are not guessed.",
-        "",
-        "| " + " | ".join(ROW_FIELDS) + " |",
-        "|" + "---|" * len(ROW_FIELDS),
     ]
-    lines += ["| " + " | ".join(v.replace("|", "/") for v in _row_values(row)) + " |" for row in rows]
-    lines += ["", "## Figures and recordings", ""]
-    for artefact in artefacts:
-        relative = artefact.relative_to(root).as_posix()
-        lines.append(f"- ![{relative}]({relative})" if artefact.suffix == ".png" else f"- [{relative}]({relative})")
+    studies: dict[str, list[Row]] = {}
+    for row in rows:
+        studies.setdefault(row.measure.study, []).append(row)
+    columns = ("quantity", "unit", "value", "report_value", "difference", "note")
+    for study in sorted(studies, key=_study_number):
+        study_rows = studies[study]
+        clauses = [row.measure.assumptions.split("; ") if row.measure.assumptions else [] for row in study_rows]
+        shared = 0  # the leading clauses every row states
+        while all(len(c) > shared for c in clauses) and len({c[shared] for c in clauses}) == 1:
+            shared += 1
+        common = "; ".join(clauses[0][:shared])
+        lines += ["", f"## {study}", "", f"Assumptions: {common}." if common else "", ""]
+        lines += ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+        for row, row_clauses in zip(study_rows, clauses, strict=True):
+            values = [*_row_values(row)[1:6], "; ".join(row_clauses[shared:])]
+            lines.append("| " + " | ".join(v.replace("|", "/") for v in values) + " |")
+        folder_artefacts = [a for a in artefacts if study_rows[0].folder in a.parents]
+        if folder_artefacts:
+            lines += ["", "Figures and recordings:", ""]
+            for artefact in folder_artefacts:
+                relative = artefact.relative_to(root).as_posix()
+                png = artefact.suffix == ".png"
+                lines.append(f"- ![{relative}]({relative})" if png else f"- [{relative}]({relative})")
     with atomic_path(path) as temporary:
         temporary.write_text("\n".join(lines) + "\n")
 
@@ -218,8 +237,13 @@ def load_experiment(path: Path):
     return module
 
 
+def _study_number(name: str) -> int:
+    """The number of a study's name or script (``S10``, ``s2_s4_bumps.py``): studies sort by it, S2 before S10."""
+    return int(re.match(r"[sS](\d+)", name).group(1))
+
+
 def experiment_paths() -> list[Path]:
-    return sorted(EXPERIMENTS_DIR.glob("s[0-9]*.py"))
+    return sorted(EXPERIMENTS_DIR.glob("s[0-9]*.py"), key=lambda path: _study_number(path.name))
 
 
 def run_experiment(module, out_dir: Path, quick: bool) -> list[Row]:

@@ -1,6 +1,7 @@
 """Every experiment runs in quick mode; the summary is what the CSV outputs say."""
 
 import csv
+import re
 
 import numpy as np
 import pytest
@@ -67,10 +68,17 @@ def test_summary_equals_values_recomputed_from_the_csv_outputs(reproduced):
     assert float(reduction["difference"]) == pytest.approx(float(reduction["value"]) - 45.0, abs=1e-3)
 
 
-def test_summary_markdown_indexes_figures_and_recordings(reproduced):
+def test_summary_markdown_has_a_section_per_study_in_order_with_its_assumptions_once(reproduced):
     text = (reproduced / "summary.md").read_text()
     assert text.count(".png") >= 7 and text.count(".rrd") >= 7
-    assert "| S6 |" in text
+    headings = re.findall(r"^## (S\S+)$", text, flags=re.MULTILINE)
+    assert headings == sorted(headings, key=lambda name: int(name[1:].split("-")[0])) and "S6" in headings
+    assert headings.index("S2-S4") < headings.index("S10")
+    rows = [line for line in text.splitlines() if line.startswith("| ") and not line.startswith("| quantity")]
+    s10 = text.split("## S10")[1].split("## S11")[0]
+    assert s10.count("Assumptions:") == 1 and "snow cases: 14.5 cm" in s10
+    assert all(len(row) < 300 for row in rows)  # no assumption string repeated on every row
+    assert "lowest speed | km/h |" in s10  # in the README's unit
 
 
 def test_welch_psd_of_a_sine_peaks_at_its_frequency():
