@@ -67,7 +67,16 @@ def plot(folder: Path, runs: dict, resolution_hz: float) -> None:
         frequency, psd = welch_psd(result.time_s, result.body["body_accel_mps2"], resolution_hz)
         band = band_mask(frequency, *PSD_BAND_HZ)
         label = name.replace("_bilateral", ", the report's bilateral tyre")
-        axis.plot(frequency[band], 10 * np.log10(psd[band]), "--" if "bilateral" in name else "-", label=label)
+        # A cover keeps its colour; the bilateral tyre's line, thin and dashed over the wide unilateral one, lets
+        # both be seen where they agree (the tyres differ only where the unilateral one lifts off).
+        bilateral = "bilateral" in name
+        style = (
+            {"linestyle": "--", "linewidth": 1.0} if bilateral else {"linestyle": "-", "linewidth": 3.0, "alpha": 0.6}
+        )
+        color = "C1" if name.startswith("snow") else "C0"
+        axis.plot(
+            frequency[band], 10 * np.log10(psd[band]), color=color, label=label, zorder=3 if bilateral else 2, **style
+        )
     axis.set(
         xlabel="Frequency (Hz)",
         ylabel="PSD (dB re 1 (m/s$^2$)$^2$/Hz)",
