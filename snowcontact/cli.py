@@ -392,16 +392,18 @@ def _run_passes(args: argparse.Namespace, spec: RunSpec) -> None:
     field = lane_field(run.scenario, spec.model, args.passes, args.convoy_offset_m)
     # The recording holds every pass's frames: they share its frame budget.
     frame_interval_s = recorded_frame_interval_s(run.scenario, field, args.passes) if recorded else None
-    results = simulate_passes(
-        run.scenario,
-        spec.model,
-        args.passes,
-        args.convoy_offset_m,
-        spec.ground_contact,
-        setup=run.setup,
-        frame_interval_s=frame_interval_s,
-        field=field,
-    )
+    with _progress_bar(args.quiet, "passes", "pass", smallest=3) as progress:
+        results = simulate_passes(
+            run.scenario,
+            spec.model,
+            args.passes,
+            args.convoy_offset_m,
+            spec.ground_contact,
+            setup=run.setup,
+            frame_interval_s=frame_interval_s,
+            field=field,
+            progress=progress,
+        )
     if recorded:
         from snowcontact.recording import save_recording, spawn_recording
 

@@ -227,9 +227,11 @@ def simulate_passes(
     setup: VehicleSetup | None = None,
     frame_interval_s: float | None = None,
     field: SnowField | None = None,
+    progress=None,
 ) -> list[Result]:
     """``passes`` runs over the same snow, each vehicle ``convoy_offset_m`` to the left of the one before: a convoy,
-    or one vehicle driving the same stretch again (offset 0). Results per pass.
+    or one vehicle driving the same stretch again (offset 0). Results per pass; ``progress(passes_done,
+    passes)`` before each pass and after the last.
 
     The snow's memory is a ``SnowField`` over the lane (nodes 2 mm along the track, strips 2 cm across): each
     wheel track meets the mean rut under its tyre width and presses the strips it covers, step by step. An
@@ -243,6 +245,8 @@ def simulate_passes(
     width_m = scenario.corner.tire_width_m
     results = []
     for index in range(passes):
+        if progress is not None:
+            progress(index, passes)
         y_m = index * convoy_offset_m
         if entry.multibody:  # presses the field step by step
             frames = {"field": field, "lateral_offset_m": y_m, "frame_interval_s": frame_interval_s}
@@ -251,6 +255,8 @@ def simulate_passes(
             rut = field.track(y_m, width_m)
             results.append(simulate(scenario, entry.name, ground_contact, rut, backend, setup=setup))
             field.press(y_m, width_m, rut)
+    if progress is not None:
+        progress(passes, passes)
     return results
 
 

@@ -327,6 +327,15 @@ def test_long_runs_show_progress_and_quiet_hides_it(capsys):
     assert "simulating" not in capsys.readouterr().err
 
 
+def test_many_passes_show_their_progress(capsys):
+    argv = ["run", "--passes", "3", "--snow-depth-m", "0.1", "--run-up-m", "1", "--run-out-m", "1"]
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert "passes" in err and "3/3" in err, err
+    assert main([*argv, "--quiet"]) == 0
+    assert "passes" not in capsys.readouterr().err
+
+
 def test_progress_reports_steps_in_order():
     from snowcontact import RunSpec
 
