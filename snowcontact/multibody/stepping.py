@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import functools
+import math
 from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
@@ -334,11 +335,12 @@ class _Chunks:
         self.next = 0
         # What the plugin writes besides the state: each track's rut, the ruts its wheels meet, the field's strips.
         self.ruts = [
-            nodes.sinkage_nodes_m
+            nodes
             for contact in contacts
             if contact.ruts.rut is not None
             for nodes in (contact.ruts.rut, *contact.ruts.met_ruts, *contact.ruts.field_strips)
         ]
+        self.contacts = contacts
         self.travel = mj_model.joint("travel").dofadr[0]
         self.target_mps = contacts[0].scenario_speed_mps
         self.driven = contacts[0].setup.drive == "torque"
@@ -363,6 +365,21 @@ class _Chunks:
     def _keep(self, states: np.ndarray, sensors: np.ndarray | None) -> None:
         self.states, self.sensors, self.next = states, sensors, 0
 
+    def _rut_snapshot(self) -> list[tuple[slice, np.ndarray]]:
+        """The nodes a chunk may press, each rut's: from the rear wheel's reach behind to the front wheel's
+        reach ahead after ``CHUNK_TRAVEL_M`` (a tenth of a metre more each way), copied."""
+        mujoco.mj_kinematics(self.mj_model, self.data)  # the wheels where the data's state has them
+        x = [x for contact in self.contacts for x in contact.wheel_positions(self.data)[0]]
+        reach_m = max(contact.tire.radius_m for contact in self.contacts) + 0.1
+        low_m, high_m = min(x) - reach_m, max(x) + reach_m + CHUNK_TRAVEL_M
+        snapshot = []
+        for rut in self.ruts:
+            first = max(math.floor((low_m - rut.start_m) / rut.spacing_m) - rut.first_node, 0)
+            last = max(math.ceil((high_m - rut.start_m) / rut.spacing_m) - rut.first_node + 1, first)
+            held = slice(first, last)
+            snapshot.append((held, rut.sinkage_nodes_m[held].copy()))
+        return snapshot
+
     def roll(self, room: int, limit: int, stops, step: int) -> None:
         """Roll out from the data's state, row ``step``, at most ``room`` rows and ``limit`` steps (to a row at
         which the run ends), and none past another row at which ``stops(states, first row)`` ends it, nor past a
@@ -380,7 +397,7 @@ class _Chunks:
         speed_mps = abs(float(data.qvel[self.travel]))
         speed_bound_mps = 1.5 * max(speed_mps, self.target_mps) + 1.0 if self.driven else 1.1 * speed_mps + 0.1
         count = max(1, min(room, limit, int(CHUNK_TRAVEL_M / (speed_bound_mps * mj_model.opt.timestep))))
-        saved = [nodes.copy() for nodes in self.ruts]
+        saved = self._rut_snapshot()
         states, sensors = rollout.rollout(mj_model, data, start[None], nstep=count)
         states, sensors = states[0], sensors[0]
         stopping = np.flatnonzero(stops(states[:-1], step + 1))
@@ -392,8 +409,8 @@ class _Chunks:
             self._keep(np.concatenate([start[None], states[:-1]]), sensors)
             return
         # Back to the chunk's start; step as far as the reference steps.
-        for nodes, before in zip(self.ruts, saved, strict=True):
-            nodes[:] = before
+        for rut, (held, before) in zip(self.ruts, saved, strict=True):
+            rut.sinkage_nodes_m[held] = before
         mujoco.mj_setState(mj_model, data, start, self.spec)
         for warning in data.warning:  # none before the chunk: _check_warnings stops at the first
             warning.number = 0
