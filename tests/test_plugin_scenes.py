@@ -170,6 +170,12 @@ GOOD = {
 }  # fmt: skip
 
 
+DRIVEN = {
+    "drive": "torque", "target_speed_mps": "2.2", "proportional_n_per_mps": "1000", "integral_n_per_m": "100",
+    "wheel_force_limit_n": "5000", "belly_body": "chassis", "belly_offset_m": "0 0 -0.4", "belly_width_m": "1.5",
+}  # fmt: skip
+
+
 def _quarter_scene(config: dict[str, str]) -> str:
     keys = "".join(f'<config key="{key}" value="{value}"/>' for key, value in config.items())
     vehicle_xml = (MODELS_DIR / "hmmwv_quarter" / "hmmwv_quarter.xml").read_text()
@@ -200,6 +206,8 @@ def test_a_good_config_compiles_and_its_wheel_sinks():
         ({"final_density_gcc": "0.2"}, "config key 'final_density_gcc' is '0.2': expected a density above"),
         ({"tire": "radial", "ray_count": "45.5"}, "config key 'ray_count' is '45.5': expected a whole number"),
         ({"track_end_m": "-3"}, "config key 'track_end_m' is '-3': expected a number above track_start_m"),
+        ({**DRIVEN, "belly_offset_m": "1 2"}, "config key 'belly_offset_m' is '1 2': expected 3 numbers, m"),
+        ({**DRIVEN, "travel_joint": "rail"}, "config key 'travel_joint' is 'rail': expected the name of a joint"),
     ],
 )
 def test_a_bad_config_is_refused_at_compile_naming_the_key_its_value_and_the_valid_range(change, message):

@@ -336,9 +336,13 @@ int sw_configure(const mjModel* m, mjData* d, int instance, SwInstance* self, ch
     if (belly >= 0) {
       const char* offset = text(&r, "belly_offset_m");
       char* end = (char*)offset;
-      for (int k = 0; k < 3; k++) b->belly_offset[k] = strtod(end, &end);
+      for (int k = 0; k < 3; k++) {
+        char* start = end;
+        b->belly_offset[k] = strtod(start, &end);
+        if (end == start || !isfinite(b->belly_offset[k])) return fail(&r, "belly_offset_m", offset, "3 numbers, m");
+      }
       while (*end == ' ') end++;
-      if (*end || end == offset) return fail(&r, "belly_offset_m", offset, "3 numbers, m");
+      if (*end) return fail(&r, "belly_offset_m", offset, "3 numbers, m");
       if (number(&r, "belly_width_m", NAN, &b->belly_width)) return -1;
       b->belly_body = belly;
     }
