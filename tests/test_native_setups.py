@@ -154,13 +154,14 @@ def test_compiled_run_gives_the_python_run(model, setup_name, snow_name, monkeyp
 @pytest.mark.parametrize(
     "setup", [VehicleSetup.as_in_report(), VehicleSetup(drive="constant-speed")], ids=["report", "radial"]
 )
-def test_a_run_that_goes_unstable_stops_at_the_same_step_and_time_on_both_backends(setup):
+def test_a_run_that_goes_unstable_stops_at_the_same_step_and_time_on_both_backends(setup, tmp_path, monkeypatch):
     """A ground 1000 km high ahead of x = 0.5 m throws the wheels off: MuJoCo warns of a huge velocity. The compiled
     loop, which rolls steps out in chunks, goes back and steps the chunk one at a time to name the step, as
     the reference does, and both give the time that step reached (not the reset state's)."""
     from snowcontact.errors import SimulationDiverged
     from snowcontact.multibody.stepping import _step_blocks
 
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warnings to MUJOCO_LOG.TXT in the working directory
     snow = SnowCover(0.145, memory="plastic")
     scenario = obstacle_scenario(vehicle("hmmwv"), "bump1", snow=snow, run_up_m=1.0, run_out_m=1.0)
     errors = []
