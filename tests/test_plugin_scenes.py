@@ -207,6 +207,7 @@ def test_a_good_config_compiles_and_its_wheel_sinks():
         ({"tire": "radial", "ray_count": "45.5"}, "config key 'ray_count' is '45.5': expected a whole number"),
         ({"track_end_m": "-3"}, "config key 'track_end_m' is '-3': expected a number above track_start_m"),
         ({**DRIVEN, "belly_offset_m": "1 2"}, "config key 'belly_offset_m' is '1 2': expected 3 numbers, m"),
+        ({"track_end_m": "1900", "sample_spacing_m": "0.0001"}, "'sample_spacing_m' is '0.0001': expected a spacing"),
         ({**DRIVEN, "travel_joint": "rail"}, "config key 'travel_joint' is 'rail': expected the name of a joint"),
     ],
 )

@@ -19,6 +19,7 @@
 #define SW_DEGREE (3.14159265358979323846 / 180.0)  // math.radians' factor
 #define SW_MAX_TRACK_M 2000.0
 #define SW_GROUND_RAY_HEIGHT_M 100.0
+#define SW_MAX_POINTS 4000000  // samples or rut nodes of a track: 32 MB per array
 
 typedef struct {
   const char* name;
@@ -222,6 +223,10 @@ static int shape(const Reader* r, Shape* s) {
   if (!(s->end > s->start)) return fail(r, "track_end_m", text(r, "track_end_m"), "a number above track_start_m");
   s->samples = (int64_t)ceil((s->end - s->start) / s->spacing) + 1;
   s->rut_nodes = s->plastic ? (int64_t)ceil((s->end - s->start) / s->rut_spacing) + 1 : 0;
+  char most[120];
+  snprintf(most, sizeof(most), "a spacing that gives at most %d points over the track", SW_MAX_POINTS);
+  if (s->samples > SW_MAX_POINTS) return fail(r, "sample_spacing_m", text(r, "sample_spacing_m"), most);
+  if (s->rut_nodes > SW_MAX_POINTS) return fail(r, "rut_spacing_m", text(r, "rut_spacing_m"), most);
   if (s->plastic && s->rut_nodes < 2) s->rut_nodes = 2;
   return 0;
 }
