@@ -294,7 +294,7 @@ def _plugin_steps(run: PreparedRun, tracks: list[BoundContact], controller, prog
         # The rows up to the next one at which the reference acts: a full block, progress, the window's move.
         states, sensors = chunk.take(min(block_steps - count, BLOCK_STEPS - step % BLOCK_STEPS))
         over = np.flatnonzero(states[:, front_at] > move_at_m)
-        if over.size:
+        if over.size and sensors is not None:  # the run's last row moves nothing: no step follows it
             chunk.give_back(states.shape[0] - over[0] - 1)
             states, sensors = states[: over[0] + 1], sensors[: over[0] + 1]
         taken = slice(count, count + states.shape[0])
