@@ -398,7 +398,8 @@ class _Chunks:
         speed_bound_mps = 1.5 * max(speed_mps, self.target_mps) + 1.0 if self.driven else 1.1 * speed_mps + 0.1
         count = max(1, min(room, limit, int(CHUNK_TRAVEL_M / (speed_bound_mps * mj_model.opt.timestep))))
         saved = self._rut_snapshot()
-        states, sensors = rollout.rollout(mj_model, data, start[None], nstep=count)
+        warmstart = data.qacc_warmstart.copy()  # not in the physics state; mj_step carries it from step to step
+        states, sensors = rollout.rollout(mj_model, data, start[None], nstep=count, initial_warmstart=warmstart[None])
         states, sensors = states[0], sensors[0]
         stopping = np.flatnonzero(stops(states[:-1], step + 1))
         end = int(stopping[0]) + 1 if stopping.size else None
@@ -412,6 +413,7 @@ class _Chunks:
         for rut, (held, before) in zip(self.ruts, saved, strict=True):
             rut.sinkage_nodes_m[held] = before
         mujoco.mj_setState(mj_model, data, start, self.spec)
+        data.qacc_warmstart[:] = warmstart
         for warning in data.warning:  # none before the chunk: _check_warnings stops at the first
             warning.number = 0
         if too_far and end is None and not warned:
