@@ -6,14 +6,16 @@ soname, as MuJoCo's own plugins are. Everything else of the build is in ``pyproj
 """
 
 import glob
+import importlib.util
 import os
 import shutil
 
-import mujoco
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
 
-MUJOCO_DIR = os.path.dirname(mujoco.__file__)
+# Found, not imported: `import mujoco` runs the `mujoco.plugins` entry points, ours among them where snowcontact
+# is installed already, which would load the very library this build is about to overwrite.
+MUJOCO_DIR = importlib.util.find_spec("mujoco").submodule_search_locations[0]
 PLUGIN = "snowcontact.libsnowcontact_wong"
 
 
