@@ -181,23 +181,10 @@ def snow_bump_run(folder: str):
 
 def snow_bump_scene(folder: str) -> str:
     """``scene_snow_bump1.xml``: ``snow_bump_run`` as a scene any MuJoCo program steps once the snow contact
-    plugin is loaded: one self-configured plugin instance per wheel track (``plugin.scene_config``) on the bump
-    mesh and the ground plane, and the keyframe ``start`` the run starts from."""
-    from snowcontact.multibody.plugin import scene_config
-    from snowcontact.multibody.prepare import prepare_run
+    plugin is loaded (``scenes.configured_scene_xml``), on the folder's vehicle and bump mesh."""
+    from snowcontact.multibody.scenes import configured_scene_xml
 
-    prepared = prepare_run(snow_bump_run(folder))
-    configs = [scene_config(contact, prepared.mj_model) for contact in prepared.contacts]
-    data = prepared.data
-    bump = prepared.contacts[0].scenario.ground
-    return scene_xml(
-        f"{folder}.xml",
-        bump,
-        "bump1.stl",
-        SNOW_VISUAL_DEPTH_M,
-        snow_contact_configs=configs,
-        start_key=("start", data.qpos, data.qvel),
-    )
+    return configured_scene_xml(snow_bump_run(folder), f"{folder}.xml", "bump1.stl")
 
 
 def _scene_description(scene: str) -> str:

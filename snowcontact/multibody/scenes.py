@@ -94,11 +94,11 @@ def warm_up(model: str, corner: VehicleCorner) -> None:
     simulate(short, model, setup=VehicleSetup.as_in_report())
 
 
-def configured_scene(run) -> tuple[str, str, dict[str, bytes]]:
+def configured_scene_xml(run, vehicle_file: str, bump_mesh_file: str) -> str:
     """A resolved run (``runs.resolve_run``: uniform snow, its vehicle, its bump or flat ground) as a scene that
-    binds the snow contact plugin itself (``plugin.scene_config``), for any MuJoCo program: the vehicle XML, the
-    scene XML (with the keyframe ``start`` the run starts from) and the meshes, as ``mjcf.compile_scene`` takes
-    them."""
+    binds the snow contact plugin itself (``plugin.scene_config``), for any MuJoCo program: it includes
+    ``vehicle_file``, meshes its bump from ``bump_mesh_file`` and starts from the keyframe ``start``, the run's
+    initial state."""
     from snowcontact.multibody.plugin import scene_config
     from snowcontact.multibody.prepare import prepare_run
     from snowcontact.multibody.stepping import _speed_controller
@@ -106,19 +106,26 @@ def configured_scene(run) -> tuple[str, str, dict[str, bytes]]:
     prepared = prepare_run(run)
     controller = _speed_controller(prepared) if run.setup.drive == "torque" else None
     configs = [scene_config(contact, prepared.mj_model, controller) for contact in prepared.contacts]
+    ground = run.scenario.ground
+    bump = ground if isinstance(ground, CircularBump) else None
+    data = prepared.data
+    return mjcf.scene_xml(
+        vehicle_file,
+        bump,
+        bump_mesh_file if bump else None,
+        run.scenario.snow.depth_m,
+        snow_contact_configs=configs,
+        start_key=("start", data.qpos, data.qvel),
+    )
+
+
+def configured_scene(run) -> tuple[str, str, dict[str, bytes]]:
+    """``configured_scene_xml`` of a run with its vehicle XML and meshes, as ``mjcf.compile_scene`` takes them."""
     scenario, model = run.scenario, run.model.name
     bump = scenario.ground if isinstance(scenario.ground, CircularBump) else None
     driven = run.setup.drive == "torque"
     vehicle = MODELS[model].vehicle_xml(
         scenario.corner, native_solref(model, scenario.corner), driven=driven, cab_mounts=run.setup.cab_mounts
     )
-    data = prepared.data
-    scene = mjcf.scene_xml(
-        "vehicle.xml",
-        bump,
-        "bump.stl" if bump else None,
-        scenario.snow.depth_m,
-        snow_contact_configs=configs,
-        start_key=("start", data.qpos, data.qvel),
-    )
+    scene = configured_scene_xml(run, "vehicle.xml", "bump.stl")
     return vehicle, scene, {"bump.stl": _bump_stl(bump)} if bump else {}
