@@ -2,8 +2,10 @@
 
 The package's build compiles the plugin against the installed MuJoCo's headers; ``load_plugin`` registers it
 with MuJoCo once per process (``mujoco.mj_loadPluginLibrary``), after checking that it was built for the MuJoCo
-this process runs. A scene with Wong contact declares one plugin instance per wheel track
-(``mjcf.scene_xml``). An instance does nothing until ``bound_contacts`` binds it to a ``WongContact``: its
+this process runs. An instance whose MJCF ``<config>`` names its wheels binds itself (``scene_config`` writes
+the keys; ``plugin/config.c`` reads them), for scenes any MuJoCo program steps. snowcontact's own runs declare
+unconfigured instances, one per wheel track (``mjcf.scene_xml``): such an instance does nothing until
+``bound_contacts`` binds it to a ``WongContact``: its
 ``SwBinding`` (the C struct, mirrored here field for field) then points into the contact's arrays, the sampled
 track, the tyre and the ruts, which the Python side owns and moves on in place. The values that change step
 by step (each wheel's outputs, the traction command, the last state's positions and sinkages, the speed
