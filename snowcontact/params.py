@@ -14,7 +14,8 @@ Sources:
         CRREL Report 95-7 ([N] section 3): final density of
         snow compacted by a tyre, by contact pressure; tests spanned 10-37 cm of
         snow at 0.11-0.25 g/cm^3. Shoop, ERDC/CRREL TR-01-16, gives the same range
-        (0.5-0.65 g/cm^3) for tyre-compacted snow.
+        (0.5-0.65 g/cm^3) for tyre-compacted snow. Its eq. 8 fits the motion resistance
+        of leading and trailing axles to a database of field tests of wheeled vehicles.
     [W] Wong, "Theory of Ground Vehicles" ([N] section 12):
         Mohr-Coulomb shear strength of snow covers, cohesion 1-6 kPa, friction
         angle about 20 degrees; rolling resistance of tyres on hard surfaces.
@@ -96,6 +97,15 @@ HMMWV_WHEEL_TORQUE_LIMIT_NM = 339.0 * 2.0 * 2.48 * 1.0 * 2.73 * 1.92 / 4
 four-wheel drive): about 2.2 kN m, a tractive force of about 0.7 of a corner's weight."""
 HMMWV_TRACK_WIDTH_M = 1.82
 """[H]: between tyre centre lines; the belly between the tracks is this minus a tyre width."""
+TRAILING_RESISTANCE_COEFFICIENTS = (0.0475, 0.0246)
+"""[C] eq. 8: the motion resistance of the second and the third wheel through the snow of a wheel track, per
+newton of its load and per unit of the depth ratio (``TRAILING_DEPTH_SCALE_M``). [C] found a fourth wheel's
+coefficient negative, a physical impossibility, and dropped it: later wheels meet the rolling resistance only.
+Read as the snow's part, on top of ``ROLLING_RESISTANCE_COEFFICIENT`` ([C] subtracts the hard-surface resistance of
+its measured tyres); the fit's snow was 10-37 cm deep."""
+TRAILING_DEPTH_SCALE_M = 0.22
+"""[C] eq. 8: the depth ratio is h / 0.22 m in snow deeper than 0.22 m and 1 otherwise, for the snow falling back
+into the rut behind a leading wheel in deep snow, m."""
 LONGITUDINAL_STIFFNESS_N_PER_M = 1.0e6
 """Fore-aft stiffness of a wheel carrier on its suspension bushings, N/m (assumption: 1 mm per kN,
 the order of heavy off-road vehicles; no HMMWV value is published)."""

@@ -251,6 +251,7 @@ def simulate_passes(
         if entry.multibody:  # presses the field step by step
             frames = {"field": field, "lateral_offset_m": y_m, "frame_interval_s": frame_interval_s}
             results.append(simulate(scenario, entry.name, ground_contact, None, backend, setup=setup, **frames))
+            field.wheels_through += len(entry.corners(scenario.corner)) // len(entry.tracks)
         else:  # one rut along its run: the field takes it after the pass
             rut = field.track(y_m, width_m)
             results.append(simulate(scenario, entry.name, ground_contact, rut, backend, setup=setup))

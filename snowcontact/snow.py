@@ -31,6 +31,7 @@ from snowcontact.params import (
     FINAL_DENSITY_GCC,
     FINAL_DENSITY_WIDTH_M,
     MAX_SNOW_DEPTH_M,
+    TRAILING_DEPTH_SCALE_M,
     snow_strength_pa,
 )
 
@@ -218,6 +219,22 @@ def compaction_resistance_n(width_m, sinkage_m, met_sinkage_m, max_sinkage_m, st
     pressed = compaction_work_j_per_m2(sinkage_m, max_sinkage_m, strength_pa)
     already = compaction_work_j_per_m2(met_sinkage_m, max_sinkage_m, strength_pa)
     return width_m * np.maximum(pressed - already, 0.0)
+
+
+def trailing_resistance_n(coefficient, normal_force_n, met_sinkage_m, max_sinkage_m, strength_pa, final_density_gcc):
+    """Motion resistance of a wheel in the rut of wheels ahead of it on its track, N ([C] eq. 8, params
+    ``TRAILING_RESISTANCE_COEFFICIENTS``): its ``coefficient`` times max(h / 0.22 m, 1) times its load, where it
+    meets a rut (``met_sinkage_m`` > 0); 0 elsewhere. The Wong law compacts nothing below a rut a wheel as heavy
+    left: this is what the field data find there, the snow falling back into the rut and springing back under it.
+
+    h is the local snow depth, z_w / (1 - rho_0 / rho_f) with rho_0 = P_w / C_r ([R] eqs. 5-6): from the law's
+    constants, wherever they vary along the track. Arrays broadcast.
+    """
+    max_sinkage_m = np.asarray(max_sinkage_m, dtype=float)
+    depth_m = max_sinkage_m / (1.0 - np.asarray(strength_pa) / snow_strength_pa(final_density_gcc))
+    ratio = np.maximum(depth_m / TRAILING_DEPTH_SCALE_M, 1.0)
+    loaded = np.maximum(normal_force_n, 0.0)
+    return np.where(np.asarray(met_sinkage_m) > 0.0, coefficient * ratio * loaded, 0.0)
 
 
 def wong_max_sinkage_m(depth_m, density_gcc, final_density_gcc):
@@ -501,6 +518,9 @@ class SnowField:
             strip.sinkage_nodes_m = row  # a view: the strip presses the grid
             self.strips.append(strip)
         self.x_m = layout.x_m
+        self.wheels_through = 0
+        """Wheels that have run along the lane, each of its tracks counted once (``simulate_passes`` counts them):
+        the wheels of a later pass in their ruts are the next ones through (``trailing_resistance_n``)."""
         shape = self.sinkage_m.shape
         self.ground_m, self.initial_level_m = np.empty(shape), np.empty(shape)
         self.max_sinkage_m, self.strength_pa = np.empty(shape), np.empty(shape)

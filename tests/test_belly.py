@@ -43,13 +43,13 @@ def test_the_belly_presses_the_snow_with_the_wong_pressure_over_its_area():
 def test_in_deep_snow_the_belly_carries_the_weight_the_wheels_lose():
     """In 1.5 m of snow the tyres sink until the belly rests on the snow: it carries two thirds of the half-car,
     and the belly's load and the tyres' vertical forces together carry the weight the tyres carry on bare ground
-    (the whole vehicle's vertical equilibrium, averaged over the body's bounce on the snow from 6 m on). In 0.5 m
-    the belly clears the snow."""
+    (the whole vehicle's vertical equilibrium, averaged over the body's bounce on the snow from 2 m on, until it
+    stops: ``test_deep_snow``). In 0.5 m the belly clears the snow."""
     assert np.max(_deep_run(0.5).body["belly_load_n"]) == 0.0
     bare = simulate(obstacle_scenario(HMMWV, "flat", run_up_m=1.0, run_out_m=2.0), "half-mujoco")
     weight_n = float(sum(w["vertical_force_n"] for w in bare.wheels.values())[-1])
     deep = simulate(_scenario(1.5, run_out_m=12.0), "half-mujoco")
-    settled = deep.x_m > 6.0
+    settled = deep.x_m > 2.0
     belly_n = deep.body["belly_load_n"][settled]
     tyres_n = sum(w["vertical_force_n"][settled] for w in deep.wheels.values())
     assert float(np.mean(belly_n)) > 0.5 * weight_n
@@ -70,8 +70,7 @@ def test_the_belly_on_the_snow_is_the_same_on_both_backends():
 def test_a_point_tyre_quarter_car_gets_stuck_in_deep_level_snow():
     """In 1.2 m of level snow the belly rests on the snow and the tyre unloads until its traction no longer
     meets its resistance (Bekker's compaction and the belly's drag): the driven quarter-car stops. In 0.8 m the
-    belly clears and it crosses. (The default radial tyre still crosses 1.5 m: its rays cover its lower half
-    only, and the resistance of a tyre buried deeper than its radius is too low, as the validity warning says.)"""
+    belly clears and it crosses. (The default radial half-car: ``test_deep_snow``.)"""
     from snowcontact import VehicleSetup
 
     point = VehicleSetup("point", "normal", "torque")

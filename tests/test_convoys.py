@@ -2,8 +2,9 @@
 
 The snow remembers each pass in a ``SnowField`` of 2 mm by 2 cm nodes over the lane. A second pass in the
 first's ruts stands in them (its load presses them no deeper) and compacts nothing more, so its
-compaction resistance vanishes; a pass a tyre width or more aside meets virgin snow and compacts as
-the first did; half a tyre width aside, it compacts part of the way.
+compaction resistance vanishes and it meets the rut's (CRREL 95-7, eq. 8: the next wheels through); a pass a
+tyre width or more aside meets virgin snow and compacts as the first did; half a tyre width aside, it compacts
+part of the way.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import pytest
 
 from snowcontact import SnowCover, VehicleSetup, obstacle_scenario, vehicle
 from snowcontact.cli import main
-from snowcontact.params import HMMWV_TRACK_WIDTH_M, ROLLING_RESISTANCE_COEFFICIENT
+from snowcontact.params import HMMWV_TRACK_WIDTH_M, ROLLING_RESISTANCE_COEFFICIENT, TRAILING_RESISTANCE_COEFFICIENTS
 from snowcontact.runs import simulate_passes
 
 HMMWV = vehicle("hmmwv")
@@ -26,24 +27,29 @@ def _steady(result, name: str) -> float:
     return float(np.mean(result.front[name][steady]))
 
 
-def _compaction_n(result) -> float:
+def _compaction_n(result, rut_coefficient: float = 0.0) -> float:
+    """The front wheel's steady resistance less its rolling resistance and the rut's, ``rut_coefficient`` of its
+    load (14.5 cm of snow: a depth ratio of 1)."""
     front = result.front
     steady = (result.x_m > 1.0) & (result.x_m < 3.0)
-    compaction = front["motion_resistance_n"] - ROLLING_RESISTANCE_COEFFICIENT * front["normal_force_n"]
-    return float(np.mean(compaction[steady]))
+    beyond = ROLLING_RESISTANCE_COEFFICIENT + rut_coefficient
+    return float(np.mean((front["motion_resistance_n"] - beyond * front["normal_force_n"])[steady]))
 
 
-@pytest.mark.parametrize("model", ["quarter-mujoco", "full-mujoco"])
-def test_a_second_pass_in_the_ruts_compacts_nothing_more_and_one_aside_meets_virgin_snow(model):
+@pytest.mark.parametrize(("model", "wheel_through"), [("quarter-mujoco", 2), ("full-mujoco", 3)])
+def test_a_second_pass_in_the_ruts_compacts_nothing_more_and_one_aside_meets_virgin_snow(model, wheel_through):
+    """The second pass's front wheel is the second wheel through the snow for the quarter-car, the third for the
+    full car (its rear wheels went before): CRREL's 0.0475 and 0.0246 of its load."""
     setup = VehicleSetup.as_in_report()
+    rut_coefficient = TRAILING_RESISTANCE_COEFFICIENTS[wheel_through - 2]
     first, again = simulate_passes(FLAT_SNOW, model, 2, 0.0, setup=setup)
     assert _compaction_n(first) > 100.0  # Bekker's compaction of 14.5 cm of fresh snow
-    assert abs(_compaction_n(again)) < 1e-6 * _compaction_n(first)
+    assert abs(_compaction_n(again, rut_coefficient)) < 1e-6 * _compaction_n(first)
     assert _steady(again, "sinkage_m") == pytest.approx(_steady(first, "sinkage_m"), abs=1e-6)  # in the rut
     _, aside = simulate_passes(FLAT_SNOW, model, 2, HMMWV.tire_width_m + 0.02, setup=setup)
     assert _compaction_n(aside) == pytest.approx(_compaction_n(first), rel=1e-9)
     _, half = simulate_passes(FLAT_SNOW, model, 2, HMMWV.tire_width_m / 2, setup=setup)
-    assert 0.0 < _compaction_n(half) < _compaction_n(first)
+    assert 0.0 < _compaction_n(half, rut_coefficient) < _compaction_n(first)
 
 
 def test_passes_refuse_snow_without_memory_and_the_cli_writes_a_pass_column(tmp_path, capsys):

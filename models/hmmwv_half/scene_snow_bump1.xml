@@ -37,6 +37,8 @@
         <config key="ray_onset_compression_m" value="0.0005"/>
         <config key="rut_spacing_m" value="0.002"/>
         <config key="run_in_sinkage_m" value="0.072440007"/>
+        <config key="trailing_coefficients" value="0 0.0475"/>
+        <config key="trailing_depth_scale_m" value="0.22"/>
       </instance>
     </plugin>
   </extension>

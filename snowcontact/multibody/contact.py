@@ -20,9 +20,20 @@ import mujoco
 import numpy as np
 
 from snowcontact.multibody.track import TrackWindow
-from snowcontact.params import BELLY_LENGTH_M, BELLY_MAX_PRESSURE_PER_STRENGTH, BELLY_WIDTH_M
+from snowcontact.params import (
+    BELLY_LENGTH_M,
+    BELLY_MAX_PRESSURE_PER_STRENGTH,
+    BELLY_WIDTH_M,
+    TRAILING_RESISTANCE_COEFFICIENTS,
+)
 from snowcontact.scenario import Scenario
-from snowcontact.snow import RutMemory, compaction_resistance_n, compaction_work_j_per_m2, footprint_mean_m
+from snowcontact.snow import (
+    RutMemory,
+    compaction_resistance_n,
+    compaction_work_j_per_m2,
+    footprint_mean_m,
+    trailing_resistance_n,
+)
 from snowcontact.tire import (
     MIN_RAY_INCIDENCE,
     RayMotion,
@@ -200,6 +211,7 @@ class WongContact:
         start_m, end_m: track extent the wheels cover, m.
         window_m: length of track held sampled at once, m (None: all of it); ``follow`` moves it on.
         windowed_rut: the rut is this run's own and holds the window's nodes only (``RutMemory.advance``).
+        wheels_ahead: wheels that ran along the track before this run's (earlier passes in the same ruts).
     """
 
     def __init__(
@@ -212,6 +224,7 @@ class WongContact:
         end_m: float,
         window_m: float | None = None,
         windowed_rut: bool = False,
+        wheels_ahead: int = 0,
     ) -> None:
         corner = scenario.corner
         if setup.tire_model == "radial" and setup.ray_count == 1:  # one ray straight down: the point tyre
@@ -230,6 +243,10 @@ class WongContact:
         self.scenario_speed_mps = scenario.speed_mps
         self.rolling_radius_m = self.tire.radius_m - tire_static_deflection_m(corner, self.setup)
         """Radius the wheel rolls on at the static load on flat rigid ground, m: drive torque = traction x this."""
+        order = wheels_ahead + np.arange(len(self.wheel_body_ids))  # wheels through the snow before each
+        coefficients = (0.0, *TRAILING_RESISTANCE_COEFFICIENTS)
+        self.trailing_coefficient = np.array([coefficients[k] if k < len(coefficients) else 0.0 for k in order])
+        """Each wheel's coefficient of its resistance in the rut of the wheels ahead (``trailing_resistance_n``)."""
         self.traction_command_n = np.zeros(len(self.wheel_body_ids))
         """Tractive force each wheel's drive asks for, N: an input set by the run loop before each step."""
         self.belly_width_m = BELLY_WIDTH_M * len(self.wheel_body_ids) / 4
@@ -318,7 +335,13 @@ class WongContact:
         overlap = window.surface_m(tip_x) - (wheel_z_m[..., None] - tire.radius_m * cos_angle)
         slope = window.sample(tip_x, window.surface_slope)
         incidence = np.maximum(cos_angle + slope * sin_angle, MIN_RAY_INCIDENCE)
-        column_x = tip_x - np.maximum(overlap, 0.0) / incidence * sin_angle
+        # A ray presses the snow under its end: its tip moved back along it by the least shortening the snow
+        # allows, the overlap a column compacted through z_w leaves (on rigid ground the whole overlap, the point
+        # where it meets the surface). Not by the whole overlap in snow: a buried tyre's rays reach the surface
+        # beyond its centre, and its rear rays would press the virgin snow ahead of it.
+        tip_max_sinkage = window.sample(tip_x, window.track.max_sinkage_m)
+        pressed = np.maximum(overlap - tip_max_sinkage, 0.0)
+        column_x = tip_x - pressed / incidence * sin_angle
         snow, rut = window.snow(column_x), self.ruts.rut_m(column_x)
         # The rays' inputs along a motion of the wheel (axis 0: along x, along z): the tip's overlap and slope,
         # the column's position, and the snow and the rut at the column (their segments' gradients).
@@ -326,8 +349,9 @@ class WongContact:
         d_overlap = window.gradient(tip_x, window.virgin_surface_m) * along_x - (1.0 - along_x)
         d_slope = window.gradient(tip_x, window.surface_slope) * along_x
         d_incidence = np.where(cos_angle + slope * sin_angle > MIN_RAY_INCIDENCE, d_slope * sin_angle, 0.0)
-        d_pressed = np.where(overlap > 0.0, d_overlap, 0.0)
-        d_column_x = along_x - sin_angle * (d_pressed - np.maximum(overlap, 0.0) * d_incidence / incidence) / incidence
+        d_tip_max_sinkage = window.gradient(tip_x, window.track.max_sinkage_m) * along_x
+        d_pressed = np.where(overlap > tip_max_sinkage, d_overlap - d_tip_max_sinkage, 0.0)
+        d_column_x = along_x - sin_angle * (d_pressed - pressed * d_incidence / incidence) / incidence
         motion = RayMotion(
             d_overlap,
             d_incidence,
@@ -367,20 +391,23 @@ class WongContact:
         resistance, and with the torque drive traction, applied along the track."""
         setup = self.setup
         max_sinkage = self.window.sample(wheel_x_m, self.window.track.max_sinkage_m)
-        resistance = rolling_resistance_n(normal)
+        # What the radial tyre's rays do not push back: the tyre's rolling and the rut's resistance.
+        not_by_rays = resistance = rolling_resistance_n(normal)
         if self.ruts.rut is not None:
             met = np.stack(
                 [self.ruts.rut_m(wheel_x_m[..., i], rut) for i, rut in enumerate(self.ruts.met_ruts)], axis=-1
             )
-            resistance = resistance + compaction_resistance_n(
-                self.tire_width_m, sinkage, met, max_sinkage, self.window.sample(wheel_x_m, self.window.strength_pa)
+            strength = self.window.sample(wheel_x_m, self.window.strength_pa)
+            trailing = trailing_resistance_n(
+                self.trailing_coefficient, normal, met, max_sinkage, strength, self.scenario.snow_law.final_density_gcc
             )
+            not_by_rays = not_by_rays + trailing
+            resistance = not_by_rays + compaction_resistance_n(self.tire_width_m, sinkage, met, max_sinkage, strength)
         belly_load = belly_drag = np.zeros_like(fz)
         if setup.drive == "torque":
             limit = traction_limit_n(normal, area, max_sinkage > 0.0)
             traction = np.clip(self.traction_command_n, -limit, limit)
-            # The radial tyre's rays already push back on what they compact: only rolling resistance is added.
-            applied = resistance if setup.tire_model == "point" else rolling_resistance_n(normal)
+            applied = resistance if setup.tire_model == "point" else not_by_rays
             if belly is not None:  # shared by the wheels, which carry the body
                 belly_load, belly_drag = (
                     np.broadcast_to(force / len(self.wheel_body_ids), fz.shape) for force in self.belly_forces_n(*belly)

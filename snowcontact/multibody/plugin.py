@@ -39,6 +39,8 @@ from snowcontact.params import (
     ROLLING_RESISTANCE_COEFFICIENT,
     SNOW_COHESION_PA,
     SNOW_FRICTION_ANGLE_DEG,
+    TRAILING_DEPTH_SCALE_M,
+    snow_strength_pa,
 )
 from snowcontact.tire import MIN_RAY_INCIDENCE, RAY_ONSET_COMPRESSION_M
 
@@ -122,6 +124,9 @@ class SwBinding(ctypes.Structure):
         ("ray_onset_compression", ctypes.c_double),
         ("belly_area", ctypes.c_double),
         ("belly_max_pressure_per_strength", ctypes.c_double),
+        ("trailing_coefficient", ctypes.c_double * MAX_WHEELS),
+        ("trailing_depth_scale", ctypes.c_double),
+        ("final_strength", ctypes.c_double),
     ]
 
 
@@ -276,6 +281,9 @@ class BoundContact:
             binding.belly_max_pressure_per_strength = BELLY_MAX_PRESSURE_PER_STRENGTH
         if ruts.rut is not None:
             self._bind_ruts(binding, ruts, wheels)
+            binding.trailing_coefficient[:wheels] = [float(c) for c in contact.trailing_coefficient]
+            binding.trailing_depth_scale = TRAILING_DEPTH_SCALE_M
+            binding.final_strength = snow_strength_pa(contact.scenario.snow_law.final_density_gcc)
         binding.scratch = self.scratch.ctypes.data_as(_double_p)
         binding.output = self.output.ctypes.data_as(_double_p)
         if controller is not None:
@@ -454,6 +462,8 @@ def scene_config(contact, mj_model: mujoco.MjModel, controller: SpeedController 
     if rut is not None:
         config["rut_spacing_m"] = _number(rut.spacing_m)
         config["run_in_sinkage_m"] = _number(rut.sinkage_nodes_m[1])  # _press_run_in's static rut behind x = 0
+        config["trailing_coefficients"] = " ".join(_number(c) for c in contact.trailing_coefficient)
+        config["trailing_depth_scale_m"] = _number(TRAILING_DEPTH_SCALE_M)
     if setup.drive == "torque":
         if controller is None:
             raise ValueError("a torque-driven scene needs its speed controller")

@@ -108,7 +108,8 @@ def prepare_run(run: ResolvedRun) -> PreparedRun:
             track_rut = None
         wheel_ids = np.array([mj_model.body(f"{prefixes[w]}wheel").id for w in wheels])
         windowed = ruts[0] is None and window_m is not None
-        contact = WongContact(track_scenario, setup, wheel_ids, track_rut, start_m, end_m, window_m, windowed)
+        ahead = 0 if field is None else field.wheels_through
+        contact = WongContact(track_scenario, setup, wheel_ids, track_rut, start_m, end_m, window_m, windowed, ahead)
         contact.ruts.field_strips, contact.ruts.field_caps_m = track_strips, track_caps
         if track_rut is not None:
             _press_run_in(contact, track_scenario, setup, corners[wheels[0]], start_m, end_m, window_m)

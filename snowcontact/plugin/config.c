@@ -75,6 +75,9 @@ static const Key g_keys[] = {
     {"belly_width_m", 0, 10, NULL, "the belly's width, m"},
     {"belly_area_m2", 0, 100, NULL, "the belly's area that rests on the snow, m^2"},
     {"belly_max_pressure_per_strength", 0, 100, NULL, "the highest snow pressure under the belly, per P_w"},
+    {"trailing_coefficients", 0, 1, NULL,
+     "plastic snow: each wheel's resistance in the rut of the wheels ahead, per newton of load and of depth ratio"},
+    {"trailing_depth_scale_m", 1e-3, 10, NULL, "plastic snow: the depth of the trailing resistance's ratio, m"},
 };
 
 #define KEY_COUNT ((int)(sizeof(g_keys) / sizeof(g_keys[0])))
@@ -134,6 +137,22 @@ static int number(const Reader* r, const char* name, double fallback, double* ou
   }
   *out = parsed;
   return 0;
+}
+
+// Exactly `count` numbers, each in the key's range where it has one (low < high).
+static int numbers(const Reader* r, const char* name, int count, const char* expected, double* out) {
+  const Key* key = key_named(name);
+  const char* value = text(r, name);
+  char* end = (char*)value;
+  for (int k = 0; k < count; k++) {
+    char* start = end;
+    out[k] = strtod(start, &end);
+    if (end == start || !isfinite(out[k]) || (key->low < key->high && !(out[k] >= key->low && out[k] <= key->high))) {
+      return fail(r, name, value, expected);
+    }
+  }
+  while (*end == ' ') end++;
+  return *end ? fail(r, name, value, expected) : 0;
 }
 
 // The index of the key's value among its words; `fallback` where it is not given (-1: the key is required).
@@ -373,15 +392,7 @@ int sw_configure(const mjModel* m, mjData* d, int instance, SwInstance* self, ch
       if (configured(m, i) && !wheel_names(&other, &count, NULL)) b->all_wheels += count;
     }
     if (belly >= 0) {
-      const char* offset = text(&r, "belly_offset_m");
-      char* end = (char*)offset;
-      for (int k = 0; k < 3; k++) {
-        char* start = end;
-        b->belly_offset[k] = strtod(start, &end);
-        if (end == start || !isfinite(b->belly_offset[k])) return fail(&r, "belly_offset_m", offset, "3 numbers, m");
-      }
-      while (*end == ' ') end++;
-      if (*end) return fail(&r, "belly_offset_m", offset, "3 numbers, m");
+      if (numbers(&r, "belly_offset_m", 3, "3 numbers, m", b->belly_offset)) return -1;
       if (number(&r, "belly_width_m", NAN, &b->belly_width) || number(&r, "belly_area_m2", NAN, &b->belly_area) ||
           number(&r, "belly_max_pressure_per_strength", NAN, &b->belly_max_pressure_per_strength)) {
         return -1;
@@ -444,6 +455,14 @@ int sw_configure(const mjModel* m, mjData* d, int instance, SwInstance* self, ch
     b->rut = ruts;
     b->met_rut[0] = take(&cursor, s.rut_nodes);  // zeros, never pressed
     for (int w = 1; w < wheels; w++) b->met_rut[w] = ruts + w * s.rut_nodes;
+    char expected[200];
+    snprintf(expected, sizeof(expected), "%d number%s in [0, 1], one per wheel, front to rear", wheels,
+             wheels == 1 ? "" : "s");
+    if (numbers(&r, "trailing_coefficients", wheels, expected, b->trailing_coefficient) ||
+        number(&r, "trailing_depth_scale_m", NAN, &b->trailing_depth_scale)) {
+      return -1;
+    }
+    b->final_strength = strength_per_gcc * final_density;
   }
   b->commits = 1;
   self->instance = instance;

@@ -427,12 +427,17 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
         double incidence = larger(cos_angle + slope * sin_angle, b->min_incidence);
         motion.incidence.x = cos_angle + slope * sin_angle > b->min_incidence ? slope_gradient * sin_angle : 0.0;
         motion.incidence.z = 0.0;
-        double pressed = larger(overlap, 0.0);
+        // The ray presses the snow under its end: its tip moved back along it by the least shortening the snow
+        // allows (WongContact._radial).
+        double tip_max_sinkage_gradient;
+        double tip_max_sinkage = interpolate_gradient(sx, b->max_sinkage, n, tip_x, jt, &tip_max_sinkage_gradient);
+        int through = overlap > tip_max_sinkage;
+        double pressed = larger(overlap - tip_max_sinkage, 0.0);
         double column_x = tip_x - pressed / incidence * sin_angle;
         Motion d_column;
-        d_column.x = 1.0 - sin_angle * ((overlap > 0.0 ? motion.overlap.x : 0.0) - pressed * motion.incidence.x /
-                                         incidence) / incidence;
-        d_column.z = -sin_angle * (overlap > 0.0 ? -1.0 : 0.0) / incidence;
+        d_column.x = 1.0 - sin_angle * ((through ? motion.overlap.x - tip_max_sinkage_gradient : 0.0) -
+                                        pressed * motion.incidence.x / incidence) / incidence;
+        d_column.z = -sin_angle * (through ? -1.0 : 0.0) / incidence;
         double gr;
         double column_rut = rut_gradient_at(b, b->rut, column_x, &gr);
         if (b->unilateral && overlap <= column_rut) {
@@ -502,14 +507,20 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
     double fx = ray_fx;
     double loaded = larger(normal, 0.0);
     double rolling = b->rolling_coefficient * loaded;
+    double not_by_rays = rolling;  // what the radial tyre's rays do not push back: rolling and the rut's
     double resistance = rolling;
     if (b->rut_nodes > 0) {
-      // Bekker's compaction resistance of the snow this wheel presses anew.
       double met = rut_at(b, b->met_rut[wheel], x);
       double strength = interpolate(sx, b->strength, n, x, j);
+      if (met > 0.0) {  // in the rut of the wheels ahead (snow.trailing_resistance_n)
+        double depth = max_sinkage / (1.0 - strength / b->final_strength);
+        not_by_rays = not_by_rays + b->trailing_coefficient[wheel] * larger(depth / b->trailing_depth_scale, 1.0) *
+                                        loaded;
+      }
+      // Bekker's compaction resistance of the snow this wheel presses anew.
       double pressed = compaction_work(sinkage, max_sinkage, strength);
       double already = compaction_work(met, max_sinkage, strength);
-      resistance = resistance + b->tire_width * larger(pressed - already, 0.0);
+      resistance = not_by_rays + b->tire_width * larger(pressed - already, 0.0);
     }
     double traction = 0.0;
     if (b->torque_drive) {
@@ -517,8 +528,7 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
       if (!(loaded > 0.0)) shear = 0.0;  // a wheel in the air has no traction
       double limit = max_sinkage > 0.0 ? shear : b->bare_friction * loaded;
       traction = smaller(larger(command[wheel], -limit), limit);
-      // The radial tyre's rays push back on what they compact: it applies its rolling resistance only.
-      double applied = b->radial ? rolling : resistance;
+      double applied = b->radial ? not_by_rays : resistance;
       if (b->belly_body >= 0) {
         resistance = resistance + belly_share;
         applied = applied + belly_share;

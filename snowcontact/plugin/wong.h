@@ -121,6 +121,11 @@ typedef struct {
   double ray_onset_compression;  // c0 of the square-root law, m (tire.RAY_ONSET_COMPRESSION_M)
   double belly_area;             // the model's share of the belly's area on the snow, m^2
   double belly_max_pressure_per_strength;  // params.BELLY_MAX_PRESSURE_PER_STRENGTH
+  // A wheel's resistance in the rut of the wheels ahead (snow.trailing_resistance_n): each wheel's coefficient,
+  // the depth of the depth ratio, and the strength of snow at its final density (C_r rho_f), Pa.
+  double trailing_coefficient[SW_MAX_WHEELS];
+  double trailing_depth_scale;
+  double final_strength;
 } SwBinding;
 
 // An instance's own data (d->plugin_data): the binding first, which snowcontact's Python side may overwrite
