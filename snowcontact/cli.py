@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from snowcontact.errors import ParameterError, SimulationDiverged
+from snowcontact.errors import ParameterError, SimulationDiverged, check_positive
 from snowcontact.models import MODELS
 from snowcontact.output import ColumnWriter, check_output, write_rows
 from snowcontact.planner import DEFAULT_MAX_SPEED_KMH, DEFAULT_MIN_SPEED_KMH
@@ -226,6 +226,36 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, _Command]]:
     limit.add("max_speed_kmh", float, DEFAULT_MAX_SPEED_KMH, "highest speed searched, km/h", "V")
     limit.add("out", str, help_text="write the table to this file (.csv or .parquet)", metavar="FILE")
     limit.add("quiet", bool, help_text="no progress bar")
+
+    mobility = table["mobility"] = _Command(
+        commands, "mobility", "deepest level snow a vehicle crosses, what stops it beyond, its resistance by depth"
+    )
+    mobility.add("vehicles", str, "hmmwv,lgp", "vehicle presets, a list a,b (default hmmwv,lgp)", "NAMES")
+    mobility.add(
+        "densities_gcc", str, "0.1,0.2,0.3,0.4", "initial snow densities, g/cm^3, a list (default 0.1-0.4)", "RHO"
+    )
+    mobility.add("speed_kmh", float, 8.0, "speed the vehicle must hold, km/h (default 8)", "V")
+    mobility.add(
+        "model",
+        str,
+        "half-mujoco",
+        "MuJoCo vehicle model (default half-mujoco)",
+        choices=("quarter-mujoco", "half-mujoco", "full-mujoco"),
+    )
+    mobility.add(
+        "tire_model",
+        str,
+        "radial",
+        "radial (default), or point: the report's point tyre, which alone feels the preset's ground pressure",
+        choices=("radial", "point"),
+    )
+    mobility.add("max_depth_m", float, 2.0, "deepest snow searched, m (default 2)", "H")
+    mobility.add("scan_step_m", float, 0.2, "depth step of the scan before the bisection, m (default 0.2)", "H")
+    mobility.add("resolution_m", float, 0.05, "depth resolution of the limit, m (default 0.05)", "H")
+    mobility.add("out", str, help_text="write a row per run to this table (.csv or .parquet)", metavar="FILE")
+    mobility.add("plot", str, help_text="draw the resistance coefficient by depth to this PNG", metavar="FILE.png")
+    mobility.add("workers", int, os.cpu_count() or 1, "local worker processes (default: one per core)", "N")
+    mobility.add("quiet", bool, help_text="no progress bar")
 
     bench = table["bench"] = _Command(commands, "bench", "benchmarks: speed ratios measured side by side")
     bench.add("quick", bool, help_text="smaller sizes (about two minutes)")
@@ -500,6 +530,72 @@ def _speed_limit(args: argparse.Namespace) -> None:
         print(f"wrote {args.out}")
 
 
+def _numbers(name: str, text: str) -> list[float]:
+    try:
+        values = [float(part) for part in text.split(",")]
+    except ValueError:
+        raise ParameterError(name, text, "a list of numbers a,b,c") from None
+    return values
+
+
+def _mobility(args: argparse.Namespace) -> None:
+    from snowcontact.mobility import MobilitySearch, mobility_limits, plot_mobility
+    from snowcontact.validity import TESTED_SNOW_DENSITY_GCC, TESTED_SNOW_DEPTH_M
+    from snowcontact.vehicles import VEHICLES
+
+    vehicles = [name.strip() for name in args.vehicles.split(",")]
+    for name in vehicles:
+        if name not in VEHICLES:
+            raise ParameterError("vehicles", name, f"one of {', '.join(VEHICLES)}")
+    densities = _numbers("densities_gcc", args.densities_gcc)
+    for density in densities:
+        if not 0.0 < density < 0.5:
+            raise ParameterError("densities_gcc", density, "a density in (0, 0.5) g/cm^3, below the compacted 0.5")
+    check_positive("workers", args.workers)
+    search = MobilitySearch(
+        args.speed_kmh, args.max_depth_m, args.scan_step_m, args.resolution_m, args.model, args.tire_model
+    )
+    if args.out is not None:
+        check_output("out", args.out, TABLE_OUTPUTS)
+    if args.plot is not None:
+        check_output("plot", args.plot, (".png",))
+    with _progress_bar(args.quiet, "cases", "case") as progress:
+        limits = mobility_limits(vehicles, densities, search, args.workers, progress)
+    print(
+        f"deepest level snow crossed at {args.speed_kmh:g} km/h ({args.model}, {args.tire_model} tyre, torque drive):"
+    )
+    for limit in limits:
+        beyond = (
+            f"stuck at {limit.stuck_depth_m:.2f} m by {limit.stopped_by}"
+            if limit.stuck_depth_m is not None
+            else f"crossed every depth to {args.max_depth_m:g} m"
+        )
+        coefficients = ", ".join(
+            f"{run.depth_m:g} m: {run.resistance_coefficient:.3f}"
+            for run in sorted(limit.runs, key=lambda run: run.depth_m)
+            if run.crossed
+        )
+        print(
+            f"  {limit.vehicle:>6} {limit.density_gcc:.2f} g/cm^3: {limit.deepest_crossed_m:.2f} m, {beyond}; "
+            f"resistance/weight {coefficients or 'none crossed'}"
+        )
+    low_m, high_m = TESTED_SNOW_DEPTH_M
+    deepest_m = max(run.depth_m for limit in limits for run in limit.runs)
+    if deepest_m > high_m or min(densities) < TESTED_SNOW_DENSITY_GCC[0] or max(densities) > TESTED_SNOW_DENSITY_GCC[1]:
+        print(
+            f"snowcontact: warning: depths up to {deepest_m:g} m at {min(densities):g}-{max(densities):g} g/cm^3 "
+            f"leave the {low_m * 100:g}-{high_m * 100:g} cm and {TESTED_SNOW_DENSITY_GCC[0]:g}-"
+            f"{TESTED_SNOW_DENSITY_GCC[1]:g} g/cm^3 the CRREL snow laws were fitted to; bulldozing is not modelled",
+            file=sys.stderr,
+        )
+    if args.out is not None:
+        write_rows(args.out, [row for limit in limits for row in limit.rows()])
+        print(f"wrote {args.out}")
+    if args.plot is not None:
+        plot_mobility(limits, args.plot)
+        print(f"wrote {args.plot}")
+
+
 def _reproduce(args: argparse.Namespace) -> None:
     from snowcontact import studies
 
@@ -558,6 +654,7 @@ COMMANDS = {
     "describe": _describe,
     "sweep": _sweep,
     "speed-limit": _speed_limit,
+    "mobility": _mobility,
     "reproduce": _reproduce,
     "bench": _bench,
     "generate-models": _generate_models,

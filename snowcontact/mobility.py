@@ -1,15 +1,15 @@
 """The mobility limit in level snow: how deep may the snow be before a vehicle gets stuck?
 
 For a vehicle, a snow density and a speed, ``mobility_limit`` drives a MuJoCo model with its default setup
-(radial tyre, torque drive, plastic snow) through level snow of growing depth, every ``scan_step_m``, then bisects
-between the deepest depth it crossed and the shallowest where it got stuck, to ``resolution_m``. It assumes that
-deeper snow never helps, as every resistance grows with the depth.
+(radial tyre, normal force, torque drive, plastic snow; or the point tyre, which alone feels the preset's ground
+pressure: the radial tyre's footprint follows from its geometry) through level snow of growing depth, every
+``scan_step_m``, then bisects between the deepest depth it crossed and the shallowest where it got stuck, to
+``resolution_m``. It assumes that deeper snow never helps, as every resistance grows with the depth.
 
 Each run that crosses gives the motion-resistance coefficient at its depth: the wheels' summed resistance (rolling,
 compaction, the rut's and the belly's drag) over the weight the vehicle puts on its wheels on bare ground, averaged
-over the steady part of the run. A run that gets stuck says what stopped it: ``driveline`` when every driven wheel
-gave its largest torque, else ``belly`` when the snow carried more of the vehicle than its tyres did, else
-``traction``.
+over the steady part of the run. A run that gets stuck says what stopped it (``ride.stop_cause``: the driveline,
+the belly or traction).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -29,8 +30,6 @@ MOBILITY_RUN_M = 7.0
 """Length of a mobility run, m: the vehicle must get through it to have crossed (about three wheelbases)."""
 STEADY_FROM_M = 2.0
 """Where the steady part of a mobility run begins, m: its static start's settling is over by then."""
-DRIVELINE_SHARE = 0.99
-"""A wheel whose drive torque is this share of its largest gives all the driveline has."""
 
 
 @dataclass(frozen=True)
@@ -40,14 +39,14 @@ class MobilityRun:
     Attributes:
         depth_m: the snow's depth, m.
         crossed: the vehicle got through ``MOBILITY_RUN_M``.
-        resistance_coefficient: the wheels' mean motion resistance over its weight on them (NaN if stuck).
+        resistance_coefficient: the wheels' mean motion resistance over its weight on them (None if stuck).
         stopped_by: ``driveline``, ``belly`` or ``traction`` when stuck; ``""`` when it crossed.
         belly_share: the belly's share of the weight the snow and tyres carry, at the end of the run.
     """
 
     depth_m: float
     crossed: bool
-    resistance_coefficient: float
+    resistance_coefficient: float | None
     stopped_by: str
     belly_share: float
 
@@ -57,7 +56,7 @@ class MobilityLimit:
     """The deepest level snow a vehicle crosses at a speed.
 
     Attributes:
-        vehicle, density_gcc, speed_kmh, model: the case.
+        vehicle, density_gcc, speed_kmh, model, tire_model: the case.
         deepest_crossed_m: the deepest snow it crossed, m (0 if it crossed none scanned).
         stuck_depth_m: the shallowest where it got stuck, m; None if it crossed every depth scanned.
         stopped_by: what stopped it there (``MobilityRun.stopped_by``); ``""`` if nothing did.
@@ -68,6 +67,7 @@ class MobilityLimit:
     density_gcc: float
     speed_kmh: float
     model: str
+    tire_model: str
     deepest_crossed_m: float
     stuck_depth_m: float | None
     stopped_by: str
@@ -78,10 +78,11 @@ class MobilityLimit:
         case = {
             "vehicle": self.vehicle,
             "model": self.model,
+            "tire_model": self.tire_model,
             "snow_density_gcc": self.density_gcc,
             "speed_kmh": self.speed_kmh,
             "deepest_crossed_m": self.deepest_crossed_m,
-            "stuck_depth_m": math.nan if self.stuck_depth_m is None else self.stuck_depth_m,
+            "stuck_depth_m": self.stuck_depth_m,
             "limited_by": self.stopped_by or "none",
         }
         return [
@@ -97,81 +98,106 @@ class MobilityLimit:
         ]
 
 
-def check_mobility_search(max_depth_m: float, scan_step_m: float, resolution_m: float) -> None:
-    """Refuse a search that cannot run: one error naming the parameter, its value and the valid range."""
-    check_positive("max_depth_m", max_depth_m)
-    if max_depth_m > MAX_SNOW_DEPTH_M:
-        raise ParameterError("max_depth_m", max_depth_m, f"a depth of at most {MAX_SNOW_DEPTH_M:g} m")
-    check_positive("scan_step_m", scan_step_m)
-    if scan_step_m > max_depth_m:
-        raise ParameterError("scan_step_m", scan_step_m, f"a step of at most --max-depth-m ({max_depth_m:g} m)")
-    check_positive("resolution_m", resolution_m)
-    if resolution_m > scan_step_m:
-        raise ParameterError("resolution_m", resolution_m, f"a resolution of at most --scan-step-m ({scan_step_m:g} m)")
+@dataclass(frozen=True)
+class MobilitySearch:
+    """How ``mobility_limit`` searches: the speed to hold, the depths to try and the vehicle model.
+
+    Attributes:
+        speed_kmh: the speed the vehicle must hold, km/h.
+        max_depth_m: the deepest snow tried, m.
+        scan_step_m: the depth step of the scan, m.
+        resolution_m: the bisection's resolution, m.
+        model: a MuJoCo vehicle model (``MODELS``).
+        tire_model: ``radial`` or ``point`` (``VehicleSetup.tire_model``; normal force, torque drive).
+    """
+
+    speed_kmh: float = 8.0
+    max_depth_m: float = 2.0
+    scan_step_m: float = 0.2
+    resolution_m: float = 0.05
+    model: str = "half-mujoco"
+    tire_model: str = "radial"
+
+    def __post_init__(self) -> None:
+        check_positive("speed_kmh", self.speed_kmh)
+        check_positive("max_depth_m", self.max_depth_m)
+        if self.max_depth_m > MAX_SNOW_DEPTH_M:
+            raise ParameterError("max_depth_m", self.max_depth_m, f"a depth of at most {MAX_SNOW_DEPTH_M:g} m")
+        check_positive("scan_step_m", self.scan_step_m)
+        if self.scan_step_m > self.max_depth_m:
+            raise ParameterError(
+                "scan_step_m", self.scan_step_m, f"a step of at most --max-depth-m ({self.max_depth_m:g} m)"
+            )
+        check_positive("resolution_m", self.resolution_m)
+        if self.resolution_m > self.scan_step_m:
+            raise ParameterError(
+                "resolution_m", self.resolution_m, f"a resolution of at most --scan-step-m ({self.scan_step_m:g} m)"
+            )
 
 
-def mobility_run(vehicle_name: str, density_gcc: float, depth_m: float, speed_kmh: float, model: str) -> MobilityRun:
-    """Drive ``model`` with its default setup through ``depth_m`` of level snow (``MobilityRun``)."""
-    from snowcontact.models import model_named
+def mobility_result(
+    vehicle_name: str, density_gcc: float, depth_m: float, speed_kmh: float, model: str, tire_model: str = "radial"
+):
+    """The ``Result`` of ``model`` with the default setup of ``tire_model`` driven through ``depth_m`` of level
+    snow."""
     from snowcontact.runs import simulate
     from snowcontact.scenario import obstacle_scenario
     from snowcontact.snow import SnowCover
+    from snowcontact.tire import VehicleSetup
     from snowcontact.vehicles import vehicle
 
-    corner = vehicle(vehicle_name)
-    entry = model_named(model)
     scenario = obstacle_scenario(
-        corner,
+        vehicle(vehicle_name),
         "flat",
         speed_kmh,
         snow=SnowCover(depth_m, density_gcc),
         run_up_m=MOBILITY_RUN_UP_M,
         run_out_m=MOBILITY_RUN_M - MOBILITY_RUN_UP_M,
     )
-    result = simulate(scenario, entry.name)
-    weight_n = sum(c.static_load_n for c in entry.corners(corner))
+    return simulate(scenario, model, setup=VehicleSetup(tire_model=tire_model))
+
+
+def mobility_run(
+    vehicle_name: str, density_gcc: float, depth_m: float, speed_kmh: float, model: str, tire_model: str = "radial"
+) -> MobilityRun:
+    """Drive ``model`` through ``depth_m`` of level snow (``mobility_result``), and rate the run."""
+    from snowcontact.models import model_named
+    from snowcontact.ride import stop_cause
+
+    result = mobility_result(vehicle_name, density_gcc, depth_m, speed_kmh, model, tire_model)
     wheels = list(result.wheels.values())
-    tyres_n = sum(wheel["vertical_force_n"][-1] for wheel in wheels)
+    tyres_n = sum(float(wheel["vertical_force_n"][-1]) for wheel in wheels)
     belly_n = float(result.body["belly_load_n"][-1])
     belly_share = belly_n / (belly_n + tyres_n) if belly_n + tyres_n > 0 else 0.0
-    if result.crossed:
-        steady = result.x_m > STEADY_FROM_M
-        resistance_n = sum(wheel["motion_resistance_n"][steady] for wheel in wheels)
-        return MobilityRun(depth_m, True, float(np.mean(resistance_n)) / weight_n, "", belly_share)
-    limit_nm = result.setup.wheel_torque_limit_nm
-    if all(wheel["drive_torque_nm"][-1] >= DRIVELINE_SHARE * limit_nm for wheel in wheels):
-        stopped_by = "driveline"
-    else:
-        stopped_by = "belly" if belly_n > tyres_n else "traction"
-    return MobilityRun(depth_m, False, math.nan, stopped_by, belly_share)
+    if not result.crossed:
+        return MobilityRun(depth_m, False, None, stop_cause(result), belly_share)
+    weight_n = sum(c.static_load_n for c in model_named(model).corners(result.scenario.corner))
+    resistance_n = sum(wheel["motion_resistance_n"][result.x_m > STEADY_FROM_M] for wheel in wheels)
+    return MobilityRun(depth_m, True, float(np.mean(resistance_n)) / weight_n, "", belly_share)
 
 
 def mobility_limit(
     vehicle_name: str,
     density_gcc: float,
-    speed_kmh: float = 8.0,
-    max_depth_m: float = 2.0,
-    scan_step_m: float = 0.2,
-    resolution_m: float = 0.05,
-    model: str = "half-mujoco",
+    search: MobilitySearch = MobilitySearch(),
     run: Callable[..., MobilityRun] = mobility_run,
 ) -> MobilityLimit:
-    """Scan, then bisect, for the deepest level snow crossed (module docstring)."""
-    check_mobility_search(max_depth_m, scan_step_m, resolution_m)
+    """Scan, then bisect, for the deepest level snow crossed (module docstring); ``run`` rates one depth."""
     runs: list[MobilityRun] = []
 
     def attempt(depth_m: float) -> MobilityRun:
-        runs.append(run(vehicle_name, density_gcc, round(depth_m, 6), speed_kmh, model))
+        case = (vehicle_name, density_gcc, round(depth_m, 6), search.speed_kmh, search.model, search.tire_model)
+        runs.append(run(*case))
         return runs[-1]
 
     crossed_m, stuck = 0.0, None
-    for k in range(1, math.floor(max_depth_m / scan_step_m + 1e-9) + 1):
-        outcome = attempt(k * scan_step_m)
+    for k in range(1, math.floor(search.max_depth_m / search.scan_step_m + 1e-9) + 1):
+        outcome = attempt(k * search.scan_step_m)
         if not outcome.crossed:
             stuck = outcome
             break
         crossed_m = outcome.depth_m
-    while stuck is not None and stuck.depth_m - crossed_m > resolution_m * (1 + 1e-9):
+    while stuck is not None and stuck.depth_m - crossed_m > search.resolution_m * (1 + 1e-9):
         outcome = attempt((crossed_m + stuck.depth_m) / 2)
         if outcome.crossed:
             crossed_m = outcome.depth_m
@@ -180,8 +206,9 @@ def mobility_limit(
     return MobilityLimit(
         vehicle_name,
         density_gcc,
-        speed_kmh,
-        model,
+        search.speed_kmh,
+        search.model,
+        search.tire_model,
         crossed_m,
         None if stuck is None else stuck.depth_m,
         "" if stuck is None else stuck.stopped_by,
@@ -196,17 +223,12 @@ def _limit_of(case: tuple) -> MobilityLimit:
 def mobility_limits(
     vehicles: Sequence[str],
     densities_gcc: Sequence[float],
-    speed_kmh: float = 8.0,
-    max_depth_m: float = 2.0,
-    scan_step_m: float = 0.2,
-    resolution_m: float = 0.05,
-    model: str = "half-mujoco",
+    search: MobilitySearch = MobilitySearch(),
     workers: int = 1,
     progress=None,
 ) -> list[MobilityLimit]:
     """``mobility_limit`` of every vehicle at every density, on ``workers`` processes; ``progress(done, total)``."""
-    check_mobility_search(max_depth_m, scan_step_m, resolution_m)
-    cases = [(v, d, speed_kmh, max_depth_m, scan_step_m, resolution_m, model) for v in vehicles for d in densities_gcc]
+    cases = [(vehicle, density, search) for vehicle in vehicles for density in densities_gcc]
     if progress is not None:
         progress(0, len(cases))
     if workers <= 1 or len(cases) == 1:
@@ -228,20 +250,21 @@ def mobility_limits(
 
 
 def plot_mobility(limits: Sequence[MobilityLimit], path) -> None:
-    """The resistance coefficient by depth of every case, up to its limit (a cross where it got stuck): a PNG."""
+    """The resistance coefficient by depth of every case, up to its limit (dotted where it got stuck): a PNG."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from snowcontact.output import atomic_path
+    from snowcontact.studies import save_figure
 
     figure, axes = plt.subplots(figsize=(7.5, 4.5))
     for limit in limits:
         crossed = sorted((run.depth_m, run.resistance_coefficient) for run in limit.runs if run.crossed)
         depths_m = [depth for depth, _ in crossed]
         coefficients = [coefficient for _, coefficient in crossed]
-        (line,) = axes.plot(depths_m, coefficients, marker="o", label=f"{limit.vehicle} {limit.density_gcc:g} g/cm^3")
+        label = f"{limit.vehicle} {limit.tire_model} tyre, {limit.density_gcc:g} g/cm^3"
+        (line,) = axes.plot(depths_m, coefficients, marker="o", label=label)
         if limit.stuck_depth_m is not None:
             axes.axvline(limit.stuck_depth_m, color=line.get_color(), linestyle=":", linewidth=1)
     axes.set_xlabel("level snow depth, m")
@@ -249,7 +272,4 @@ def plot_mobility(limits: Sequence[MobilityLimit], path) -> None:
     axes.set_title(f"Motion resistance in level snow at {limits[0].speed_kmh:g} km/h (dotted: stuck)")
     axes.grid(True, alpha=0.3)
     axes.legend(fontsize=8)
-    figure.tight_layout()
-    with atomic_path(path) as temporary:
-        figure.savefig(temporary, format="png", dpi=120)
-    plt.close(figure)
+    save_figure(figure, Path(path))

@@ -37,7 +37,8 @@ class SpeedLimit:
     Attributes:
         speed_limit_kmh: highest acceptable speed found, km/h (``min_speed_kmh``
             if even that fails, then ``acceptable`` is False).
-        limited_by: the criterion that limits it: ``high_centred``, ``stuck``, ``shock``,
+        limited_by: the criterion that limits it: what stopped a stuck vehicle (``driveline``, ``belly``,
+            ``traction``: ``ride.stop_cause``), ``high_centred``, ``shock``,
             ``absorbed_power``, ``lift_off``, or ``none`` (acceptable up to the
             maximum speed searched).
         acceptable: False when even ``min_speed_kmh`` fails ``limited_by``.
@@ -67,10 +68,10 @@ class SpeedLimit:
 def _failure(
     metrics: CrossingMetrics, accel_limit_g: float, absorbed_power_limit_w: float, require_contact: bool
 ) -> str | None:
+    if not metrics.crossed:  # what stopped it: the driveline, the belly on the snow or traction
+        return metrics.stopped_by
     if metrics.high_centred:
         return "high_centred"
-    if not metrics.crossed:
-        return "stuck"
     if metrics.peak_shock_g >= accel_limit_g:
         return "shock"
     if metrics.absorbed_power_w is not None and metrics.absorbed_power_w >= absorbed_power_limit_w:

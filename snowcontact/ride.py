@@ -162,6 +162,7 @@ class CrossingMetrics:
         crossed: the vehicle got through; False when it got stuck (its speed
             reached zero before the end).
         stopped_at_m: where the front wheel stopped if stuck, m; None if crossed.
+        stopped_by: what stopped it (``stop_cause``): ``driveline``, ``belly`` or ``traction``; None if crossed.
     """
 
     normal_force_variation_n: float
@@ -178,6 +179,7 @@ class CrossingMetrics:
     mean_motion_resistance_n: float | None
     crossed: bool
     stopped_at_m: float | None
+    stopped_by: str | None = None
 
     @property
     def peak_shock_g(self) -> float:
@@ -186,6 +188,23 @@ class CrossingMetrics:
 
     def as_dict(self) -> dict[str, float | bool | None]:
         return asdict(self)
+
+
+DRIVELINE_SHARE = 0.99
+"""A wheel whose drive torque is this share of its largest gives all the driveline has."""
+
+
+def stop_cause(block: Result) -> str:
+    """What stopped a driven vehicle, read at the last row of its run: ``driveline`` when every wheel gave its largest
+    drive torque, else ``belly`` when the snow carried more of the vehicle on its belly than on its tyres, else
+    ``traction`` (the tyres' grip on the snow no longer met the resistance)."""
+    wheels = block.wheels.values()
+    limit_nm = block.setup.wheel_torque_limit_nm
+    if all(wheel["drive_torque_nm"][-1] >= DRIVELINE_SHARE * limit_nm for wheel in wheels):
+        return "driveline"
+    tyres_n = sum(float(wheel["vertical_force_n"][-1]) for wheel in wheels)
+    belly_n = float(block.body["belly_load_n"][-1]) if "belly_load_n" in block.body else 0.0
+    return "belly" if belly_n > tyres_n else "traction"
 
 
 def crossing_metrics(result: Result) -> CrossingMetrics:
@@ -206,6 +225,7 @@ class RunTally:
         self.scenario = self.setup = self.model = None
         self.driven = False
         self.stopped_at_m: float | None = None
+        self.stopped_by: str | None = None
         self.wheel_force_min_n: dict[str, float] = {}
         self.wheel_force_max_n: dict[str, float] = {}
         self.wheel_sinkage_max_m: dict[str, float] = {}
@@ -263,6 +283,8 @@ class RunTally:
         self.rows += block.time_s.size
         self.duration_s = float(block.time_s[-1]) - self._start_s
         self.stopped_at_m = block.stopped_at_m
+        if block.stopped_at_m is not None:
+            self.stopped_by = stop_cause(block)
 
     def _start(self, block: Result) -> None:
         """Take the run's constants and design the filters at its sample rate."""
@@ -307,4 +329,5 @@ class RunTally:
             mean_motion_resistance_n=None if self._resistance_sum is None else self._resistance_sum / self.rows,
             crossed=self.stopped_at_m is None,
             stopped_at_m=self.stopped_at_m,
+            stopped_by=self.stopped_by,
         )

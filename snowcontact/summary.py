@@ -50,7 +50,11 @@ def run_summary(spec: RunSpec, run: RunTally, ride: CrossingMetrics, warnings: S
     motion = ""
     if ride.mean_motion_resistance_n is not None:
         setup = spec.setup
-        outcome = "crossed" if ride.crossed else f"STUCK: the vehicle stopped at x = {ride.stopped_at_m:.2f} m"
+        outcome = (
+            "crossed"
+            if ride.crossed
+            else f"STUCK: the vehicle stopped at x = {ride.stopped_at_m:.2f} m (by {ride.stopped_by})"
+        )
         motion = (
             f"; {setup.tire_model} tyre, "
             + (f"{setup.ray_law} rays" if setup.tire_model == "radial" else f"{setup.contact_force} force")

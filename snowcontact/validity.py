@@ -54,8 +54,8 @@ def validity_warnings(run: RunTally, metrics: CrossingMetrics) -> list[str]:
     if run.setup is not None and run.setup.tire_model == "radial" and metrics.max_sinkage_m > corner.tire_radius_m:
         found.append(
             f"the tyres sank {metrics.max_sinkage_m:.2f} m, deeper than their radius {corner.tire_radius_m:g} m: the "
-            "radial tyre's rays cover its lower half only, so the snow above its centre is not pushed and its "
-            "compaction resistance is too low (--tire-model point applies Bekker's closed form at any sinkage)"
+            "radial tyre's lower half presses the snow down (Bekker's compaction work); the snow its upper half "
+            "would push ahead of it (bulldozing) is not modelled"
         )
     cover = None if snow.is_bare else _cover_range(scenario, run.model)
     if cover is not None:

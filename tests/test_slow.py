@@ -17,7 +17,8 @@ def test_full_reproduce_writes_every_study(tmp_path):
     with open(tmp_path / "summary.csv") as handle:
         summary = list(csv.DictReader(handle))
     assert len(summary) == len(rows) > 100
-    assert {row["study"] for row in summary} == {"S1", "S2-S4", "S5", "S6", "S7", "S8", "S9", "S10", "S11", "S13"}
+    names = {"S1", "S2-S4", "S5", "S6", "S7", "S8", "S9", "S10", "S11", "S12", "S13"}
+    assert {row["study"] for row in summary} == names
 
 
 def test_half_car_sweep_is_identical_on_one_and_two_workers(tmp_path):

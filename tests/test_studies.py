@@ -14,7 +14,7 @@ EXPERIMENTS = studies.experiment_paths()
 
 def test_there_is_a_script_per_study():
     names = {path.stem.split("_")[0] for path in EXPERIMENTS}
-    assert names == {"s1", "s2", "s5", "s6", "s7", "s8", "s9", "s10", "s11", "s13"}
+    assert names == {"s1", "s2", "s5", "s6", "s7", "s8", "s9", "s10", "s11", "s12", "s13"}
     for path in EXPERIMENTS:
         module = studies.load_experiment(path)
         assert module.__doc__ and "?" in module.__doc__.splitlines()[0], f"{path.name} must say its question"

@@ -1,0 +1,81 @@
+"""The mobility limit in level snow: the scan and bisection find the depth where a vehicle stops, the command line
+writes its table and plot, and bad input is one line."""
+
+import pytest
+
+from snowcontact.cli import main
+from snowcontact.errors import ParameterError
+from snowcontact.mobility import MobilityRun, MobilitySearch, mobility_limit
+
+
+def _threshold_run(stuck_from_m: float):
+    """A stand-in vehicle that crosses any snow shallower than ``stuck_from_m``, its coefficient the depth."""
+
+    def run(vehicle, density, depth_m, speed_kmh, model, tire_model):
+        if depth_m < stuck_from_m:
+            return MobilityRun(depth_m, True, depth_m, "", 0.0)
+        return MobilityRun(depth_m, False, None, "belly", 0.6)
+
+    return run
+
+
+@pytest.mark.parametrize("stuck_from_m", [0.05, 0.37, 0.8, 1.19])
+def test_the_search_brackets_the_depth_where_the_vehicle_stops_to_its_resolution(stuck_from_m):
+    search = MobilitySearch(scan_step_m=0.2, resolution_m=0.05)
+    limit = mobility_limit("hmmwv", 0.25, search, _threshold_run(stuck_from_m))
+    assert limit.deepest_crossed_m < stuck_from_m <= limit.stuck_depth_m
+    assert limit.stuck_depth_m - limit.deepest_crossed_m <= 0.05 + 1e-9
+    assert limit.stopped_by == "belly"
+    depths = [run.depth_m for run in limit.runs]
+    assert len(depths) == len(set(depths))  # no depth run twice
+    assert all(row["limited_by"] == "belly" for row in limit.rows())
+
+
+def test_a_vehicle_crossing_every_depth_scanned_has_no_limit():
+    limit = mobility_limit("hmmwv", 0.25, MobilitySearch(max_depth_m=1.0, scan_step_m=0.25), _threshold_run(5.0))
+    assert limit.stuck_depth_m is None and limit.deepest_crossed_m == pytest.approx(1.0)
+    assert limit.stopped_by == "" and {row["limited_by"] for row in limit.rows()} == {"none"}
+
+
+@pytest.mark.parametrize(
+    ("options", "name"),
+    [
+        ({"max_depth_m": 20.0}, "max_depth_m"),
+        ({"scan_step_m": 3.0}, "scan_step_m"),
+        ({"resolution_m": 0.5}, "resolution_m"),
+    ],
+)
+def test_a_search_that_cannot_run_is_refused_naming_the_parameter(options, name):
+    with pytest.raises(ParameterError) as error:
+        MobilitySearch(**options)
+    assert error.value.name == name
+
+
+def test_the_command_writes_the_table_and_the_plot_and_the_hmmwv_stops_on_its_belly(tmp_path, capsys):
+    """The real half-car in 0.25 g/cm^3 snow, coarsely: it crosses 0.75 m and is stuck in 1.5 m, the snow carrying
+    more of it than its tyres (test_deep_snow)."""
+    table, plot = tmp_path / "mobility.csv", tmp_path / "mobility.png"
+    argv = ["mobility", "--vehicles", "hmmwv", "--densities-gcc", "0.25", "--max-depth-m", "1.5"]
+    argv += ["--scan-step-m", "0.75", "--resolution-m", "0.75", "--quiet", "--out", str(table), "--plot", str(plot)]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "0.75 m, stuck at 1.50 m by belly" in printed
+    lines = table.read_text().splitlines()
+    assert len(lines) == 3 and "resistance_coefficient" in lines[0]
+    assert plot.read_bytes().startswith(b"\x89PNG")
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "message"),
+    [
+        ("--vehicles", "tank", "--vehicles = 'tank' is invalid"),
+        ("--densities-gcc", "0.6", "--densities-gcc = 0.6 is invalid"),
+        ("--densities-gcc", "light", "--densities-gcc = 'light' is invalid"),
+        ("--resolution-m", "0.5", "--resolution-m = 0.5 is invalid"),
+        ("--plot", "m.jpg", "--plot"),
+    ],
+)
+def test_bad_mobility_input_is_one_line_and_exit_status_2(option, value, message, capsys):
+    assert main(["mobility", option, value, "--quiet"]) == 2
+    error = capsys.readouterr().err
+    assert message in error and len(error.strip().splitlines()) == 1
