@@ -13,6 +13,7 @@ resistance it makes, and where the model's depths leave the fit's 10-37 cm.
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -58,7 +59,8 @@ def rear_axle_share(run) -> float:
 
 
 def write_tables(folder: Path, limits: list[MobilityLimit]) -> dict[str, str]:
-    """Per case a CSV of its crossings (depth, coefficient, CRREL's rear-axle term) and its limit; one of them all."""
+    """Per case a CSV of its crossings by depth (coefficient, CRREL's rear-axle term, the deepest crossed; that
+    alone where it crossed nothing), and ``mobility.csv`` of every run."""
     files = {}
     for limit in limits:
         crossings = [run for run in sorted(limit.runs, key=lambda run: run.depth_m) if run.crossed]
@@ -70,8 +72,7 @@ def write_tables(folder: Path, limits: list[MobilityLimit]) -> dict[str, str]:
                 "deepest_crossed_m": limit.deepest_crossed_m,
             }
             for run in crossings
-        ] or [{"snow_depth_m": 0.0, "resistance_coefficient": 0.0, "crrel_rear_axle_coefficient": 0.0,
-               "deepest_crossed_m": 0.0}]  # fmt: skip
+        ] or [{"deepest_crossed_m": limit.deepest_crossed_m}]
         files[case_name(limit)] = f"{case_name(limit)}.csv"
         write_rows(folder / files[case_name(limit)], rows)
     write_rows(folder / "mobility.csv", [row for limit in limits for row in limit.rows()])
@@ -80,11 +81,12 @@ def write_tables(folder: Path, limits: list[MobilityLimit]) -> dict[str, str]:
 
 def run(folder: Path, quick: bool = False) -> list[Measure]:
     groups, densities, step_m, resolution_m = cases(quick)
+    workers = os.cpu_count() or 1
     limits = [
         limit
         for vehicles, tire in groups
         for limit in mobility_limits(
-            vehicles, densities, MobilitySearch(SPEED_KMH, 2.0, step_m, resolution_m, MODEL, tire)
+            vehicles, densities, MobilitySearch(SPEED_KMH, 2.0, step_m, resolution_m, MODEL, tire), workers
         )
     ]
     files = write_tables(folder, limits)
@@ -105,33 +107,35 @@ def run(folder: Path, quick: bool = False) -> list[Measure]:
     for limit in limits:
         name = files[case_name(limit)]
         case = f"{limit.vehicle}, {limit.tire_model} tyre, {limit.density_gcc:g} g/cm^3"
-        stuck = f"stuck by {limit.stopped_by} at {limit.stuck_depth_m:g} m" if limit.stuck_depth_m else "never stuck"
-        measures += [
+        measures.append(
             Measure(
                 STUDY,
-                f"{case}: deepest level snow crossed at 8 km/h ({stuck})",
+                f"{case}: deepest level snow crossed at 8 km/h (mobility.csv: what stopped it beyond)",
                 "m",
                 "max",
                 ((name, "deepest_crossed_m"),),
                 assumptions=ASSUMPTION,
-            ),
-            Measure(
-                STUDY,
-                f"{case}: motion resistance / weight at the shallowest depth scanned",
-                "-",
-                "min",
-                ((name, "resistance_coefficient"),),
-                assumptions=ASSUMPTION,
-            ),
-            Measure(
-                STUDY,
-                f"{case}: of which CRREL 95-7 eq. 8's rear-axle term, at that depth",
-                "-",
-                "min",
-                ((name, "crrel_rear_axle_coefficient"),),
-                assumptions=ASSUMPTION,
-            ),
-        ]
+            )
+        )
+        if limit.deepest_crossed_m > 0.0:
+            measures += [
+                Measure(
+                    STUDY,
+                    f"{case}: motion resistance / weight at the shallowest depth crossed",
+                    "-",
+                    "first",
+                    ((name, "resistance_coefficient"),),
+                    assumptions=ASSUMPTION,
+                ),
+                Measure(
+                    STUDY,
+                    f"{case}: of which CRREL 95-7 eq. 8's rear-axle term, at that depth",
+                    "-",
+                    "first",
+                    ((name, "crrel_rear_axle_coefficient"),),
+                    assumptions=ASSUMPTION,
+                ),
+            ]
     return measures
 
 

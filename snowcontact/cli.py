@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from snowcontact.errors import ParameterError, SimulationDiverged, check_positive
+from snowcontact.errors import ParameterError, SimulationDiverged
 from snowcontact.models import MODELS
 from snowcontact.output import ColumnWriter, check_output, write_rows
 from snowcontact.planner import DEFAULT_MAX_SPEED_KMH, DEFAULT_MIN_SPEED_KMH
@@ -551,7 +551,8 @@ def _mobility(args: argparse.Namespace) -> None:
     for density in densities:
         if not 0.0 < density < 0.5:
             raise ParameterError("densities_gcc", density, "a density in (0, 0.5) g/cm^3, below the compacted 0.5")
-    check_positive("workers", args.workers)
+    if args.workers < 1:
+        raise ParameterError("workers", args.workers, "a whole number of processes, at least 1")
     search = MobilitySearch(
         args.speed_kmh, args.max_depth_m, args.scan_step_m, args.resolution_m, args.model, args.tire_model
     )
@@ -565,10 +566,11 @@ def _mobility(args: argparse.Namespace) -> None:
         f"deepest level snow crossed at {args.speed_kmh:g} km/h ({args.model}, {args.tire_model} tyre, torque drive):"
     )
     for limit in limits:
+        deepest_tried_m = max(run.depth_m for run in limit.runs)
         beyond = (
             f"stuck at {limit.stuck_depth_m:.2f} m by {limit.stopped_by}"
             if limit.stuck_depth_m is not None
-            else f"crossed every depth to {args.max_depth_m:g} m"
+            else f"crossed every depth tried, to {deepest_tried_m:g} m"
         )
         coefficients = ", ".join(
             f"{run.depth_m:g} m: {run.resistance_coefficient:.3f}"
@@ -580,10 +582,13 @@ def _mobility(args: argparse.Namespace) -> None:
             f"resistance/weight {coefficients or 'none crossed'}"
         )
     low_m, high_m = TESTED_SNOW_DEPTH_M
-    deepest_m = max(run.depth_m for limit in limits for run in limit.runs)
-    if deepest_m > high_m or min(densities) < TESTED_SNOW_DENSITY_GCC[0] or max(densities) > TESTED_SNOW_DENSITY_GCC[1]:
+    depths_m = [run.depth_m for limit in limits for run in limit.runs]
+    shallowest_m, deepest_m = min(depths_m), max(depths_m)
+    outside_depths = shallowest_m < low_m or deepest_m > high_m
+    if outside_depths or min(densities) < TESTED_SNOW_DENSITY_GCC[0] or max(densities) > TESTED_SNOW_DENSITY_GCC[1]:
         print(
-            f"snowcontact: warning: depths up to {deepest_m:g} m at {min(densities):g}-{max(densities):g} g/cm^3 "
+            f"snowcontact: warning: depths {shallowest_m:g}-{deepest_m:g} m at {min(densities):g}-{max(densities):g} "
+            "g/cm^3 "
             f"leave the {low_m * 100:g}-{high_m * 100:g} cm and {TESTED_SNOW_DENSITY_GCC[0]:g}-"
             f"{TESTED_SNOW_DENSITY_GCC[1]:g} g/cm^3 the CRREL snow laws were fitted to; bulldozing is not modelled",
             file=sys.stderr,

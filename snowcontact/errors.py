@@ -30,6 +30,9 @@ class ParameterError(ValueError):
     def message(self, display_name: str) -> str:
         return f"{display_name} = {self.value!r} is invalid: valid range is {self.valid}"
 
+    def __reduce__(self):  # a worker process's error reaches its parent whole
+        return type(self), (self.name, self.value, self.valid)
+
 
 def check_finite(name: str, value: float) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
@@ -76,6 +79,10 @@ class SimulationDiverged(RuntimeError):
         self.time_s = time_s
         self.step = step
         self.quantity = quantity
+        self.value = value
+
+    def __reduce__(self):  # a worker process's error reaches its parent whole
+        return type(self), (self.time_s, self.step, self.quantity, self.value)
 
 
 SINKAGE_TOLERANCE_M = 1e-9

@@ -21,9 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
-from snowcontact.errors import ParameterError, check_positive
+from snowcontact.errors import ParameterError, check_finite, check_positive
 from snowcontact.params import MAX_SNOW_DEPTH_M
 
+MIN_RESOLUTION_M = 1e-3
+"""Finest depth resolution a search takes, m: a millimetre, far below what the snow's depth is known to."""
 MOBILITY_RUN_UP_M = 1.0
 """Level snow before the steady part of a mobility run begins, m."""
 MOBILITY_RUN_M = 7.0
@@ -128,25 +130,43 @@ class MobilitySearch:
             raise ParameterError(
                 "scan_step_m", self.scan_step_m, f"a step of at most --max-depth-m ({self.max_depth_m:g} m)"
             )
-        check_positive("resolution_m", self.resolution_m)
-        if self.resolution_m > self.scan_step_m:
+        if not MIN_RESOLUTION_M <= check_finite("resolution_m", self.resolution_m) <= self.scan_step_m:
             raise ParameterError(
-                "resolution_m", self.resolution_m, f"a resolution of at most --scan-step-m ({self.scan_step_m:g} m)"
+                "resolution_m",
+                self.resolution_m,
+                f"a resolution from {MIN_RESOLUTION_M:g} m to --scan-step-m ({self.scan_step_m:g} m)",
             )
 
+    def check(self, vehicles: Sequence[str], densities_gcc: Sequence[float]) -> None:
+        """Refuse, before any run, a case that cannot run: each vehicle and density resolved at the deepest snow
+        searched (what ``resolve_run`` refuses names ``speed_kmh`` for a run too long for the memory budget)."""
+        from snowcontact.runs import resolve_run
 
-def mobility_result(
-    vehicle_name: str, density_gcc: float, depth_m: float, speed_kmh: float, model: str, tire_model: str = "radial"
-):
-    """The ``Result`` of ``model`` with the default setup of ``tire_model`` driven through ``depth_m`` of level
-    snow."""
-    from snowcontact.runs import simulate
+        for vehicle_name in vehicles:
+            for density_gcc in densities_gcc:
+                scenario = mobility_scenario(vehicle_name, density_gcc, self.max_depth_m, self.speed_kmh)
+                try:
+                    resolve_run(scenario, self.model, setup=self.setup)
+                except ParameterError as error:
+                    if error.name == "dt_s":
+                        raise ParameterError("speed_kmh", self.speed_kmh, "a speed whose run fits in memory") from None
+                    raise
+
+    @property
+    def setup(self):
+        """The vehicle setup of its runs: ``tire_model``, normal force, torque drive."""
+        from snowcontact.tire import VehicleSetup
+
+        return VehicleSetup(tire_model=self.tire_model)
+
+
+def mobility_scenario(vehicle_name: str, density_gcc: float, depth_m: float, speed_kmh: float):
+    """The level-snow run of a mobility search at one depth."""
     from snowcontact.scenario import obstacle_scenario
     from snowcontact.snow import SnowCover
-    from snowcontact.tire import VehicleSetup
     from snowcontact.vehicles import vehicle
 
-    scenario = obstacle_scenario(
+    return obstacle_scenario(
         vehicle(vehicle_name),
         "flat",
         speed_kmh,
@@ -154,7 +174,17 @@ def mobility_result(
         run_up_m=MOBILITY_RUN_UP_M,
         run_out_m=MOBILITY_RUN_M - MOBILITY_RUN_UP_M,
     )
-    return simulate(scenario, model, setup=VehicleSetup(tire_model=tire_model))
+
+
+def mobility_result(
+    vehicle_name: str, density_gcc: float, depth_m: float, speed_kmh: float, model: str, tire_model: str = "radial"
+):
+    """The ``Result`` of ``model`` with the setup of ``tire_model`` (``MobilitySearch.setup``) driven through
+    ``depth_m`` of level snow."""
+    from snowcontact.runs import simulate
+
+    scenario = mobility_scenario(vehicle_name, density_gcc, depth_m, speed_kmh)
+    return simulate(scenario, model, setup=MobilitySearch(tire_model=tire_model).setup)
 
 
 def mobility_run(
@@ -198,7 +228,10 @@ def mobility_limit(
             break
         crossed_m = outcome.depth_m
     while stuck is not None and stuck.depth_m - crossed_m > search.resolution_m * (1 + 1e-9):
-        outcome = attempt((crossed_m + stuck.depth_m) / 2)
+        middle_m = round((crossed_m + stuck.depth_m) / 2, 6)
+        if middle_m in (crossed_m, stuck.depth_m):  # the depths' rounding is reached: nothing new to try
+            break
+        outcome = attempt(middle_m)
         if outcome.crossed:
             crossed_m = outcome.depth_m
         else:
@@ -227,7 +260,9 @@ def mobility_limits(
     workers: int = 1,
     progress=None,
 ) -> list[MobilityLimit]:
-    """``mobility_limit`` of every vehicle at every density, on ``workers`` processes; ``progress(done, total)``."""
+    """``mobility_limit`` of every vehicle at every density, on ``workers`` processes; ``progress(done, total)``.
+    Every case is checked first (``MobilitySearch.check``)."""
+    search.check(vehicles, densities_gcc)
     cases = [(vehicle, density, search) for vehicle in vehicles for density in densities_gcc]
     if progress is not None:
         progress(0, len(cases))

@@ -99,8 +99,9 @@ HMMWV_TRACK_WIDTH_M = 1.82
 """[H]: between tyre centre lines; the belly between the tracks is this minus a tyre width."""
 TRAILING_RESISTANCE_COEFFICIENTS = (0.0475, 0.0246)
 """[C] eq. 8: the motion resistance of the second and the third wheel through the snow of a wheel track, per
-newton of its load and per unit of the depth ratio (``TRAILING_DEPTH_SCALE_M``). [C] found a fourth wheel's
-coefficient negative, a physical impossibility, and dropped it: later wheels meet the rolling resistance only.
+newton of its load and per unit of the depth ratio (``TRAILING_DEPTH_SCALE_M``). [C] found that a term for a
+fourth axle added little and forced the third's coefficient negative, a physical impossibility, and kept none:
+later wheels meet the rolling resistance only.
 Read as the snow's part, on top of ``ROLLING_RESISTANCE_COEFFICIENT`` ([C] subtracts the hard-surface resistance of
 its measured tyres); the fit's snow was 10-37 cm deep."""
 TRAILING_DEPTH_SCALE_M = 0.22

@@ -69,7 +69,7 @@ def _failure(
     metrics: CrossingMetrics, accel_limit_g: float, absorbed_power_limit_w: float, require_contact: bool
 ) -> str | None:
     if not metrics.crossed:  # what stopped it: the driveline, the belly on the snow or traction
-        return metrics.stopped_by
+        return metrics.stopped_by or "stuck"
     if metrics.high_centred:
         return "high_centred"
     if metrics.peak_shock_g >= accel_limit_g:

@@ -221,10 +221,12 @@ def compaction_resistance_n(width_m, sinkage_m, met_sinkage_m, max_sinkage_m, st
     return width_m * np.maximum(pressed - already, 0.0)
 
 
-def trailing_resistance_n(coefficient, normal_force_n, met_sinkage_m, max_sinkage_m, strength_pa, final_density_gcc):
+def trailing_resistance_n(coefficient, load_n, met_sinkage_m, max_sinkage_m, strength_pa, final_density_gcc):
     """Motion resistance of a wheel in the rut of wheels ahead of it on its track, N ([C] eq. 8, params
-    ``TRAILING_RESISTANCE_COEFFICIENTS``): its ``coefficient`` times max(h / 0.22 m, 1) times its load, where it
-    meets a rut (``met_sinkage_m`` > 0); 0 elsewhere. The Wong law compacts nothing below a rut a wheel as heavy
+    ``TRAILING_RESISTANCE_COEFFICIENTS``): its ``coefficient`` times max(h / 0.22 m, 1) times its (vertical) load,
+    where it meets a rut (``met_sinkage_m`` > 0); 0 elsewhere. On a snow field the wheels counted through are the
+    lane's (``SnowField.wheels_through``), and a wheel meeting a rut over part of its width meets all of the term
+    (assumption: [C]'s wheels ran in each other's ruts). The Wong law compacts nothing below a rut a wheel as heavy
     left: this is what the field data find there, the snow falling back into the rut and springing back under it.
 
     h is the local snow depth, z_w / (1 - rho_0 / rho_f) with rho_0 = P_w / C_r ([R] eqs. 5-6): from the law's
@@ -233,7 +235,7 @@ def trailing_resistance_n(coefficient, normal_force_n, met_sinkage_m, max_sinkag
     max_sinkage_m = np.asarray(max_sinkage_m, dtype=float)
     depth_m = max_sinkage_m / (1.0 - np.asarray(strength_pa) / snow_strength_pa(final_density_gcc))
     ratio = np.maximum(depth_m / TRAILING_DEPTH_SCALE_M, 1.0)
-    loaded = np.maximum(normal_force_n, 0.0)
+    loaded = np.maximum(load_n, 0.0)
     return np.where(np.asarray(met_sinkage_m) > 0.0, coefficient * ratio * loaded, 0.0)
 
 

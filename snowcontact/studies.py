@@ -97,6 +97,7 @@ def psd_peak_frequency_hz(time_s, accel, resolution_hz) -> float:
 METRICS: dict[str, Callable[..., float]] = {
     "ptp": _ptp,
     "max": lambda v: float(np.max(v)),
+    "first": lambda v: float(v[0]),
     "min": lambda v: float(np.min(v)),
     "min_kmh": lambda v: float(np.min(v)) * 3.6,  # of a speed in m/s
     "max_abs": lambda v: float(np.max(np.abs(v))),

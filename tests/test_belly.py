@@ -65,6 +65,13 @@ def test_the_belly_on_the_snow_is_the_same_on_both_backends():
     assert np.max(python.body["belly_load_n"]) > 0.0
     for name in ("belly_load_n", "belly_drag_n", "speed_mps"):
         np.testing.assert_allclose(compiled.body[name], python.body[name], rtol=1e-9, atol=1e-6, err_msg=name)
+    # The tyres buried past their centres, the rear one in the front's rut (its CRREL trailing resistance).
+    assert np.max(python.wheels["front"]["sinkage_m"]) > HMMWV.tire_radius_m
+    for wheel in ("front", "rear"):
+        for name in ("motion_resistance_n", "longitudinal_force_n", "normal_force_n"):
+            np.testing.assert_allclose(
+                compiled.wheels[wheel][name], python.wheels[wheel][name], rtol=1e-9, atol=1e-6, err_msg=name
+            )
 
 
 def test_a_point_tyre_quarter_car_gets_stuck_in_deep_level_snow():

@@ -6,6 +6,7 @@ import pytest
 
 from snowcontact import SnowCover, VehicleSetup, obstacle_scenario, simulate, vehicle
 from snowcontact.params import ROLLING_RESISTANCE_COEFFICIENT, TRAILING_DEPTH_SCALE_M, snow_strength_pa
+from snowcontact.snow import compaction_resistance_n
 
 HMMWV = vehicle("hmmwv")
 
@@ -43,12 +44,15 @@ def test_the_rear_wheel_in_the_front_wheels_rut_meets_crrel_trailing_resistance(
     load alone, so the lighter rear wheel sinks exactly no deeper than the rut.)"""
     run = simulate(_level(depth_m), "half-mujoco", setup=VehicleSetup.as_in_report())
     ratio = max(depth_m / TRAILING_DEPTH_SCALE_M, 1.0)
-    rear_load_n = _steady(run, "rear", "normal_force_n")
-    expected_n = (ROLLING_RESISTANCE_COEFFICIENT + 0.0475 * ratio) * rear_load_n
-    np.testing.assert_allclose(_steady(run, "rear", "motion_resistance_n"), expected_n, rtol=1e-6)
-    front = run.wheels["front"]
-    compaction_n = front["motion_resistance_n"] - ROLLING_RESISTANCE_COEFFICIENT * front["normal_force_n"]
-    assert np.min(compaction_n[run.x_m > 2.0]) > 0.0  # Bekker's, of the virgin snow
+    rolling_n = ROLLING_RESISTANCE_COEFFICIENT * _steady(run, "rear", "normal_force_n")
+    expected_n = rolling_n + 0.0475 * ratio * _steady(run, "rear", "vertical_force_n")
+    np.testing.assert_allclose(_steady(run, "rear", "motion_resistance_n"), expected_n, rtol=1e-9)
+    # The front wheel: rolling and Bekker's compaction of the virgin snow, nothing more.
+    max_sinkage_m = depth_m * (1 - 0.25 / 0.5)
+    sinkage_m = _steady(run, "front", "sinkage_m")
+    compaction_n = compaction_resistance_n(0.33, sinkage_m, 0.0, max_sinkage_m, snow_strength_pa(0.25))
+    expected_n = ROLLING_RESISTANCE_COEFFICIENT * _steady(run, "front", "normal_force_n") + compaction_n
+    np.testing.assert_allclose(_steady(run, "front", "motion_resistance_n"), expected_n, rtol=1e-9)
 
 
 def test_the_default_hmmwv_gets_stuck_where_the_snow_carries_its_belly():

@@ -24,16 +24,22 @@ STEP_M = 1e-6
 """Half-width of the central differences, m: far below the 0.5 mm samples, above round-off."""
 
 
-def _contact(depth_m: float = 0.145):
-    scenario = obstacle_scenario(HMMWV, "bump1", snow=SnowCover(depth_m, 0.25, memory="plastic"), run_up_m=1.0)
+def _contact(depth_m: float = 0.145, snow_surface: str = "uniform"):
+    snow = SnowCover(depth_m, 0.25, memory="plastic")
+    scenario = obstacle_scenario(HMMWV, "bump1", snow=snow, snow_surface=snow_surface, run_up_m=1.0)
     run = prepare_run(resolve_run(scenario, "half-mujoco", "wong", VehicleSetup()))
     return run, run.contacts[0]
 
 
-def test_jacobian_is_the_rays_own_derivative():
+@pytest.mark.parametrize("snow_surface", ["uniform", "level"])
+def test_jacobian_is_the_rays_own_derivative(snow_surface):
     """On the snow, the bump's faces and an old rut the rear rays stand on, d(ray_fx, fz)/d(x, z) is what
-    central differences of ``evaluate`` give, to 1e-6 of its largest entry."""
-    _, contact = _contact()
+    central differences of ``evaluate`` give, to 1e-6 of its largest entry; also under level snow, thinner over
+    the bump, whose z_w varies along the track (a ray's column moves with it)."""
+    _, contact = _contact(0.3 if snow_surface == "level" else 0.145, snow_surface)
+    # Level snow's z_w is linear between the 0.5 mm samples, with a kink at each: a difference straddling one
+    # is no derivative. At 1e-8 m a ray's column does once in 25,000, still far above round-off.
+    step_m = STEP_M if snow_surface == "uniform" else 1e-8
     rut = contact.ruts.rut
     rut.sinkage_nodes_m[:] = 0.03 * np.sin(0.01 * np.arange(rut.sinkage_nodes_m.size)) ** 2
     checked = 0
@@ -44,11 +50,11 @@ def test_jacobian_is_the_rays_own_derivative():
             if np.max(forces.fz_n) < 1e3:
                 continue
             numeric = np.empty((2, 2, 2))
-            for motion, (dx, dz) in enumerate(((STEP_M, 0.0), (0.0, STEP_M))):
+            for motion, (dx, dz) in enumerate(((step_m, 0.0), (0.0, step_m))):
                 ahead = contact.evaluate(x + dx, z + dz)
                 behind = contact.evaluate(x - dx, z - dz)
-                numeric[:, 0, motion] = (ahead.ray_fx_n - behind.ray_fx_n) / (2 * STEP_M)
-                numeric[:, 1, motion] = (ahead.fz_n - behind.fz_n) / (2 * STEP_M)
+                numeric[:, 0, motion] = (ahead.ray_fx_n - behind.ray_fx_n) / (2 * step_m)
+                numeric[:, 1, motion] = (ahead.fz_n - behind.fz_n) / (2 * step_m)
             scale = np.max(np.abs(numeric))
             assert scale > 1e4  # a stiffness, N/m
             np.testing.assert_allclose(forces.ray_jacobian, numeric, rtol=0, atol=1e-6 * scale)

@@ -79,3 +79,26 @@ def test_bad_mobility_input_is_one_line_and_exit_status_2(option, value, message
     assert main(["mobility", option, value, "--quiet"]) == 2
     error = capsys.readouterr().err
     assert message in error and len(error.strip().splitlines()) == 1
+
+
+def _stopped(drive_torque_nm: float, tyres_n: float, belly_n: float):
+    """The last row of a half-car's run: both wheels' drive torque and vertical force, the belly's load."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from snowcontact import VehicleSetup
+
+    wheel = {"drive_torque_nm": np.array([drive_torque_nm]), "vertical_force_n": np.array([tyres_n / 2])}
+    body = {"belly_load_n": np.array([belly_n])}
+    return SimpleNamespace(wheels={"front": wheel, "rear": wheel}, body=body, setup=VehicleSetup())
+
+
+def test_what_stopped_a_vehicle_is_the_driveline_then_the_belly_then_traction():
+    from snowcontact.ride import stop_cause
+    from snowcontact.tire import VehicleSetup
+
+    most_nm = VehicleSetup().wheel_torque_limit_nm
+    assert stop_cause(_stopped(most_nm, 4e3, 9e3)) == "driveline"  # every wheel at its largest torque
+    assert stop_cause(_stopped(0.9 * most_nm, 4e3, 9e3)) == "belly"  # the snow carries more than the tyres
+    assert stop_cause(_stopped(0.9 * most_nm, 9e3, 4e3)) == "traction"

@@ -399,7 +399,7 @@ class WongContact:
             )
             strength = self.window.sample(wheel_x_m, self.window.strength_pa)
             trailing = trailing_resistance_n(
-                self.trailing_coefficient, normal, met, max_sinkage, strength, self.scenario.snow_law.final_density_gcc
+                self.trailing_coefficient, fz, met, max_sinkage, strength, self.scenario.snow_law.final_density_gcc
             )
             not_by_rays = not_by_rays + trailing
             resistance = not_by_rays + compaction_resistance_n(self.tire_width_m, sinkage, met, max_sinkage, strength)

@@ -515,7 +515,7 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
       if (met > 0.0) {  // in the rut of the wheels ahead (snow.trailing_resistance_n)
         double depth = max_sinkage / (1.0 - strength / b->final_strength);
         not_by_rays = not_by_rays + b->trailing_coefficient[wheel] * larger(depth / b->trailing_depth_scale, 1.0) *
-                                        loaded;
+                                        larger(fz, 0.0);
       }
       // Bekker's compaction resistance of the snow this wheel presses anew.
       double pressed = compaction_work(sinkage, max_sinkage, strength);
