@@ -52,6 +52,24 @@ def test_a_second_pass_in_the_ruts_compacts_nothing_more_and_one_aside_meets_vir
     assert 0.0 < _compaction_n(half, rut_coefficient) < _compaction_n(first)
 
 
+def test_a_pass_half_over_old_ruts_compacts_only_the_strips_on_virgin_snow():
+    """Half a tyre width aside, the second pass sinks as deep as the first (the same load, and the mean rut under
+    it shallower than that): the strips it shares with the first pass's rut are pressed to that depth already and
+    compact nothing, the others are virgin and compact as the first pass did, each from its own level. So its
+    compaction is the first's times the share of its strips on virgin snow (the mean rut would give more)."""
+    from snowcontact.runs import lane_field
+
+    offset_m = HMMWV.tire_width_m / 2
+    first, half = simulate_passes(FLAT_SNOW, "quarter-mujoco", 2, offset_m, setup=VehicleSetup.as_in_report())
+    field = lane_field(FLAT_SNOW, "quarter-mujoco", 2, offset_m)
+    under_first = set(range(*field.rows_under(0.0, HMMWV.tire_width_m).indices(field.y_m.size)))
+    under_second = set(range(*field.rows_under(offset_m, HMMWV.tire_width_m).indices(field.y_m.size)))
+    virgin_share = len(under_second - under_first) / len(under_second)
+    assert 0.4 < virgin_share < 0.6
+    ratio = _compaction_n(half, TRAILING_RESISTANCE_COEFFICIENTS[0]) / _compaction_n(first)
+    assert ratio == pytest.approx(virgin_share, rel=1e-9)
+
+
 def test_passes_refuse_snow_without_memory_and_the_cli_writes_a_pass_column(tmp_path, capsys):
     elastic = obstacle_scenario(HMMWV, "flat", snow=SnowCover(0.145, memory="elastic"), run_up_m=1.0, run_out_m=1.0)
     with pytest.raises(ValueError, match="snow_memory"):

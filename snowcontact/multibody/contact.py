@@ -177,6 +177,20 @@ class TrackRuts:
                 keep = np.isfinite(sinkage)
                 self.press(wheel, lambda rut, x=x[keep], sinkage=sinkage[keep]: rut.press(x, sinkage))
 
+    def strips_compaction_work_j_per_m2(self, x_m, sinkage_m, max_sinkage_m, strength_pa) -> np.ndarray:
+        """On a snow field: the work of compacting each strip under the footprint from its own rut to ``sinkage_m``,
+        averaged over the strips, J/m^2 (a strip pressed deeper gives none); each strip is read at the first node
+        ahead of x, which the point tyre there has not pressed yet (it presses the nodes it passed)."""
+        layout = self.field_strips[0]
+        node = np.floor((x_m - layout.start_m) / layout.spacing_m).astype(np.int64) + 1 - layout.first_node
+        node = np.clip(node, 0, layout.sinkage_nodes_m.size - 1)
+        pressed = compaction_work_j_per_m2(sinkage_m, max_sinkage_m, strength_pa)
+        total = np.zeros_like(pressed)
+        for strip in self.field_strips:  # strip after strip: the plugin's order
+            already = compaction_work_j_per_m2(strip.sinkage_nodes_m[node], max_sinkage_m, strength_pa)
+            total = total + np.maximum(pressed - already, 0.0)
+        return total / len(self.field_strips)
+
     def press(self, wheel: int, pressing) -> None:
         """What a wheel leaves, ``pressing(rut) -> (first, last) nodes pressed or None``: it presses the rut and
         the ruts the wheels behind it meet, not the one it meets itself. On a snow field it presses the strips
@@ -402,7 +416,12 @@ class WongContact:
                 self.trailing_coefficient, fz, met, max_sinkage, strength, self.scenario.snow_law.final_density_gcc
             )
             not_by_rays = not_by_rays + trailing
-            resistance = not_by_rays + compaction_resistance_n(self.tire_width_m, sinkage, met, max_sinkage, strength)
+            if setup.tire_model == "point" and self.ruts.field_strips:  # each strip from its own level
+                work = self.ruts.strips_compaction_work_j_per_m2(wheel_x_m, sinkage, max_sinkage, strength)
+                compaction = self.tire_width_m * work
+            else:
+                compaction = compaction_resistance_n(self.tire_width_m, sinkage, met, max_sinkage, strength)
+            resistance = not_by_rays + compaction
         belly_load = belly_drag = np.zeros_like(fz)
         if setup.drive == "torque":
             limit = traction_limit_n(normal, area, max_sinkage > 0.0)

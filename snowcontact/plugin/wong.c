@@ -517,10 +517,22 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
         not_by_rays = not_by_rays + b->trailing_coefficient[wheel] * larger(depth / b->trailing_depth_scale, 1.0) *
                                         larger(fz, 0.0);
       }
-      // Bekker's compaction resistance of the snow this wheel presses anew.
+      // Bekker's compaction resistance of the snow this wheel presses anew: on a snow field under the point tyre
+      // each strip from its own level, read at the first node ahead (TrackRuts.strips_compaction_work_j_per_m2).
       double pressed = compaction_work(sinkage, max_sinkage, strength);
-      double already = compaction_work(met, max_sinkage, strength);
-      resistance = not_by_rays + b->tire_width * larger(pressed - already, 0.0);
+      if (b->field_strips > 0 && !b->radial) {
+        int64_t node = (int64_t)floor((x - b->rut_start) / b->rut_spacing) + 1 - b->rut_first;
+        node = node < 0 ? 0 : (node > b->rut_nodes - 1 ? b->rut_nodes - 1 : node);
+        double total = 0.0;
+        for (int64_t row = 0; row < b->field_strips; row++) {
+          double already = compaction_work(b->field_rows[row * b->rut_nodes + node], max_sinkage, strength);
+          total = total + larger(pressed - already, 0.0);
+        }
+        resistance = not_by_rays + b->tire_width * (total / (double)b->field_strips);
+      } else {
+        double already = compaction_work(met, max_sinkage, strength);
+        resistance = not_by_rays + b->tire_width * larger(pressed - already, 0.0);
+      }
     }
     double traction = 0.0;
     if (b->torque_drive) {
