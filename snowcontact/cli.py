@@ -540,7 +540,7 @@ def _numbers(name: str, text: str) -> list[float]:
 
 def _mobility(args: argparse.Namespace) -> None:
     from snowcontact.mobility import MobilitySearch, mobility_limits, plot_mobility
-    from snowcontact.validity import TESTED_SNOW_DENSITY_GCC, TESTED_SNOW_DEPTH_M
+    from snowcontact.validity import TESTED_SNOW_DENSITY_GCC, TESTED_SNOW_DEPTH_M, span
     from snowcontact.vehicles import VEHICLES
 
     vehicles = [name.strip() for name in args.vehicles.split(",")]
@@ -587,8 +587,8 @@ def _mobility(args: argparse.Namespace) -> None:
     outside_depths = shallowest_m < low_m or deepest_m > high_m
     if outside_depths or min(densities) < TESTED_SNOW_DENSITY_GCC[0] or max(densities) > TESTED_SNOW_DENSITY_GCC[1]:
         print(
-            f"snowcontact: warning: depths {shallowest_m:g}-{deepest_m:g} m at {min(densities):g}-{max(densities):g} "
-            "g/cm^3 "
+            f"snowcontact: warning: depths {span((shallowest_m, deepest_m), 'm')} at "
+            f"{span((min(densities), max(densities)), 'g/cm^3')} "
             f"leave the {low_m * 100:g}-{high_m * 100:g} cm and {TESTED_SNOW_DENSITY_GCC[0]:g}-"
             f"{TESTED_SNOW_DENSITY_GCC[1]:g} g/cm^3 the CRREL snow laws were fitted to; bulldozing is not modelled",
             file=sys.stderr,

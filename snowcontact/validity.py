@@ -69,13 +69,13 @@ def validity_warnings(run: RunTally, metrics: CrossingMetrics) -> list[str]:
         low, high = TESTED_SNOW_DEPTH_M
         if depths[0] < low or depths[1] > high:
             found.append(
-                f"snow depth {_span(depths, 'm')} is outside the {low * 100:g}-{high * 100:g} cm the CRREL "
+                f"snow depth {span(depths, 'm')} is outside the {low * 100:g}-{high * 100:g} cm the CRREL "
                 "shallow-snow law was tested on (Richmond, CRREL 95-7)"
             )
         low, high = TESTED_SNOW_DENSITY_GCC
         if densities[0] < low or densities[1] > high:
             found.append(
-                f"snow density {_span(densities, 'g/cm^3')} is outside the {low:g}-{high:g} g/cm^3 the CRREL "
+                f"snow density {span(densities, 'g/cm^3')} is outside the {low:g}-{high:g} g/cm^3 the CRREL "
                 "shallow-snow law was tested on (Richmond, CRREL 95-7)"
             )
         low, high = REPORT_GROUND_PRESSURE_KPA
@@ -113,7 +113,8 @@ def _cover_range(scenario, model: str) -> tuple[tuple[float, float], tuple[float
     return (snow.depth_m, snow.depth_m), (snow.density_gcc, snow.density_gcc)
 
 
-def _span(values: tuple[float, float], unit: str) -> str:
+def span(values: tuple[float, float], unit: str) -> str:
+    """``0.1-0.3 m``, or ``0.2 m`` when both ends agree."""
     low, high = values
     return f"{low:g} {unit}" if low == high else f"{low:g}-{high:g} {unit}"
 
