@@ -443,7 +443,8 @@ def _square_root_ray_forces(
         log_depth[active] = square_root_ray_law(
             overlap_m[active], incidence[active], axial_rate[active], strength_n[active], max_sinkage_m[active]
         )
-    law_sinkage_m = np.where(active, -max_sinkage_m * np.expm1(log_depth), 0.0)
+    grown = np.expm1(log_depth)  # e^t - 1
+    law_sinkage_m = np.where(active, -max_sinkage_m * grown, 0.0)
     sinkage_m = np.maximum(law_sinkage_m, rut_sinkage_m)
     # The radial tyre only pushes (models refuse it a bilateral contact): a ray that would lengthen is slack.
     free_shortening_m = (overlap_m - sinkage_m) / incidence
@@ -458,14 +459,13 @@ def _square_root_ray_forces(
         d_strength = -strength_n * d_kappa / kappa_per_m
         # dH = 0 with H(t; overlap, g, z_w, a P_w): K ds + a P_w dt + t d(a P_w), 2 g s ds = dN - (s^2 - c0) dg,
         # N = overlap - z_w + z_w e^t; then dz = -(e^t - 1) dz_w - z_w e^t dt.
-        grown = np.expm1(log_depth)
         law_shortening = np.where(active, (overlap_m + max_sinkage_m * grown) / incidence, 0.0)
         spread = axial_rate / (2 * incidence * np.sqrt(onset + law_shortening))
         d_t = -(
             spread * (motion.overlap + grown * d_max_sinkage - law_shortening * motion.incidence)
             + log_depth * d_strength
-        ) / (spread * max_sinkage_m * np.exp(log_depth) + strength_n)
-        d_law = np.where(active, -grown * d_max_sinkage - max_sinkage_m * np.exp(log_depth) * d_t, 0.0)
+        ) / (spread * max_sinkage_m * (grown + 1.0) + strength_n)
+        d_law = np.where(active, -grown * d_max_sinkage - max_sinkage_m * (grown + 1.0) * d_t, 0.0)
         d_sinkage = np.where(rut_sinkage_m > law_sinkage_m, motion.rut, d_law)
         d_shortening = (motion.overlap - d_sinkage - shortening_m * motion.incidence) / incidence
         d_fz_n = np.where(free_shortening_m < 0.0, 0.0, axial_rate / (2 * root) * d_shortening)

@@ -58,10 +58,14 @@ def test_in_deep_snow_the_belly_carries_the_weight_the_wheels_lose():
 
 
 def test_the_belly_on_the_snow_is_the_same_on_both_backends():
-    # A 1.5 m run in 1.5 m of snow, short because the Python reference root-finds every square-root ray at every
-    # state: the tyres sink and the belly meets the snow from the start.
-    scenario = _scenario(1.5, run_out_m=0.5)
-    python, compiled = (simulate(scenario, "half-mujoco", backend=backend) for backend in ("python", "compiled"))
+    # A 1.5 m run in 1.5 m of snow, short and on 60 rays because the Python reference root-finds every square-root
+    # ray at every state: the tyres sink and the belly meets the snow from the start.
+    from snowcontact import VehicleSetup
+
+    scenario, setup = _scenario(1.5, run_out_m=0.5), VehicleSetup(ray_count=60)
+    python, compiled = (
+        simulate(scenario, "half-mujoco", backend=backend, setup=setup) for backend in ("python", "compiled")
+    )
     assert np.max(python.body["belly_load_n"]) > 0.0
     for name in ("belly_load_n", "belly_drag_n", "speed_mps"):
         np.testing.assert_allclose(compiled.body[name], python.body[name], rtol=1e-9, atol=1e-6, err_msg=name)

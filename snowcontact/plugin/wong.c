@@ -171,8 +171,9 @@ static double square_root_law(double overlap, double incidence, double axial_rat
   double low = -rigid / strength - 1.0;
   double snow = INFINITY;  // the column under a rigid ray
   if (overlap < max_sinkage) {
-    low = larger(low, log1p(-overlap / max_sinkage));
-    snow = -strength * log1p(-overlap / max_sinkage);
+    double no_shortening = log1p(-overlap / max_sinkage);  // t where the ray is not shortened
+    low = larger(low, no_shortening);
+    snow = -strength * no_shortening;
   }
   double high = 0.0, t = -(isinf(snow) ? rigid : rigid * snow / (rigid + snow)) / strength;
   if (!(t > low && t < high)) t = 0.5 * (low + high);
@@ -207,7 +208,8 @@ static Ray square_root_ray(const SwBinding* b, double overlap, double cos_angle,
   double strength = area * b->tire_stiffness / b->contact_area / kappa;  // a P_w: kappa = k_u / (A_c P_w)
   int active = overlap > 0.0 && max_sinkage > 0.0;
   double t = active ? square_root_law(overlap, incidence, axial_rate, strength, max_sinkage, onset) : 0.0;
-  double law_sinkage = active ? -max_sinkage * expm1(t) : 0.0;
+  double grown = expm1(t);  // e^t - 1
+  double law_sinkage = active ? -max_sinkage * grown : 0.0;
   int on_rut = rut > law_sinkage;
   double sinkage = larger(law_sinkage, rut);
   // The radial tyre only pushes (models refuse it a bilateral contact): a ray that would lengthen is slack.
@@ -225,7 +227,7 @@ static Ray square_root_ray(const SwBinding* b, double overlap, double cos_angle,
   if (!on_rut) {
     d_sinkage.x = d_sinkage.z = 0.0;
     if (active) {
-      double grown = expm1(t), e_t = exp(t);
+      double e_t = grown + 1.0;
       double law_shortening = (overlap + max_sinkage * grown) / incidence;
       double spread = axial_rate / (2.0 * incidence * sqrt(onset + law_shortening));
       double slope = spread * max_sinkage * e_t + strength;
