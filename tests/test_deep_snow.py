@@ -65,3 +65,17 @@ def test_the_default_hmmwv_gets_stuck_where_the_snow_carries_its_belly():
     assert deep.body["belly_load_n"][-1] > tyres_n
     shallow = simulate(_level(0.6, run_out_m=4.0), "half-mujoco")
     assert shallow.crossed and np.max(shallow.body["belly_load_n"]) == 0.0
+
+
+def test_a_planner_is_told_what_stopped_the_vehicle():
+    """``speed-limit`` on level snow the HMMWV cannot cross gives no speed and names the cause, the belly the snow
+    carries (not merely ``high_centred``, which it also is); so does its row's ``stopped_by``, of the metrics a sweep
+    row carries too (``CrossingMetrics.as_dict``)."""
+    from snowcontact.planner import speed_limit
+    from snowcontact.run_spec import RunSpec
+
+    spec = RunSpec(model="half-mujoco", obstacle="flat", snow_depth_m=1.5, run_up_m=1.0, run_out_m=5.0)
+    limit = speed_limit(spec, min_speed_kmh=4.0, max_speed_kmh=6.0)
+    assert (limit.acceptable, limit.limited_by) == (False, "belly")
+    row = limit.row(spec)
+    assert row["at_limit_stopped_by"] == "belly" and row["at_limit_crossed"] is False
