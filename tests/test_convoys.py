@@ -207,3 +207,19 @@ def test_the_full_car_on_a_field_presses_it_as_the_python_reference_does():
                      lateral_offset_m=offset_m)  # fmt: skip
     np.testing.assert_allclose(fields["compiled"].sinkage_m, fields["python"].sinkage_m, rtol=0, atol=1e-12)
     assert fields["compiled"].sinkage_m.max() > 0.05
+
+
+def test_a_field_whose_nodes_fall_on_the_run_ins_end_is_met_as_virgin_snow_from_the_first_row():
+    """A field laid from x = -5 m has a node at x = 0, where the front wheel's run-in rut ends; the half-car's front
+    wheel starts a fraction of a millimetre behind it (the body's static pitch). The point tyre reads the strips
+    two nodes ahead, so from the first row on it compacts virgin snow as it does over a plain rut."""
+    from snowcontact import SnowField, simulate
+
+    short = obstacle_scenario(HMMWV, "flat", snow=SnowCover(0.145, memory="plastic"), run_up_m=0.5, run_out_m=0.5)
+    field = SnowField(short, -5.0, 7.0, half_width_m=0.6)
+    on_field = simulate(short, "half-mujoco", setup=VehicleSetup.as_in_report(), field=field)
+    plain = simulate(short, "half-mujoco", setup=VehicleSetup.as_in_report())
+    assert on_field.x_m[0] < 0.0
+    first_n = float(plain.front["motion_resistance_n"][0])
+    assert first_n > 300.0  # rolling and Bekker's compaction of 14.5 cm of virgin snow
+    assert float(on_field.front["motion_resistance_n"][0]) == pytest.approx(first_n, rel=1e-9)

@@ -174,7 +174,8 @@ def test_snow_field_passes_in_the_old_track_and_beside_it():
     np.testing.assert_array_equal(beside.wheels["front"]["normal_force_n"], first.wheels["front"]["normal_force_n"])
     rut = RutMemory(field.x_m[0], field.x_m[-1])
     rut.sinkage_nodes_m[:] = track
-    again = drive(0.0)  # in the old track: the same as passing over its RutMemory
+    again = drive(0.0)  # in the old track: the same normal force as passing over its RutMemory (the point tyre's
+    # compaction reads the strips two nodes ahead, the rut where it stands: the resistances differ by a few mm)
     direct = simulate(scenario, "half-mujoco", rut=rut, setup=REPORT)
     np.testing.assert_array_equal(again.wheels["front"]["normal_force_n"], direct.wheels["front"]["normal_force_n"])
     assert not np.array_equal(again.wheels["front"]["normal_force_n"], first.wheels["front"]["normal_force_n"])

@@ -46,6 +46,10 @@ from snowcontact.tire import (
     traction_limit_n,
 )
 
+STRIP_LOOKAHEAD_NODES = 2
+"""Where the point tyre reads the snow field's strips to compact them each from its own level: this many rut
+nodes (2 mm each) past the one at or behind its centre, nodes it has not pressed (``strips_compaction_work_j_per_m2``;
+the plugin's SW_STRIP_LOOKAHEAD_NODES)."""
 LINEAR_STAGES = 4
 """Evaluations of the contact a base serves: the stages of one RK4 step (``mj_step`` calls the passive force at
 each), after which the rays are evaluated in full until the step loop rebases."""
@@ -131,7 +135,9 @@ class TrackRuts:
 
     Attributes:
         met_ruts: what each wheel meets: the rut before this run and the presses of the wheels ahead of it, not
-            its own (a point tyre's compaction resistance is the snow it compacts anew); None on elastic snow.
+            its own (a point tyre's compaction resistance is the snow it compacts anew); on a snow field the mean of
+            the strips under the footprint, which its sinkage meets (the point tyre's compaction reads the strips
+            themselves: ``strips_compaction_work_j_per_m2``); None on elastic snow.
         field_strips: on a snow field, the strips under the wheels' footprint, which they press (``press``).
         field_caps_m: on a snow field, those strips' z_w per node, (strips, nodes), the deepest each can be
             pressed, m.
@@ -177,17 +183,20 @@ class TrackRuts:
                 keep = np.isfinite(sinkage)
                 self.press(wheel, lambda rut, x=x[keep], sinkage=sinkage[keep]: rut.press(x, sinkage))
 
-    def strips_compaction_work_j_per_m2(self, x_m, sinkage_m, max_sinkage_m, strength_pa) -> np.ndarray:
-        """On a snow field: the work of compacting each strip under the footprint from its own rut to ``sinkage_m``,
-        averaged over the strips, J/m^2 (a strip pressed deeper gives none); each strip is read at the first node
-        ahead of x, which the point tyre there has not pressed yet (it presses the nodes it passed)."""
+    def strips_compaction_work_j_per_m2(self, x_m, sinkage_m, strength_pa) -> np.ndarray:
+        """On a snow field: the work of compacting each strip under the footprint from its own rut to ``sinkage_m``
+        (at most to its own z_w, as the strips are pressed), averaged over the strips, J/m^2 (a strip pressed deeper
+        gives none). Each strip is read at the second node ahead of x (``STRIP_LOOKAHEAD_NODES``), which the point
+        tyre there has not pressed yet: it presses the nodes it passed, and its run-in's rut ends at x = 0, where
+        a pitched body's front wheel may stand a fraction of a millimetre behind."""
         layout = self.field_strips[0]
-        node = np.floor((x_m - layout.start_m) / layout.spacing_m).astype(np.int64) + 1 - layout.first_node
-        node = np.clip(node, 0, layout.sinkage_nodes_m.size - 1)
-        pressed = compaction_work_j_per_m2(sinkage_m, max_sinkage_m, strength_pa)
-        total = np.zeros_like(pressed)
-        for strip in self.field_strips:  # strip after strip: the plugin's order
-            already = compaction_work_j_per_m2(strip.sinkage_nodes_m[node], max_sinkage_m, strength_pa)
+        node = np.floor((x_m - layout.start_m) / layout.spacing_m).astype(np.int64)
+        node = np.clip(node + STRIP_LOOKAHEAD_NODES - layout.first_node, 0, layout.sinkage_nodes_m.size - 1)
+        total = np.zeros(np.shape(sinkage_m))
+        for strip, caps in zip(self.field_strips, self.field_caps_m, strict=True):  # strip after strip, as the plugin
+            cap = caps[node]
+            pressed = compaction_work_j_per_m2(np.minimum(sinkage_m, cap), cap, strength_pa)
+            already = compaction_work_j_per_m2(strip.sinkage_nodes_m[node], cap, strength_pa)
             total = total + np.maximum(pressed - already, 0.0)
         return total / len(self.field_strips)
 
@@ -417,7 +426,7 @@ class WongContact:
             )
             not_by_rays = not_by_rays + trailing
             if setup.tire_model == "point" and self.ruts.field_strips:  # each strip from its own level
-                work = self.ruts.strips_compaction_work_j_per_m2(wheel_x_m, sinkage, max_sinkage, strength)
+                work = self.ruts.strips_compaction_work_j_per_m2(wheel_x_m, sinkage, strength)
                 compaction = self.tire_width_m * work
             else:
                 compaction = compaction_resistance_n(self.tire_width_m, sinkage, met, max_sinkage, strength)

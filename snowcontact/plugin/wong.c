@@ -520,18 +520,21 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
                                         larger(fz, 0.0);
       }
       // Bekker's compaction resistance of the snow this wheel presses anew: on a snow field under the point tyre
-      // each strip from its own level, read at the first node ahead (TrackRuts.strips_compaction_work_j_per_m2).
-      double pressed = compaction_work(sinkage, max_sinkage, strength);
+      // each strip from its own level to at most its own z_w, read ahead of the wheel
+      // (TrackRuts.strips_compaction_work_j_per_m2).
       if (b->field_strips > 0 && !b->radial) {
-        int64_t node = (int64_t)floor((x - b->rut_start) / b->rut_spacing) + 1 - b->rut_first;
+        int64_t node = (int64_t)floor((x - b->rut_start) / b->rut_spacing) + SW_STRIP_LOOKAHEAD_NODES - b->rut_first;
         node = node < 0 ? 0 : (node > b->rut_nodes - 1 ? b->rut_nodes - 1 : node);
         double total = 0.0;
         for (int64_t row = 0; row < b->field_strips; row++) {
-          double already = compaction_work(b->field_rows[row * b->rut_nodes + node], max_sinkage, strength);
+          double cap = b->field_caps[row * b->rut_nodes + node];
+          double pressed = compaction_work(smaller(sinkage, cap), cap, strength);
+          double already = compaction_work(b->field_rows[row * b->rut_nodes + node], cap, strength);
           total = total + larger(pressed - already, 0.0);
         }
         resistance = not_by_rays + b->tire_width * (total / (double)b->field_strips);
       } else {
+        double pressed = compaction_work(sinkage, max_sinkage, strength);
         double already = compaction_work(met, max_sinkage, strength);
         resistance = not_by_rays + b->tire_width * larger(pressed - already, 0.0);
       }

@@ -20,6 +20,7 @@
 #define SW_OUTPUTS 8
 #define SW_LINEAR_REACH_M 0.05  // contact.LINEAR_REACH_M
 #define SW_LINEAR_STAGES 4      // contact.LINEAR_STAGES
+#define SW_STRIP_LOOKAHEAD_NODES 2  // contact.STRIP_LOOKAHEAD_NODES
 
 // The base the radial tyre's stages linearise about (contact.WongContact.stage_forces): per wheel its centre,
 // the rays' resultant and its Jacobian d(fx, fz)/d(x, z), the deepest loaded column and the loaded area.
