@@ -188,7 +188,8 @@ class TrackRuts:
         (at most to its own z_w, as the strips are pressed), averaged over the strips, J/m^2 (a strip pressed deeper
         gives none). Each strip is read at the second node ahead of x (``STRIP_LOOKAHEAD_NODES``), which the point
         tyre there has not pressed yet: it presses the nodes it passed, and its run-in's rut ends at x = 0, where
-        a pitched body's front wheel may stand a fraction of a millimetre behind."""
+        a pitched body's front wheel may stand a fraction of a millimetre behind. (A wheel rolling back by more
+        than that, a stuck vehicle rocking, reads its own rut there and compacts nothing.)"""
         layout = self.field_strips[0]
         node = np.floor((x_m - layout.start_m) / layout.spacing_m).astype(np.int64)
         node = np.clip(node + STRIP_LOOKAHEAD_NODES - layout.first_node, 0, layout.sinkage_nodes_m.size - 1)
