@@ -5,10 +5,12 @@ and deformable-snow quarter-car models, and MuJoCo quarter-cars, half-cars and f
 is the report's snow law (the table of models: ``MODELS``). ``simulate(scenario, model=...)`` runs any of them
 and returns a ``Result`` of one shape; ``simulate_blocks`` gives the same run block by block, for routes of
 any length in constant memory (rate them with ``RunTally``, write them with ``output.ColumnWriter``);
-``resolve_run`` checks a run once, before anything runs.
+``resolve_run`` checks a run once, before anything runs; ``mobility_limits`` finds the deepest level snow a
+vehicle crosses.
 """
 
 from snowcontact.errors import ParameterError, SimulationDiverged
+from snowcontact.mobility import MobilityLimit, MobilitySearch, mobility_limit, mobility_limits
 from snowcontact.models import MODELS, Model
 from snowcontact.quarter_car import state_space
 from snowcontact.result import Result, SnowFieldFrames
@@ -48,6 +50,8 @@ __all__ = [
     "FlatGround",
     "FullCar",
     "HalfCar",
+    "MobilityLimit",
+    "MobilitySearch",
     "Model",
     "ParameterError",
     "ResolvedRun",
@@ -67,6 +71,8 @@ __all__ = [
     "contact_law",
     "crossing_metrics",
     "iso_8608_road",
+    "mobility_limit",
+    "mobility_limits",
     "obstacle_scenario",
     "plugin_path",
     "resolve_run",
