@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from snowcontact.errors import ParameterError, SimulationDiverged
+from snowcontact.errors import ParameterError, SimulationDiverged, check_choice
 from snowcontact.models import MODELS
 from snowcontact.output import ColumnWriter, check_output, write_rows
 from snowcontact.planner import DEFAULT_MAX_SPEED_KMH, DEFAULT_MIN_SPEED_KMH
@@ -543,10 +543,7 @@ def _mobility(args: argparse.Namespace) -> None:
     from snowcontact.validity import TESTED_SNOW_DENSITY_GCC, TESTED_SNOW_DEPTH_M, span
     from snowcontact.vehicles import VEHICLES
 
-    vehicles = [name.strip() for name in args.vehicles.split(",")]
-    for name in vehicles:
-        if name not in VEHICLES:
-            raise ParameterError("vehicles", name, f"one of {', '.join(VEHICLES)}")
+    vehicles = [check_choice("vehicles", name.strip(), VEHICLES) for name in args.vehicles.split(",")]
     densities = _numbers("densities_gcc", args.densities_gcc)
     for density in densities:
         if not 0.0 < density < 0.5:
