@@ -131,6 +131,23 @@ def test_normal_force_on_a_slope_leans_back_and_its_vertical_part_is_cos_squared
     assert math.degrees(math.atan2(-b.fx_n[0], b.fz_n[0])) == pytest.approx(math.degrees(theta), abs=1e-9)
 
 
+@pytest.mark.parametrize(("depth_m", "density_gcc"), [(0.145, 0.25), (0.6, 0.1)])
+def test_radial_static_height_newton_and_its_bracketing_fallback_agree(depth_m, density_gcc, monkeypatch):
+    """The static start's Newton solve and the brentq it falls back on (here forced by a first guess with the
+    wheel in the air, where the force's derivative is zero) find the same height, each carrying the load."""
+    import snowcontact.multibody.prepare as prepare
+
+    scenario = obstacle_scenario(HMMWV, "flat", snow=SnowCover(depth_m, density_gcc, memory="elastic"), profile="point")
+    contact = WongContact(scenario, RADIAL_CONSTANT_SPEED, np.array([1]), None, -2.0, scenario.distance_m + 2)
+    x = np.array([3.0])
+    newton_z = _static_height_m(contact, x, 0, HMMWV)
+    monkeypatch.setattr(prepare, "static_overlap_m", lambda *_: -0.5)
+    bracketed_z = _static_height_m(contact, x, 0, HMMWV)
+    assert newton_z == pytest.approx(bracketed_z, abs=1e-10)
+    for z in (newton_z, bracketed_z):
+        assert contact.evaluate(x, np.array([z])).fz_n[0] == pytest.approx(HMMWV.static_load_n, rel=1e-9)
+
+
 @pytest.mark.parametrize(("depth_m", "density_gcc"), [(0.145, 0.25), (0.3, 0.25), (0.145, 0.15), (0.6, 0.25)])
 def test_radial_static_sinkage_is_the_point_law_of_the_same_area(depth_m, density_gcc):
     """The deepest column of the radial tyre at rest on snow sinks as the point law under the same load on the
@@ -139,7 +156,7 @@ def test_radial_static_sinkage_is_the_point_law_of_the_same_area(depth_m, densit
     scenario = obstacle_scenario(HMMWV, "flat", snow=SnowCover(depth_m, density_gcc, memory="elastic"), profile="point")
     contact = WongContact(scenario, RADIAL_CONSTANT_SPEED, np.array([1]), None, -2.0, scenario.distance_m + 2)
     x = np.array([3.0])
-    z = _static_height_m(contact, x, 0, HMMWV.static_load_n)
+    z = _static_height_m(contact, x, 0, HMMWV)
     forces = contact.evaluate(x, np.array([z]))
     assert forces.fz_n[0] == pytest.approx(HMMWV.static_load_n, rel=1e-9)
     tire = contact.tire

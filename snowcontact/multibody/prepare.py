@@ -8,12 +8,13 @@ state at the initial static equilibrium (report eq. 3), rolling at the scenario'
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
-from scipy.optimize import brentq
+from scipy.optimize import brentq, root_scalar
 
 from snowcontact.errors import ParameterError
 from snowcontact.models import Model
@@ -28,6 +29,7 @@ from snowcontact.tire import tire_static_deflection_m
 
 if TYPE_CHECKING:
     from snowcontact.runs import ResolvedRun
+    from snowcontact.vehicles import VehicleCorner
 
 
 @dataclass
@@ -153,7 +155,7 @@ def _press_run_in(contact, scenario, setup, front_corner, start_m, end_m, window
     else:
         probe = WongContact(scenario, setup, contact.wheel_body_ids[:1], None, start_m, end_m, window_m)
         x0 = np.zeros(1)
-        z0 = _static_height_m(probe, x0, 0, front_corner.static_load_n)
+        z0 = _static_height_m(probe, x0, 0, front_corner)
         static_sinkage = float(probe.evaluate(x0, np.array([z0])).sinkage_m[0])
     # The front wheel's own past: in the rut and in what the wheels behind meet, not in what it meets.
     contact.ruts.press(0, lambda pressed: pressed.commit(start_m, 0.0, static_sinkage, static_sinkage))
@@ -178,22 +180,33 @@ def run_steps(run: ResolvedRun) -> int:
     return _steps_over(run.scenario, _front_wheel_run(run.scenario, mj_model)[2])
 
 
-def _static_height_m(contact: WongContact, wheel_x_m: np.ndarray, wheel: int, load_n: float) -> float:
-    """Height of one wheel's centre standing at rest under ``load_n`` (the others off the ground), m.
+def _static_height_m(contact: WongContact, wheel_x_m: np.ndarray, wheel: int, corner: VehicleCorner) -> float:
+    """Height of one wheel's centre standing at rest under its static load (the others off the ground), m.
 
-    Root finding (``brentq``) on the vertical ground force: the radial tyre's
-    statics have no closed form.
+    The radial tyre's statics have no closed form: Newton's method on the vertical ground force with the rays'
+    own Jacobian, from the point tyre's closed form (report eq. 3), converges in 4-5 evaluations; where it does
+    not (a wheel starting in the air, a kink between rays), ``brentq`` over every height the wheel can have.
     """
     clear = contact.window.surface_m(wheel_x_m) + contact.tire.radius_m + 1.0
+    load_n = corner.static_load_n
 
-    def excess(z_m: float) -> float:
+    def excess(z_m: float) -> tuple[float, float]:
         z = clear.copy()
         z[wheel] = z_m
-        return float(contact.evaluate(wheel_x_m, z).fz_n[wheel]) - load_n
+        forces = contact.evaluate(wheel_x_m, z)
+        return float(forces.fz_n[wheel]) - load_n, float(forces.ray_jacobian[wheel, 1, 1])
 
     top = float(clear[wheel]) - 1.0
     deepest = top - contact.tire.radius_m / 2 - float(np.max(contact.window.track.max_sinkage_m))
-    return brentq(excess, deepest, top, xtol=1e-12)
+    x = wheel_x_m[wheel : wheel + 1]
+    law = contact.scenario.snow_law_at(float(x[0]))
+    guess = top - static_overlap_m(law, corner, float(contact.ruts.rut_m(x)[0]))
+    with warnings.catch_warnings():  # a zero derivative (the wheel in the air) is the fallback's case
+        warnings.simplefilter("ignore", RuntimeWarning)
+        newton = root_scalar(excess, x0=guess, fprime=True, method="newton", xtol=1e-12)
+    if newton.converged and deepest <= newton.root <= top:
+        return float(newton.root)
+    return brentq(lambda z_m: excess(z_m)[0], deepest, top, xtol=1e-12)
 
 
 def _set_initial_state(mj_model, data, scenario, contacts, tracks, corners, wheel_offsets, front_x0) -> None:
@@ -215,7 +228,7 @@ def _set_initial_state(mj_model, data, scenario, contacts, tracks, corners, whee
                 overlap = static_overlap_m(law, corner, float(contact.ruts.rut_m(x)[0]))
                 centre_z[wheel] = float(contact.window.surface_m(x)[0]) + corner.tire_radius_m - overlap
             else:
-                centre_z[wheel] = _static_height_m(contact, offsets, index, corner.static_load_n)
+                centre_z[wheel] = _static_height_m(contact, offsets, index, corner)
     ride_height = corners[0].ride_height_m
     body_z0 = mj_model.body("chassis").pos[2]
     if len(corners) == 1:
