@@ -11,13 +11,14 @@ import math
 
 import numpy as np
 import pytest
+from scipy.optimize import root_scalar
 
 from snowcontact import SnowCover, VehicleSetup, obstacle_scenario, vehicle
 from snowcontact.multibody.contact import WongContact
 from snowcontact.multibody.prepare import _static_height_m
 from snowcontact.params import ROLLING_RESISTANCE_COEFFICIENT, SNOW_COHESION_PA, SNOW_FRICTION_ANGLE_DEG
 from snowcontact.runs import simulate
-from snowcontact.snow import local_contact_law
+from snowcontact.snow import RutMemory, local_contact_law
 from snowcontact.tire import (
     flat_load_n,
     point_tire,
@@ -146,6 +147,34 @@ def test_radial_static_height_newton_and_its_bracketing_fallback_agree(depth_m, 
     assert newton_z == pytest.approx(bracketed_z, abs=1e-10)
     for z in (newton_z, bracketed_z):
         assert contact.evaluate(x, np.array([z])).fz_n[0] == pytest.approx(HMMWV.static_load_n, rel=1e-9)
+
+
+def test_a_kept_static_height_is_the_solve_of_the_same_inputs_and_only_of_them(monkeypatch):
+    """A start solved once is taken again by a run whose contact reads the same (another speed) and is the
+    height a fresh solve gives, bit for bit; a contact that reads anything else (a rut pressed under the
+    start) is solved anew."""
+    import snowcontact.multibody.prepare as prepare
+
+    monkeypatch.setattr(prepare, "_kept_statics", {})
+    snow = SnowCover(0.145, 0.25, memory="elastic")
+
+    def contact_at(speed_kmh: float, rut=None) -> WongContact:
+        scenario = obstacle_scenario(HMMWV, "flat", snow=snow, profile="point", speed_kmh=speed_kmh)
+        return WongContact(scenario, RADIAL_CONSTANT_SPEED, np.array([1]), rut, -2.0, scenario.distance_m + 2)
+
+    x = np.array([3.0])
+    first = _static_height_m(contact_at(8.0), x, 0, HMMWV)
+    solves = []
+    monkeypatch.setattr(prepare, "root_scalar", lambda *a, **k: solves.append(1) or root_scalar(*a, **k))
+    assert _static_height_m(contact_at(16.0), x, 0, HMMWV) == first
+    assert not solves
+    monkeypatch.setattr(prepare, "_kept_statics", {})
+    assert _static_height_m(contact_at(16.0), x, 0, HMMWV) == first  # solved afresh: the same bits
+    rutted = contact_at(16.0, RutMemory(-2.0, 30.0))
+    rutted.ruts.rut.commit(2.5, 3.5, 0.02, 0.02)
+    deeper = _static_height_m(rutted, x, 0, HMMWV)
+    assert len(solves) == 2
+    assert deeper < first
 
 
 @pytest.mark.parametrize(("depth_m", "density_gcc"), [(0.145, 0.25), (0.3, 0.25), (0.145, 0.15), (0.6, 0.25)])

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import hashlib
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -322,6 +323,25 @@ class WongContact:
             return None
         point = data.xpos[self.belly_body_id] + data.xmat[self.belly_body_id].reshape(3, 3) @ self.belly_offset_m
         return float(point[0]), float(point[2])
+
+    def inputs_digest(self) -> bytes:
+        """A digest of everything ``evaluate`` reads without a belly: the window's samples, the track's rut, the
+        tyre, the setup and the contact's constants. Contacts of equal digests give equal wheel forces at equal
+        wheel positions, bit for bit (what ``prepare``'s statics rely on to reuse a solve)."""
+        window, tire, rut = self.window, self.tire, self.ruts.rut
+        scalars = (self.setup, tire.radius_m, tire.law, self.tire_stiffness_n_per_m, self.contact_area_m2)
+        scalars += (self.tire_width_m, self.unilateral)
+        arrays = [window.surface_x_m, window.virgin_surface_m, window.surface_slope, window.strength_pa]
+        arrays += [window.snow_top_m, *(getattr(window.track, f.name) for f in dataclasses.fields(window.track))]
+        arrays += [tire.angle_rad, tire.stiffness_n_per_m, tire.column_area_m2]
+        if rut is not None:
+            scalars += (rut.start_m, rut.spacing_m, rut.first_node)
+            arrays.append(rut.sinkage_nodes_m)
+        digest = hashlib.blake2b(repr(scalars).encode(), digest_size=32)
+        for values in arrays:
+            digest.update(np.int64(values.size).tobytes())  # each array's length: no two splits hash alike
+            digest.update(np.ascontiguousarray(values, dtype=float).tobytes())
+        return digest.digest()
 
     def evaluate(self, wheel_x_m: np.ndarray, wheel_z_m: np.ndarray, belly=None) -> WheelForces:
         """The ground's forces on wheel centres at (x, z), shape (..., wheels), and on the belly at ``belly``

@@ -180,15 +180,31 @@ def run_steps(run: ResolvedRun) -> int:
     return _steps_over(run.scenario, _front_wheel_run(run.scenario, mj_model)[2])
 
 
+STATICS_KEPT = 4096
+"""Static heights a process keeps (``_static_height_m``): a sweep's crossings share their starts (the same
+snow, tyre and load at other speeds or with an obstacle further on), each solve costs tens of ms."""
+_kept_statics: dict[bytes, float] = {}
+
+
 def _static_height_m(contact: WongContact, wheel_x_m: np.ndarray, wheel: int, corner: VehicleCorner) -> float:
     """Height of one wheel's centre standing at rest under its static load (the others off the ground), m.
 
     The radial tyre's statics have no closed form: Newton's method on the vertical ground force with the rays'
     own Jacobian, from the point tyre's closed form (report eq. 3), converges in 4-5 evaluations; where it does
     not (a wheel starting in the air, a kink between rays), ``brentq`` over every height the wheel can have.
+    A solve is kept, keyed on everything it reads (``WongContact.inputs_digest``, the wheels, the load and the
+    first guess), and a later one of the same inputs takes it: the same height, bit for bit.
     """
     clear = contact.window.surface_m(wheel_x_m) + contact.tire.radius_m + 1.0
     load_n = corner.static_load_n
+    top = float(clear[wheel]) - 1.0
+    deepest = top - contact.tire.radius_m / 2 - float(np.max(contact.window.track.max_sinkage_m))
+    x = wheel_x_m[wheel : wheel + 1]
+    law = contact.scenario.snow_law_at(float(x[0]))
+    guess = top - static_overlap_m(law, corner, float(contact.ruts.rut_m(x)[0]))
+    key = contact.inputs_digest() + repr((wheel_x_m.tolist(), wheel, load_n, guess)).encode()
+    if key in _kept_statics:
+        return _kept_statics[key]
 
     def excess(z_m: float) -> tuple[float, float]:
         z = clear.copy()
@@ -196,17 +212,17 @@ def _static_height_m(contact: WongContact, wheel_x_m: np.ndarray, wheel: int, co
         forces = contact.evaluate(wheel_x_m, z)
         return float(forces.fz_n[wheel]) - load_n, float(forces.ray_jacobian[wheel, 1, 1])
 
-    top = float(clear[wheel]) - 1.0
-    deepest = top - contact.tire.radius_m / 2 - float(np.max(contact.window.track.max_sinkage_m))
-    x = wheel_x_m[wheel : wheel + 1]
-    law = contact.scenario.snow_law_at(float(x[0]))
-    guess = top - static_overlap_m(law, corner, float(contact.ruts.rut_m(x)[0]))
     with warnings.catch_warnings():  # a zero derivative (the wheel in the air) is the fallback's case
         warnings.simplefilter("ignore", RuntimeWarning)
         newton = root_scalar(excess, x0=guess, fprime=True, method="newton", xtol=1e-12)
     if newton.converged and deepest <= newton.root <= top:
-        return float(newton.root)
-    return brentq(lambda z_m: excess(z_m)[0], deepest, top, xtol=1e-12)
+        height_m = float(newton.root)
+    else:
+        height_m = brentq(lambda z_m: excess(z_m)[0], deepest, top, xtol=1e-12)
+    if len(_kept_statics) >= STATICS_KEPT:
+        del _kept_statics[next(iter(_kept_statics))]  # the oldest
+    _kept_statics[key] = height_m
+    return height_m
 
 
 def _set_initial_state(mj_model, data, scenario, contacts, tracks, corners, wheel_offsets, front_x0) -> None:
