@@ -234,7 +234,7 @@ def simulate_passes(
     passes)`` before each pass and after the last.
 
     The snow's memory is a ``SnowField`` over the lane (nodes 2 mm along the track, strips 2 cm across): each
-    wheel track meets the mean rut under its tyre width and presses the strips it covers, step by step. An
+    wheel track meets the strips under its tyre width (``SnowField``) and presses them, step by step. An
     offset of a tyre width or more meets virgin snow. With ``frame_interval_s`` (MuJoCo models) each pass keeps
     the field's surface that often (``Result.snow_field``), the ruts of the passes before included. ``field``
     (default ``lane_field``) is the snow the passes meet and leave their ruts in.

@@ -476,10 +476,11 @@ class SnowField:
     (p = -P_w ln(1 - z / z_w)).
 
     A tyre of width b at lateral position y covers the strips whose centres lie in
-    [y - b/2, y + b/2]. It sinks onto the mean rut of those strips (assumption: the
-    footprint shares its load over what it covers, compacted or not); the point tyre
-    compacts each strip from its own level (``TrackRuts.strips_compaction_work_j_per_m2``),
-    the radial tyre's rays press the mean. It presses
+    [y - b/2, y + b/2]. The point tyre sinks onto the mean rut of those strips (assumption:
+    the footprint shares its load over what it covers, compacted or not) and compacts each
+    strip from its own level (``TrackRuts.strips_compaction_work_j_per_m2``); the radial
+    tyre's square-root rays press columns of the strips, each from its own level
+    (``tire.strips_ray_law``; its linear rays press the mean). It presses
     each of them, step by step, at least as deep as its own sinkage and at most
     to the strip's own z_w (where the snow across the footprint is shallower than
     under its centre); the wheels behind it on its track then meet the new mean. Tracks and passes beside,

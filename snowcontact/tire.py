@@ -285,12 +285,14 @@ class RayMotion:
         incidence: of g = cos phi + s sin phi where it is not held at ``MIN_RAY_INCIDENCE``.
         snow: of the column's (z_w, kappa, ln(kappa z_w)).
         rut: of the rut at the column.
+        strips: on a snow field, of each strip's level at the column, (motions, strips, ...); else None.
     """
 
     overlap: np.ndarray
     incidence: np.ndarray
     snow: tuple[np.ndarray, np.ndarray, np.ndarray]
     rut: np.ndarray
+    strips: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -326,6 +328,7 @@ def ray_forces(
     unilateral,
     motion: RayMotion | None = None,
     law: RayLaw = "linear",
+    strips_m: np.ndarray | None = None,
 ) -> RayForces:
     """The rays' forces on the wheel (module docstring); every argument broadcasts.
 
@@ -341,13 +344,16 @@ def ray_forces(
         unilateral: the rays cannot pull (the square-root law's never do).
         motion: the inputs' derivatives along motions of the wheel, for ``RayForces.d_fz_n``.
         law: the rays' law, ``linear`` or ``square-root`` (``RayTire.law``).
+        strips_m: on a snow field, the level of each strip under the footprint at each column, (strips, ...), m:
+            the square-root law's column presses each strip from its own level (``strips_ray_law``) instead of
+            the rut; the linear law keeps the rut (their mean).
     """
     max_sinkage_m, kappa_per_m, log_kappa_max_sinkage = snow
     incidence = np.maximum(cos_angle + slope * sin_angle, MIN_RAY_INCIDENCE)
     if law == "square-root":
         return _square_root_ray_forces(
             overlap_m, cos_angle, sin_angle, incidence, stiffness_n_per_m, column_area_m2, snow, rut_sinkage_m,
-            tire_stiffness_n_per_m, contact_area_m2, motion,
+            tire_stiffness_n_per_m, contact_area_m2, motion, strips_m,
         )  # fmt: skip
     vertical_rate = stiffness_n_per_m * cos_angle / incidence
     # kappa = k_v / (a P_w): the track's kappa times (k_v / k_u) (A_c / a); one ray of the point tyre scales by 1.
@@ -379,7 +385,9 @@ def ray_forces(
     return RayForces(-along_n * sin_angle, fz_n, sinkage_m, along_n, d_fz_n)
 
 
-def square_root_ray_law(overlap_m, incidence, axial_rate, column_strength_n, max_sinkage_m) -> np.ndarray:
+def square_root_ray_law(
+    overlap_m, incidence, axial_rate, column_strength_n, max_sinkage_m, top_t=0.0, bottom_t=-np.inf
+) -> np.ndarray:
     """t = ln(r / z_w) of the snow column a square-root ray presses to equilibrium, for rays whose tips are in the
     snow (overlap > 0, z_w > 0): r is the depth left below the compacted column, so that its sinkage is
     z_w (1 - e^t) and the Wong pressure on it P_w ln(z_w / r) = -P_w t.
@@ -396,6 +404,8 @@ def square_root_ray_law(overlap_m, incidence, axial_rate, column_strength_n, max
         axial_rate: K = k cos phi, N/m^0.5.
         column_strength_n: a P_w of the column, N.
         max_sinkage_m: z_w at the column, m (> 0).
+        top_t, bottom_t: the root is sought in [bottom_t, top_t] only (``strips_ray_law``'s pieces), where H
+            changes sign.
     """
     from scipy.optimize import elementwise
 
@@ -407,12 +417,62 @@ def square_root_ray_law(overlap_m, incidence, axial_rate, column_strength_n, max
     through = overlap_m >= max_sinkage_m
     low = -rigid_n / column_strength_n - 1.0
     no_shortening = np.log1p(-np.where(through, 0.0, overlap_m / max_sinkage_m))
-    low = np.where(through, low, np.maximum(low, no_shortening))
+    low = np.maximum(np.where(through, low, np.maximum(low, no_shortening)), bottom_t)
     arguments = (overlap_m, incidence, axial_rate, column_strength_n, max_sinkage_m)
-    result = elementwise.find_root(balance, (low, np.zeros_like(low)), args=arguments)
+    result = elementwise.find_root(balance, (low, np.broadcast_to(top_t, low.shape)), args=arguments)
     if not np.all(result.success):
         raise ArithmeticError(f"the square-root ray law found no root (find_root status {np.unique(result.status)})")
     return result.x
+
+
+def strips_ray_law(overlap_m, incidence, axial_rate, column_strength_n, max_sinkage_m, strips_m):
+    """The square-root ray's column over strips at their own levels (a snow field's, under a tyre that meets
+    an old rut over part of its width), for rays in the snow (overlap > 0, z_w > 0), each of shape (n,).
+
+    The column's area is shared equally by its strips (``strips_m``, (strips, n), each at most z_w). A strip
+    carries nothing until the column reaches its level r_j (snow pressed to r_j is rigid up to the pressure that
+    pressed it, on the plastic reload), and the Wong pressure of the column's z_w beyond it: with a share f of
+    the strips reached, the column carries f a P_w (-t) at t = ln(1 - z / z_w). The ray's balance
+    H_f(t) = K (s - sqrt(c0)) + f a P_w t (``square_root_ray_law``) then rises with t between two levels and
+    jumps up at each (fewer strips reached): the column stops at the shallowest level where H_f, with the strips
+    at and above it reached, is <= 0 (it stands on them, the ray's force between the pressures either side), or
+    inside the piece below a level where H_f changes sign (a root of ``square_root_ray_law`` with f a P_w, in
+    that piece). One strip is the rut's law: the virgin law's root where deeper, else the rut.
+
+    Returns:
+        (sinkage_m, t of an interior root or NaN, the share f of the strips carrying, the strip whose level
+        holds the column or -1), each of shape (n,).
+    """
+    count = strips_m.shape[0]
+    levels = np.minimum(strips_m, max_sinkage_m)
+    order = np.argsort(levels, axis=0, kind="stable")
+    ordered = np.take_along_axis(levels, order, axis=0)
+    share = np.sum(levels[None, :, :] <= ordered[:, None, :], axis=1) / count  # of the strips at or above each level
+    with np.errstate(divide="ignore"):
+        level_t = np.log1p(-ordered / max_sinkage_m)  # -inf at z_w
+
+    def balance(t, share):
+        shortening = np.maximum(overlap_m + max_sinkage_m * np.expm1(t), 0.0) / incidence
+        return axial_rate * root_gain(shortening) + share * column_strength_n * t
+
+    below_t = np.concatenate([level_t[1:], np.full((1, level_t.shape[1]), -np.inf)])
+    with np.errstate(invalid="ignore"):
+        at_level = balance(level_t, share) <= 0.0
+        below = np.where(np.isfinite(below_t), balance(below_t, share), -np.inf) <= 0.0
+    piece = np.argmax(below, axis=0)  # the first piece whose bottom balances: the last one always does
+    rays = np.arange(levels.shape[1])
+    held = at_level[piece, rays]
+    f = share[piece, rays]
+    sinkage = ordered[piece, rays].copy()
+    t = np.full(sinkage.shape, np.nan)
+    free = ~held
+    if np.any(free):
+        t[free] = square_root_ray_law(
+            overlap_m[free], incidence[free], axial_rate[free], f[free] * column_strength_n[free],
+            max_sinkage_m[free], level_t[piece, rays][free], below_t[piece, rays][free],
+        )  # fmt: skip
+        sinkage[free] = -max_sinkage_m[free] * np.expm1(t[free])
+    return sinkage, t, f, np.where(held, order[piece, rays], -1)
 
 
 def _square_root_ray_forces(
@@ -427,8 +487,10 @@ def _square_root_ray_forces(
     tire_stiffness_n_per_m,
     contact_area_m2,
     motion: RayMotion | None,
+    strips_m: np.ndarray | None = None,
 ) -> RayForces:
-    """``ray_forces`` of the square-root law (``square_root_ray_law``): unilateral, as the radial tyre is."""
+    """``ray_forces`` of the square-root law (``square_root_ray_law``; over a snow field's strips
+    ``strips_ray_law``): unilateral, as the radial tyre is."""
     max_sinkage_m, kappa_per_m, _ = snow
     overlap_m, incidence, max_sinkage_m, kappa_per_m, rut_sinkage_m = np.broadcast_arrays(
         *(np.asarray(value, dtype=float) for value in (overlap_m, incidence, max_sinkage_m, kappa_per_m, rut_sinkage_m))
@@ -439,13 +501,28 @@ def _square_root_ray_forces(
     strength_n = strength_n / kappa_per_m
     active = (overlap_m > 0.0) & (max_sinkage_m > 0.0)
     log_depth = np.zeros(overlap_m.shape)
-    if np.any(active):
-        log_depth[active] = square_root_ray_law(
-            overlap_m[active], incidence[active], axial_rate[active], strength_n[active], max_sinkage_m[active]
-        )
+    share = np.ones(overlap_m.shape)  # of the column's strips that carry it
+    if strips_m is None:
+        if np.any(active):
+            log_depth[active] = square_root_ray_law(
+                overlap_m[active], incidence[active], axial_rate[active], strength_n[active], max_sinkage_m[active]
+            )
+        law_sinkage_m = np.where(active, -max_sinkage_m * np.expm1(log_depth), 0.0)
+        on_level = rut_sinkage_m > law_sinkage_m  # the column stands on the rut
+        sinkage_m = np.maximum(law_sinkage_m, rut_sinkage_m)
+    else:
+        strips_m = np.broadcast_to(strips_m, (strips_m.shape[0], *overlap_m.shape))
+        sinkage_m = np.min(np.minimum(strips_m, max_sinkage_m), axis=0)  # out of the snow: the column's top
+        holder = np.full(overlap_m.shape, -1)  # the strip whose level holds the column
+        if np.any(active):
+            sinkage, t, f, held_by = strips_ray_law(
+                overlap_m[active], incidence[active], axial_rate[active], strength_n[active], max_sinkage_m[active],
+                strips_m[:, active],
+            )  # fmt: skip
+            sinkage_m[active], share[active], holder[active] = sinkage, f, held_by
+            log_depth[active] = np.where(held_by < 0, t, 0.0)
+        on_level = holder >= 0
     grown = np.expm1(log_depth)  # e^t - 1
-    law_sinkage_m = np.where(active, -max_sinkage_m * grown, 0.0)
-    sinkage_m = np.maximum(law_sinkage_m, rut_sinkage_m)
     # The radial tyre only pushes (models refuse it a bilateral contact): a ray that would lengthen is slack.
     free_shortening_m = (overlap_m - sinkage_m) / incidence
     shortening_m = np.maximum(free_shortening_m, 0.0)
@@ -457,16 +534,23 @@ def _square_root_ray_forces(
     if motion is not None:
         d_max_sinkage, d_kappa, _ = motion.snow
         d_strength = -strength_n * d_kappa / kappa_per_m
-        # dH = 0 with H(t; overlap, g, z_w, a P_w): K ds + a P_w dt + t d(a P_w), 2 g s ds = dN - (s^2 - c0) dg,
+        # dH = 0 with H(t; overlap, g, z_w, f a P_w): K ds + f a P_w dt + t f d(a P_w), 2 g s ds = dN - (s^2 - c0) dg,
         # N = overlap - z_w + z_w e^t; then dz = -(e^t - 1) dz_w - z_w e^t dt.
         law_shortening = np.where(active, (overlap_m + max_sinkage_m * grown) / incidence, 0.0)
         spread = axial_rate / (2 * incidence * np.sqrt(onset + law_shortening))
         d_t = -(
             spread * (motion.overlap + grown * d_max_sinkage - law_shortening * motion.incidence)
-            + log_depth * d_strength
-        ) / (spread * max_sinkage_m * (grown + 1.0) + strength_n)
+            + log_depth * (share * d_strength)
+        ) / (spread * max_sinkage_m * (grown + 1.0) + share * strength_n)
         d_law = np.where(active, -grown * d_max_sinkage - max_sinkage_m * (grown + 1.0) * d_t, 0.0)
-        d_sinkage = np.where(rut_sinkage_m > law_sinkage_m, motion.rut, d_law)
+        if strips_m is None:
+            d_level = motion.rut
+        else:  # the holding strip's level, or z_w where it is pressed through
+            index = np.maximum(holder, 0)[None, None]
+            d_strip = np.take_along_axis(np.broadcast_to(motion.strips, (2, *strips_m.shape)), index, axis=1)[:, 0]
+            through = np.take_along_axis(strips_m, index[0], axis=0)[0] >= max_sinkage_m
+            d_level = np.where(through, d_max_sinkage, d_strip)
+        d_sinkage = np.where(on_level, d_level, d_law)
         d_shortening = (motion.overlap - d_sinkage - shortening_m * motion.incidence) / incidence
         d_fz_n = np.where(free_shortening_m < 0.0, 0.0, axial_rate / (2 * root) * d_shortening)
     return RayForces(-along_n * sin_angle, fz_n, sinkage_m, along_n, d_fz_n)

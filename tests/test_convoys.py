@@ -70,6 +70,26 @@ def test_a_pass_half_over_old_ruts_compacts_only_the_strips_on_virgin_snow():
     assert ratio == pytest.approx(virgin_share, rel=1e-9)
 
 
+def test_the_radial_tyre_half_over_old_ruts_compacts_only_the_strips_on_virgin_snow():
+    """The default radial tyre at constant speed, half a tyre width aside: its rays' columns reach the first
+    pass's strips at their rut and compact only the virgin strips, each from its own level, so its rays push
+    back the first pass's compaction times the share of its strips on virgin snow. (The mean rut across the
+    width made each pressed column read deeper than it was pressed: 4 % of the first pass's, not half.)"""
+    from snowcontact.runs import lane_field
+
+    setup = VehicleSetup("radial", "normal", "constant-speed")
+    offset_m = HMMWV.tire_width_m / 2
+    first, half = simulate_passes(FLAT_SNOW, "quarter-mujoco", 2, offset_m, setup=setup)
+    field = lane_field(FLAT_SNOW, "quarter-mujoco", 2, offset_m)
+    under_first = set(range(*field.rows_under(0.0, HMMWV.tire_width_m).indices(field.y_m.size)))
+    under_second = set(range(*field.rows_under(offset_m, HMMWV.tire_width_m).indices(field.y_m.size)))
+    virgin_share = len(under_second - under_first) / len(under_second)
+    rays_first, rays_half = (-_steady(result, "longitudinal_force_n") for result in (first, half))
+    assert rays_first > 200.0  # the first pass's compaction of 14.5 cm of fresh snow
+    assert rays_half / rays_first == pytest.approx(virgin_share, rel=0.05)
+    assert _steady(half, "sinkage_m") == pytest.approx(_steady(first, "sinkage_m"), abs=1e-4)
+
+
 def test_passes_refuse_snow_without_memory_and_the_cli_writes_a_pass_column(tmp_path, capsys):
     elastic = obstacle_scenario(HMMWV, "flat", snow=SnowCover(0.145, memory="elastic"), run_up_m=1.0, run_out_m=1.0)
     with pytest.raises(ValueError, match="snow_memory"):

@@ -62,6 +62,40 @@ def test_jacobian_is_the_rays_own_derivative(snow_surface):
     assert checked >= 8
 
 
+def test_jacobian_over_a_snow_fields_strips_is_the_rays_own_derivative():
+    """Over a snow field whose strips under the tyre lie at their own levels, varying along the track, the
+    square-root rays' columns press each strip from its own level: d(ray_fx, fz)/d(x, z) is still what central
+    differences of ``evaluate`` give, to 1e-6 of its largest entry."""
+    from snowcontact import SnowField
+
+    snow = SnowCover(0.145, 0.25, memory="plastic")
+    scenario = obstacle_scenario(HMMWV, "flat", 6.0, snow=snow, run_up_m=0.5, run_out_m=0.5)
+    field = SnowField(scenario, -6.0, 8.0, half_width_m=1.2)
+    nodes = np.arange(field.x_m.size)
+    for row, strip in enumerate(field.strips):  # strips rutted to between 0 and 6 cm, each along its own wave
+        strip.sinkage_nodes_m[:] = 0.06 * np.sin(0.003 * nodes + 0.7 * row) ** 2 * (row % 3 != 0)
+    run = prepare_run(resolve_run(scenario, "half-mujoco", "wong", VehicleSetup(), field=field))
+    contact = run.contacts[0]
+    assert len(contact.ruts.field_strips) > 10
+    checked = 0
+    for x_m in (0.3, 0.9, 1.6, 2.2):
+        for z_m in (0.42, 0.46, 0.5):
+            x, z = np.array([x_m, x_m - 3.3]), np.array([z_m, z_m - 0.01])
+            forces = contact.evaluate(x, z)
+            if np.max(forces.fz_n) < 1e3:
+                continue
+            numeric = np.empty((2, 2, 2))
+            for motion, (dx, dz) in enumerate(((STEP_M, 0.0), (0.0, STEP_M))):
+                ahead = contact.evaluate(x + dx, z + dz)
+                behind = contact.evaluate(x - dx, z - dz)
+                numeric[:, 0, motion] = (ahead.ray_fx_n - behind.ray_fx_n) / (2 * STEP_M)
+                numeric[:, 1, motion] = (ahead.fz_n - behind.fz_n) / (2 * STEP_M)
+            scale = np.max(np.abs(numeric))
+            np.testing.assert_allclose(forces.ray_jacobian, numeric, rtol=0, atol=1e-6 * scale)
+            checked += 1
+    assert checked >= 6
+
+
 def test_a_base_serves_one_step_and_the_reach():
     """``stage_forces`` linearises about the base for one RK4 step's stages near it; after them, or farther
     than the reach, the rays are evaluated in full (``evaluate``'s values)."""

@@ -250,6 +250,10 @@ def test_import_mujoco_alone_loads_the_plugin_and_without_snowcontact_the_scene_
     loaded = subprocess.run([sys.executable, "-c", with_entry_point], capture_output=True, text=True, timeout=300)
     assert loaded.returncode == 0, loaded.stderr
     assert loaded.stdout.strip() == "1"
+    # The README's way in another program: snowcontact first, then MuJoCo, whose entry point finds it whole.
+    path_first = f"import snowcontact; snowcontact.plugin_path(); {with_entry_point}"
+    loaded = subprocess.run([sys.executable, "-c", path_first], capture_output=True, text=True, timeout=300)
+    assert (loaded.returncode, loaded.stdout.strip(), loaded.stderr) == (0, "1", "")
     refused = subprocess.run([sys.executable, "-c", hidden], capture_output=True, text=True, timeout=300)
     assert refused.stdout.strip() == "XML Error: plugin snowcontact.wong not found"
 

@@ -196,6 +196,62 @@ def test_radial_static_sinkage_is_the_point_law_of_the_same_area(depth_m, densit
     assert forces.sinkage_m[0] == pytest.approx(point_sinkage, rel=0.02)
 
 
+def _square_root_rays(count: int, seed: int, rate_scale: float = 1.0):
+    """``count`` square-root rays in 14.5 cm of snow (the rate, times ``rate_scale``, and the column of the HMMWV
+    tyre's ray straight down): random overlaps and incidences, (overlap, g, K, a P_w, z_w)."""
+    tire = radial_tire(HMMWV, law="square-root")
+    rng = np.random.default_rng(seed)
+    law = obstacle_scenario(HMMWV, "flat", snow=SnowCover(0.145, 0.25)).snow_law
+    overlap = rng.uniform(0.002, 0.07, count)
+    incidence = rng.uniform(0.5, 1.0, count)
+    down = tire.ray_count // 2
+    axial_rate = np.full(count, rate_scale * tire.stiffness_n_per_m[down])
+    strength = np.full(count, tire.column_area_m2[down] * law.strength_pa)
+    return overlap, incidence, axial_rate, strength, np.full(count, law.max_sinkage_m)
+
+
+def test_one_strip_is_the_rut_and_strips_at_one_level_are_one_strip():
+    """The strips' law with one strip is the square-root law over its rut (the virgin law's root where deeper,
+    else the rut); any number of strips at one level is that strip."""
+    from snowcontact.tire import square_root_ray_law, strips_ray_law
+
+    overlap, incidence, axial_rate, strength, max_sinkage = _square_root_rays(400, 1)
+    rut = np.random.default_rng(2).uniform(0.0, 0.06, overlap.size)
+    virgin_t = square_root_ray_law(overlap, incidence, axial_rate, strength, max_sinkage)
+    expected = np.maximum(-max_sinkage * np.expm1(virgin_t), rut)
+    for strips in (1, 7):
+        sinkage, _, share, _ = strips_ray_law(
+            overlap, incidence, axial_rate, strength, max_sinkage, np.tile(rut, (strips, 1))
+        )
+        np.testing.assert_allclose(sinkage, expected, rtol=1e-12, atol=1e-15)
+        assert np.all(share == 1.0)
+
+
+def test_a_column_over_strips_stops_where_the_ray_balances_the_strips_it_reaches():
+    """Over 9 strips at their own levels: between two levels the ray's force is the Wong pressure of the share
+    of strips reached (the column reaches a strip at its level or below); held at a level, it lies between
+    the pressures of the shares either side of it, where the strips at that level are not and are reached.
+    (Rays a hundredth as stiff as the tyre's, which meet a level within a tenth of a micrometre: these stand
+    on the levels often.)"""
+    from snowcontact.tire import root_gain, strips_ray_law
+
+    overlap, incidence, axial_rate, strength, max_sinkage = _square_root_rays(300, 3, rate_scale=1e-2)
+    levels = np.random.default_rng(4).uniform(0.0, 0.06, (9, overlap.size))
+    levels[::4] = 0.0  # virgin strips among them
+    sinkage, t, share, holder = strips_ray_law(overlap, incidence, axial_rate, strength, max_sinkage, levels)
+    ray_n = axial_rate * root_gain(np.maximum(overlap - sinkage, 0.0) / incidence)
+    column_n = -strength * np.log1p(-sinkage / max_sinkage)  # all strips reached
+    interior, held = holder < 0, holder >= 0
+    assert interior.sum() > 30 and held.sum() > 30
+    np.testing.assert_allclose(-(max_sinkage * np.expm1(t))[interior], sinkage[interior], rtol=1e-12)
+    np.testing.assert_allclose(share, np.mean(levels <= sinkage, axis=0), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(ray_n[interior], (share * column_n)[interior], rtol=1e-9)
+    assert np.all(levels[holder[held], np.flatnonzero(held)] == sinkage[held])
+    shallower = np.mean(levels < sinkage, axis=0)
+    assert np.all(ray_n[held] >= (shallower * column_n)[held] * (1 - 1e-12))
+    assert np.all(ray_n[held] <= (share * column_n)[held] * (1 + 1e-12))
+
+
 def test_radial_tyre_matches_native_contact_on_a_broad_bump():
     """Bump 3 is broad against the tyre (curvature radius 2.2 m): on its arc a radial tyre and MuJoCo's round
     collider should then agree. On the short bumps 1-2 the radial tyre envelopes the bump and the rigid sphere

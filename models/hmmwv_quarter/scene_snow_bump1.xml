@@ -59,6 +59,6 @@
     <geom name="snow" type="box" size="20 2 0.0725" pos="15 0 0.0725" contype="0" conaffinity="0" rgba="0.95 0.97 1 0.35"/>
   </worldbody>
   <keyframe>
-    <key name="start" qpos="0 0.0730013769503 0 0" qvel="2.22222222222 0 0 4.96912020574"/>
+    <key name="start" qpos="0 0.0730013769504 0 0" qvel="2.22222222222 0 0 4.96912020574"/>
   </keyframe>
 </mujoco>

@@ -396,15 +396,21 @@ class WongContact:
         d_tip_max_sinkage = window.gradient(tip_x, window.track.max_sinkage_m) * along_x
         d_pressed = np.where(overlap > tip_max_sinkage, d_overlap - d_tip_max_sinkage, 0.0)
         d_column_x = along_x - sin_angle * (d_pressed - pressed * d_incidence / incidence) / incidence
+        # On a snow field the square-root rays' columns press each strip under the footprint from its own level.
+        strips = self.ruts.field_strips if tire.law == "square-root" else []
+        strip_levels = np.stack([strip.sinkage_at_m(column_x) for strip in strips]) if strips else None
         motion = RayMotion(
             d_overlap,
             d_incidence,
             tuple(window.gradient(column_x, values) * d_column_x for values in window.snow_constants),
             self.ruts.rut_gradient(column_x) * d_column_x,
+            np.stack([strip.gradient_at_m(column_x) * d_column_x for strip in strips], axis=1) if strips else None,
         )
         law = (tire.stiffness_n_per_m, tire.column_area_m2)
         constants = (self.tire_stiffness_n_per_m, self.contact_area_m2, self.unilateral)
-        rays = ray_forces(overlap, cos_angle, sin_angle, slope, *law, snow, rut, *constants, motion, tire.law)
+        rays = ray_forces(
+            overlap, cos_angle, sin_angle, slope, *law, snow, rut, *constants, motion, tire.law, strip_levels
+        )
         ray_fx, fz = rays.fx_n.sum(axis=-1), rays.fz_n.sum(axis=-1)
         in_contact = rays.fz_n > 0.0
         # The deepest loaded column; a wheel in the air stands over the rut under its centre.

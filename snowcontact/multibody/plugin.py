@@ -27,8 +27,8 @@ import glob
 import math
 import os
 from collections.abc import Iterator, Sequence
+from typing import TYPE_CHECKING
 
-import mujoco
 import numpy as np
 
 from snowcontact.drive import SpeedController
@@ -44,11 +44,16 @@ from snowcontact.params import (
 )
 from snowcontact.tire import MIN_RAY_INCIDENCE, RAY_ONSET_COMPRESSION_M
 
+if TYPE_CHECKING:
+    import mujoco
+
 PLUGIN_NAME = "snowcontact.wong"
 MAX_WHEELS = 4
 """Wheels per track an instance takes."""
 MAX_CHAIN = 8
 """Joints from the world to a wheel: a driven half-car has travel, heave, pitch, longitudinal, suspension, spin."""
+MAX_STRIPS = 128
+"""A snow field's strips under one track an instance takes (the C ``SW_MAX_STRIPS``)."""
 SURFACE_BLOCK = 16
 """Samples of the surface whose highest point bounds a radial tyre's ray: a ray whose tip clears it does not
 touch, and is not evaluated."""
@@ -74,7 +79,6 @@ BASE_VALUES = 10
 """What the radial tyre's stages linearise about, per wheel (the C enum ``SW_BASE_*``)."""
 STATE_SIZE = STATE_BASE_USES + 1 + BASE_VALUES * MAX_WHEELS
 """The instance's plugin state (the C enum ``SW_STATE_*``)."""
-JOINT_SLIDE, JOINT_HINGE = int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE)
 
 _double_p = ctypes.POINTER(ctypes.c_double)
 _wheels_ints = ctypes.c_int64 * MAX_WHEELS
@@ -146,9 +150,19 @@ def plugin_path() -> str:
     return found[0]
 
 
-@functools.lru_cache(maxsize=1)
 def load_plugin() -> ctypes.CDLL:
-    """Register the plugin with MuJoCo (once per process); its library, for the tests' entry points."""
+    """Register the plugin with MuJoCo (once per process); its library, for the tests' entry points.
+
+    Also snowcontact's ``mujoco.plugins`` entry point, which ``import mujoco`` runs: this module imports MuJoCo
+    only here and where a run needs it, so that importing it first (``snowcontact.plugin_path()``) leaves it
+    whole for the entry point."""
+    import mujoco  # the first import runs the entry point, which registers the plugin: _registered is kept
+
+    return _registered(mujoco)
+
+
+@functools.lru_cache(maxsize=1)
+def _registered(mujoco) -> ctypes.CDLL:
     path = plugin_path()
     try:
         library = ctypes.CDLL(path)
@@ -192,12 +206,15 @@ def _pointer(values: np.ndarray, name: str, size: int):
 
 def _wheel_chain(mj_model: mujoco.MjModel, body_id: int) -> list[tuple[int, int, int]]:
     """(dof, joint, type) of every slide or hinge joint from the world to this body."""
+    import mujoco
+
+    supported = (int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE))
     chain = []
     while body_id > 0:
         start, count = mj_model.body_jntadr[body_id], mj_model.body_jntnum[body_id]
         for joint in range(start, start + count):
             kind = int(mj_model.jnt_type[joint])
-            if kind not in (JOINT_SLIDE, JOINT_HINGE):
+            if kind not in supported:
                 raise ValueError(f"the snow contact plugin supports slide and hinge joints only, not joint {joint}")
             chain.append((int(mj_model.jnt_dofadr[joint]), joint, kind))
         body_id = mj_model.body_parentid[body_id]
@@ -324,6 +341,10 @@ class BoundContact:
         starts = [ctypes.cast(address, ctypes.c_void_p).value for address in addresses]
         if starts and starts != [starts[0] + 8 * count * i for i in range(len(starts))]:
             raise ValueError("the snow field's strips under a track must be consecutive rows of its grid")
+        if len(strips) > MAX_STRIPS:
+            raise ValueError(
+                f"the snow contact plugin takes at most {MAX_STRIPS} field strips per track, not {len(strips)}"
+            )
         binding.field_strips = len(strips)
         if strips:
             binding.field_rows = addresses[0]
@@ -333,6 +354,8 @@ class BoundContact:
         """The contact's outputs at the data's state (``mj_forward``): (fx, fz, normal force, sinkage, motion
         resistance, traction), each (wheels,), then for the radial tyre column x and column sinkage,
         (wheels, rays): a full evaluation, not one linearised about an earlier state."""
+        import mujoco
+
         self.state[STATE_HAS_BASE] = 0.0
         mujoco.mj_forward(mj_model, data)
         rows = len(OUTPUT_NAMES) * self.wheels

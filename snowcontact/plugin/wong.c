@@ -170,7 +170,7 @@ static inline double root_gain(double shortening, double root, double root_onset
 }
 
 static double square_root_law(double overlap, double incidence, double axial_rate, double strength,
-                              double max_sinkage, double onset, double guess) {
+                              double max_sinkage, double onset, double guess, double top, double bottom) {
   double rigid_shortening = overlap / incidence, root_onset = sqrt(onset);
   double rigid = axial_rate * root_gain(rigid_shortening, sqrt(rigid_shortening + onset), root_onset);  // H(0)
   double low = -rigid / strength - 1.0;
@@ -180,7 +180,8 @@ static double square_root_law(double overlap, double incidence, double axial_rat
     low = larger(low, no_shortening);
     snow = -strength * no_shortening;
   }
-  double high = 0.0, t = -(isinf(snow) ? rigid : rigid * snow / (rigid + snow)) / strength;
+  low = larger(low, bottom);
+  double high = top, t = -(isinf(snow) ? rigid : rigid * snow / (rigid + snow)) / strength;
   if (guess > low && guess < high) t = guess;
   if (!(t > low && t < high)) t = 0.5 * (low + high);
   // The step's divisions and square roots are its cost: each is taken once.
@@ -209,19 +210,100 @@ static double square_root_law(double overlap, double incidence, double axial_rat
   return t;
 }
 
-// tire._square_root_ray_forces for one ray; with `motion`, also its d fz along x and z.
+// The strips under a square-root ray's column on a snow field (tire.strips_ray_law): each one's level there and
+// its derivative along the wheel's motion.
+typedef struct {
+  int64_t count;
+  double level[SW_MAX_STRIPS];
+  Motion motion[SW_MAX_STRIPS];
+} Strips;
+
+// tire.strips_ray_law's H_f(t) of one ray.
+static double strips_balance(double t, double share, double overlap, double per_incidence, double axial_rate,
+                             double strength, double max_sinkage, double onset) {
+  double shortening = larger(overlap + max_sinkage * expm1(t), 0.0) * per_incidence;
+  return axial_rate * root_gain(shortening, sqrt(shortening + onset), sqrt(onset)) + share * strength * t;
+}
+
+// tire.strips_ray_law for one ray in the snow: the column's sinkage, in `t` an interior root (NAN: held by a
+// level), in `share` the strips carrying it and in `holder` the strip whose level holds it (-1: none).
+static double strips_law(const Strips* strips, double overlap, double incidence, double axial_rate,
+                         double strength, double max_sinkage, double onset, double guess, double* t,
+                         double* share, int64_t* holder) {
+  int64_t n = strips->count, order[SW_MAX_STRIPS];
+  double level[SW_MAX_STRIPS];
+  for (int64_t j = 0; j < n; j++) {  // a stable insertion sort of the levels, each at most z_w
+    double value = smaller(strips->level[j], max_sinkage);
+    int64_t k = j;
+    for (; k > 0 && level[k - 1] > value; k--) {
+      level[k] = level[k - 1];
+      order[k] = order[k - 1];
+    }
+    level[k] = value;
+    order[k] = j;
+  }
+  double per_incidence = 1.0 / incidence;
+  for (int64_t k = 0; k < n; k++) {
+    int64_t last = k;  // the strips at this level or above it carry the piece below it
+    while (last + 1 < n && level[last + 1] <= level[k]) last++;
+    double f = (double)(last + 1) / (double)n;
+    double top = log1p(-level[k] / max_sinkage);
+    double bottom = k + 1 < n ? log1p(-level[k + 1] / max_sinkage) : -INFINITY;
+    if (isfinite(bottom) &&
+        strips_balance(bottom, f, overlap, per_incidence, axial_rate, strength, max_sinkage, onset) > 0.0) {
+      continue;  // the column passes this piece
+    }
+    *share = f;
+    if (strips_balance(top, f, overlap, per_incidence, axial_rate, strength, max_sinkage, onset) <= 0.0) {
+      *t = NAN;
+      *holder = order[k];
+      return level[k];
+    }
+    *t = square_root_law(overlap, incidence, axial_rate, f * strength, max_sinkage, onset, guess, top, bottom);
+    *holder = -1;
+    return -max_sinkage * expm1(*t);
+  }
+  *t = NAN;  // no strips: not reached (count > 0)
+  *share = 1.0;
+  *holder = -1;
+  return 0.0;
+}
+
+// tire._square_root_ray_forces for one ray; with `motion`, also its d fz along x and z; on a snow field over
+// `strips` (else NULL).
 static Ray square_root_ray(const SwBinding* b, double overlap, double cos_angle, double sin_angle, double incidence,
                            double stiffness, double area, double max_sinkage, double kappa, double rut,
-                           const RayMotion* motion, double guess) {
+                           const RayMotion* motion, double guess, const Strips* strips) {
   double onset = b->ray_onset_compression;
   double axial_rate = stiffness * cos_angle;
   double strength = area * b->tire_stiffness / b->contact_area / kappa;  // a P_w: kappa = k_u / (A_c P_w)
   int active = overlap > 0.0 && max_sinkage > 0.0;
-  double t = active ? square_root_law(overlap, incidence, axial_rate, strength, max_sinkage, onset, guess) : 0.0;
-  double grown = expm1(t);  // e^t - 1
-  double law_sinkage = active ? -max_sinkage * grown : 0.0;
-  int on_rut = rut > law_sinkage;
-  double sinkage = larger(law_sinkage, rut);
+  double t = 0.0, share = 1.0, sinkage;  // share: of the column's strips that carry it
+  int on_level;
+  Motion d_level = {0.0, 0.0};
+  if (!strips) {
+    t = active ? square_root_law(overlap, incidence, axial_rate, strength, max_sinkage, onset, guess, 0.0,
+                                 -INFINITY)
+               : 0.0;
+    double law_sinkage = active ? -max_sinkage * expm1(t) : 0.0;
+    on_level = rut > law_sinkage;
+    sinkage = larger(law_sinkage, rut);
+    if (motion) d_level = motion->rut;
+  } else if (active) {
+    int64_t holder;
+    sinkage = strips_law(strips, overlap, incidence, axial_rate, strength, max_sinkage, onset, guess, &t, &share,
+                         &holder);
+    on_level = holder >= 0;
+    if (on_level) {
+      // The holding strip's level, or z_w where it is pressed through.
+      if (motion) d_level = strips->level[holder] >= max_sinkage ? motion->max_sinkage : strips->motion[holder];
+    }
+  } else {
+    sinkage = INFINITY;  // out of the snow: the column's top
+    for (int64_t j = 0; j < strips->count; j++) sinkage = smaller(sinkage, smaller(strips->level[j], max_sinkage));
+    on_level = 0;
+  }
+  double grown = expm1(t);  // e^t - 1 (NAN where a strip's level holds the column: not read then)
   // The radial tyre only pushes (models refuse it a bilateral contact): a ray that would lengthen is slack.
   double per_incidence = 1.0 / incidence;
   double free_shortening = (overlap - sinkage) * per_incidence;
@@ -237,13 +319,14 @@ static Ray square_root_ray(const SwBinding* b, double overlap, double cos_angle,
   result.d_fz.x = result.d_fz.z = 0.0;
   if (!motion || free_shortening < 0.0) return result;
   double rate = 0.5 * axial_rate / root * per_incidence;  // d fz / d overlap
-  Motion d_sinkage = motion->rut;
-  if (!on_rut) {
+  Motion d_sinkage = d_level;
+  if (!on_level) {
     d_sinkage.x = d_sinkage.z = 0.0;
     if (active) {  // at the law's root: its shortening is the ray's
       double e_t = grown + 1.0;
-      double per_slope = 1.0 / (rate * max_sinkage * e_t + strength);
-      double strength_per_kappa = strength / kappa;
+      double carrying = share * strength;
+      double per_slope = 1.0 / (rate * max_sinkage * e_t + carrying);
+      double strength_per_kappa = carrying / kappa;
       double dt_x = -(rate * (motion->overlap.x + grown * motion->max_sinkage.x -
                                 shortening * motion->incidence.x) - t * strength_per_kappa * motion->kappa.x) * per_slope;
       double dt_z = -(rate * (motion->overlap.z + grown * motion->max_sinkage.z -
@@ -257,14 +340,15 @@ static Ray square_root_ray(const SwBinding* b, double overlap, double cos_angle,
   return result;
 }
 
-// tire.ray_forces for one ray; with `motion`, also its RayForces.d_fz_n along x and along z.
+// tire.ray_forces for one ray; with `motion`, also its RayForces.d_fz_n along x and along z; the square-root law
+// over a snow field's `strips` (else NULL; the linear law reads the rut, their mean).
 static Ray ray(const SwBinding* b, double overlap, double cos_angle, double sin_angle, double slope,
                double stiffness, double area, double max_sinkage, double kappa, double log_term, double rut,
-               const RayMotion* motion, double guess) {
+               const RayMotion* motion, double guess, const Strips* strips) {
   double incidence = larger(cos_angle + slope * sin_angle, b->min_incidence);
   if (b->square_root_rays) {
     return square_root_ray(b, overlap, cos_angle, sin_angle, incidence, stiffness, area, max_sinkage, kappa, rut,
-                           motion, guess);
+                           motion, guess, strips);
   }
   double vertical_rate = stiffness * cos_angle / incidence;
   double sinkage = 0.0;
@@ -455,7 +539,20 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
         d_column.z = -sin_angle * (through ? -1.0 : 0.0) / incidence;
         double gr;
         double column_rut = rut_gradient_at(b, b->rut, column_x, &gr);
-        if (b->unilateral && overlap <= column_rut) {
+        // On a snow field the square-root rays' columns press each strip under the footprint from its own level.
+        Strips strips;
+        strips.count = b->square_root_rays ? b->field_strips : 0;
+        double column_top = column_rut;  // the shallowest level the column meets
+        if (strips.count > 0) {
+          column_top = INFINITY;
+          for (int64_t row = 0; row < strips.count; row++) {
+            double g;
+            strips.level[row] = rut_gradient_at(b, b->field_rows + row * b->rut_nodes, column_x, &g);
+            strips.motion[row] = (Motion){g * d_column.x, g * d_column.z};
+            column_top = smaller(column_top, strips.level[row]);
+          }
+        }
+        if (b->unilateral && overlap <= column_top) {
           // Its column is pressed at least as deep as it reaches (or it is clear of the snow): the ray is slack
           // whatever the law gives, as ray() would find, so the law is not evaluated.
           slack_ray(scratch, rays, i, sin_angle, column_x, out_x, out_sinkage);
@@ -471,7 +568,7 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
         motion.log_term = (Motion){gl * d_column.x, gl * d_column.z};
         motion.rut = (Motion){gr * d_column.x, gr * d_column.z};
         Ray r = ray(b, overlap, cos_angle, sin_angle, slope, b->ray_stiffness[i], b->ray_area[i], column_max_sinkage,
-                    column_kappa, column_log, column_rut, &motion, guess);
+                    column_kappa, column_log, column_rut, &motion, guess, strips.count > 0 ? &strips : NULL);
         if (r.law_t == r.law_t) guess = r.law_t;
         d_fz.x += r.d_fz.x;
         d_fz.z += r.d_fz.z;
@@ -514,7 +611,7 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
       }
       Ray r = ray(b, overlap, cos_angle, sin_angle, slope, b->ray_stiffness[0], b->ray_area[0], max_sinkage,
                   interpolate(sx, b->kappa, n, x, j), interpolate(sx, b->log_kappa_max_sinkage, n, x, j),
-                  rut_at(b, b->rut, x), NULL, NAN);
+                  rut_at(b, b->rut, x), NULL, NAN, NULL);
       ray_fx = r.fx;
       fz = r.fz;
       sinkage = r.sinkage;

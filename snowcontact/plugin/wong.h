@@ -16,6 +16,7 @@
 #define SW_MAX_CHAIN 8
 #define SW_SURFACE_BLOCK 16
 #define SW_PAIRWISE_BLOCK 128
+#define SW_MAX_STRIPS 128  // plugin.MAX_STRIPS: a snow field's strips under one track
 #define SW_RAY_CLEARANCE_M 1e-9
 #define SW_OUTPUTS 8
 #define SW_LINEAR_REACH_M 0.05  // contact.LINEAR_REACH_M
