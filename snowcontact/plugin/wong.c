@@ -279,13 +279,15 @@ static Ray square_root_ray(const SwBinding* b, double overlap, double cos_angle,
   double strength = area * b->tire_stiffness / b->contact_area / kappa;  // a P_w: kappa = k_u / (A_c P_w)
   int active = overlap > 0.0 && max_sinkage > 0.0;
   double t = 0.0, share = 1.0, sinkage;  // share: of the column's strips that carry it
+  double grown = 0.0;                     // e^t - 1 (where a strip's level holds the column: not read)
   int on_level;
   Motion d_level = {0.0, 0.0};
   if (!strips) {
     t = active ? square_root_law(overlap, incidence, axial_rate, strength, max_sinkage, onset, guess, 0.0,
                                  -INFINITY)
                : 0.0;
-    double law_sinkage = active ? -max_sinkage * expm1(t) : 0.0;
+    grown = expm1(t);
+    double law_sinkage = active ? -max_sinkage * grown : 0.0;
     on_level = rut > law_sinkage;
     sinkage = larger(law_sinkage, rut);
     if (motion) d_level = motion->rut;
@@ -297,13 +299,14 @@ static Ray square_root_ray(const SwBinding* b, double overlap, double cos_angle,
     if (on_level) {
       // The holding strip's level, or z_w where it is pressed through.
       if (motion) d_level = strips->level[holder] >= max_sinkage ? motion->max_sinkage : strips->motion[holder];
+    } else {
+      grown = expm1(t);
     }
   } else {
     sinkage = INFINITY;  // out of the snow: the column's top
     for (int64_t j = 0; j < strips->count; j++) sinkage = smaller(sinkage, smaller(strips->level[j], max_sinkage));
     on_level = 0;
   }
-  double grown = expm1(t);  // e^t - 1 (NAN where a strip's level holds the column: not read then)
   // The radial tyre only pushes (models refuse it a bilateral contact): a ray that would lengthen is slack.
   double per_incidence = 1.0 / incidence;
   double free_shortening = (overlap - sinkage) * per_incidence;
