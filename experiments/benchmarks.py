@@ -164,7 +164,8 @@ def bench_plastic_run(run_out_m: float) -> dict:
     """Half-car runs on plastic snow (each step commits the rut), compiled, with the report's setup, the
     default (radial tyre, torque drive) and the default with the linear ray law: the step loop's rate
     (``steps_per_s_*``) and that of the whole ``simulate`` (model building, statics and result assembly too),
-    against bare native MuJoCo steps of the same model with contact off (``mujoco.rollout``, no callback)."""
+    against bare native MuJoCo steps of the same model with contact off (``mujoco.rollout``, no callback), timed
+    after each run of a setup too and taken at their best, so that a busy spell meets both sides."""
     from mujoco import rollout
 
     from snowcontact.multibody.stepping import _step_blocks
@@ -177,6 +178,15 @@ def bench_plastic_run(run_out_m: float) -> dict:
         ("default_setup", VehicleSetup()),
         ("linear_rays", VehicleSetup(ray_law="linear")),
     )
+    bare = prepare_run(resolve_run(scenario, "half-mujoco", "wong", VehicleSetup.as_in_report()))
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    initial = np.empty(mujoco.mj_stateSize(bare.mj_model, spec))
+    mujoco.mj_getState(bare.mj_model, bare.data, initial, spec)
+
+    def bare_s() -> float:
+        return _best_of(lambda: rollout.rollout(bare.mj_model, bare.data, initial[None], nstep=bare.steps), 3)
+
+    off_s = [bare_s()]  # measured beside each setup's runs: the machine's load meets both alike
     for name, setup in setups:
         simulate(scenario, "half-mujoco", setup=setup)  # warm the caches
         loop_s, whole_s = [], []
@@ -188,14 +198,11 @@ def bench_plastic_run(run_out_m: float) -> dict:
             start = time.perf_counter()
             simulate(scenario, "half-mujoco", setup=setup)
             whole_s.append(time.perf_counter() - start)
+            off_s.append(bare_s())
         figures[f"steps_per_s_{name}"] = steps / min(loop_s)
         figures[f"whole_run_steps_per_s_{name}"] = steps / min(whole_s)
-    run = prepare_run(resolve_run(scenario, "half-mujoco", "wong", VehicleSetup.as_in_report()))
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    initial = np.empty(mujoco.mj_stateSize(run.mj_model, spec))
-    mujoco.mj_getState(run.mj_model, run.data, initial, spec)
-    off_s = _best_of(lambda: rollout.rollout(run.mj_model, run.data, initial[None], nstep=run.steps), 3)
-    no_contact = run.steps / off_s
+    run = bare
+    no_contact = run.steps / min(off_s)
     return {
         "steps": run.steps,
         "steps_per_s_no_contact": no_contact,
