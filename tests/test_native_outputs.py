@@ -46,6 +46,45 @@ def _close(reference: np.ndarray, value: np.ndarray, floor: float) -> float:
     return float(np.max(difference, initial=0.0) / scale)
 
 
+def test_recorded_outputs_over_a_snow_fields_strips_are_evaluates():
+    """On a snow field whose strips under the track lie at their own levels, some pressed deeper than the
+    track's z_w (as an earlier pass over deeper snow beside it leaves them), the square-root rays' columns over
+    the strips give what ``evaluate`` gives, state by state."""
+    from snowcontact import SnowField
+
+    scenario = obstacle_scenario(HMMWV, "flat", 6.0, snow=SnowCover(0.145, memory="plastic"), run_up_m=0.5)
+    field = SnowField(scenario, -5.0, 11.0, half_width_m=1.2)
+    nodes = np.arange(field.x_m.size)
+    deep = (field.x_m > 1.0) & (field.x_m < 2.5)  # every strip 8.5 cm down: z_w holds the columns there
+    for row, strip in enumerate(field.strips):  # elsewhere up to 9 cm, z_w 7.25 cm; every third strip virgin
+        strip.sinkage_nodes_m[:] = np.where(deep, 0.085, 0.09 * np.sin(0.002 * nodes + 0.9 * row) ** 2 * (row % 3 != 0))
+    run = prepare_run(resolve_run(scenario, "half-mujoco", "wong", VehicleSetup(), field=field))
+    mj_model, data, contact = run.mj_model, run.data, run.contact
+    rng = np.random.default_rng(5)
+    start = data.qpos.copy()
+    travel, heave = mj_model.joint("travel").qposadr[0], mj_model.joint("heave").qposadr[0]
+    names = ("fz_n", "fx_n", "sinkage_m", "column_sinkage_m")
+    recorded, evaluated = {name: [] for name in names}, {name: [] for name in names}
+    with bound_contacts([contact], mj_model, data, commits=False) as (recorder,):
+        for _ in range(60):
+            data.qpos[:] = start
+            data.qpos[travel] += rng.uniform(0.0, 4.0)
+            data.qpos[heave] += rng.uniform(-0.06, 0.02)
+            values = dict(
+                zip([*OUTPUT_NAMES, "column_x_m", "column_sinkage_m"], recorder.record(mj_model, data), strict=True)
+            )
+            forces = contact.evaluate(*contact.wheel_positions(data), contact.belly_point(data))
+            for name in names:
+                recorded[name].append(values[name])
+                evaluated[name].append(getattr(forces, name))
+    for name in names:
+        reference, native = np.array(evaluated[name]), np.array(recorded[name])
+        if name == "column_sinkage_m":
+            np.testing.assert_array_equal(np.isnan(native), np.isnan(reference))
+            assert np.nanmax(reference) > 0.0725 - 1e-9  # some columns stand at z_w on strips pressed below it
+        assert _close(reference, native, 1e-6 if "sinkage" in name else 1.0) <= TOLERANCE, name
+
+
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("setup", EVERY_SETUP, ids=setup_id)
 @pytest.mark.parametrize("snow_name", list(SNOWS))

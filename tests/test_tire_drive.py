@@ -152,7 +152,7 @@ def test_radial_static_height_newton_and_its_bracketing_fallback_agree(depth_m, 
 def test_a_kept_static_height_is_the_solve_of_the_same_inputs_and_only_of_them(monkeypatch):
     """A start solved once is taken again by a run whose contact reads the same (another speed) and is the
     height a fresh solve gives, bit for bit; a contact that reads anything else (a rut pressed under the
-    start) is solved anew."""
+    start, a snow field's strips of the same mean) is solved anew."""
     import snowcontact.multibody.prepare as prepare
 
     monkeypatch.setattr(prepare, "_kept_statics", {})
@@ -175,6 +175,17 @@ def test_a_kept_static_height_is_the_solve_of_the_same_inputs_and_only_of_them(m
     deeper = _static_height_m(rutted, x, 0, HMMWV)
     assert len(solves) == 2
     assert deeper < first
+    # On a snow field the square-root rays read the strips themselves: two fields of one mean rut differ.
+    heights = []
+    for levels_m in ([0.0, 0.06], [0.03, 0.03]):
+        on_field = contact_at(16.0, RutMemory(-2.0, 30.0))
+        on_field.ruts.rut.sinkage_nodes_m[:] = np.mean(levels_m)
+        on_field.ruts.field_strips = [RutMemory(-2.0, 30.0) for _ in levels_m]
+        for strip, level_m in zip(on_field.ruts.field_strips, levels_m, strict=True):
+            strip.sinkage_nodes_m[:] = level_m
+        heights.append(_static_height_m(on_field, x, 0, HMMWV))
+        assert on_field.evaluate(x, np.array(heights[-1:])).fz_n[0] == pytest.approx(HMMWV.static_load_n, rel=1e-9)
+    assert len(solves) == 4 and heights[0] != heights[1]
 
 
 @pytest.mark.parametrize(("depth_m", "density_gcc"), [(0.145, 0.25), (0.3, 0.25), (0.145, 0.15), (0.6, 0.25)])

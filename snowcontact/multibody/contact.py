@@ -325,18 +325,20 @@ class WongContact:
         return float(point[0]), float(point[2])
 
     def inputs_digest(self) -> bytes:
-        """A digest of everything ``evaluate`` reads without a belly: the window's samples, the track's rut, the
-        tyre, the setup and the contact's constants. Contacts of equal digests give equal wheel forces at equal
-        wheel positions, bit for bit (what ``prepare``'s statics rely on to reuse a solve)."""
+        """A digest of everything ``evaluate`` reads for the vertical force and the rays' Jacobian (without a
+        belly): the window's samples, the track's rut and a snow field's strips, the tyre, the setup and the
+        contact's constants. Contacts of equal digests give equal ``fz_n`` and ``ray_jacobian`` at equal wheel
+        positions, bit for bit (what ``prepare``'s statics rely on to reuse a solve); not the resistance and
+        traction, which read the met ruts, the trailing coefficients and the drive's command too."""
         window, tire, rut = self.window, self.tire, self.ruts.rut
         scalars = (self.setup, tire.radius_m, tire.law, self.tire_stiffness_n_per_m, self.contact_area_m2)
         scalars += (self.tire_width_m, self.unilateral)
         arrays = [window.surface_x_m, window.virgin_surface_m, window.surface_slope, window.strength_pa]
         arrays += [window.snow_top_m, *(getattr(window.track, f.name) for f in dataclasses.fields(window.track))]
         arrays += [tire.angle_rad, tire.stiffness_n_per_m, tire.column_area_m2]
-        if rut is not None:
-            scalars += (rut.start_m, rut.spacing_m, rut.first_node)
-            arrays.append(rut.sinkage_nodes_m)
+        for nodes in (rut, *self.ruts.field_strips) if rut is not None else ():
+            scalars += (nodes.start_m, nodes.spacing_m, nodes.first_node)
+            arrays.append(nodes.sinkage_nodes_m)
         digest = hashlib.blake2b(repr(scalars).encode(), digest_size=32)
         for values in arrays:
             digest.update(np.int64(values.size).tobytes())  # each array's length: no two splits hash alike

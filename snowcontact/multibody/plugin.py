@@ -341,7 +341,7 @@ class BoundContact:
         starts = [ctypes.cast(address, ctypes.c_void_p).value for address in addresses]
         if starts and starts != [starts[0] + 8 * count * i for i in range(len(starts))]:
             raise ValueError("the snow field's strips under a track must be consecutive rows of its grid")
-        if len(strips) > MAX_STRIPS:
+        if self.radial and self.contact.tire.law == "square-root" and len(strips) > MAX_STRIPS:
             raise ValueError(
                 f"the snow contact plugin takes at most {MAX_STRIPS} field strips per track, not {len(strips)}"
             )

@@ -158,12 +158,12 @@ typedef struct {
 } Ray;
 
 // tire.square_root_ray_law: t = ln(r / z_w) where H(t) = K (s - sqrt(c0)) + a P_w t = 0, s^2 = c0 + (overlap +
-// z_w (e^t - 1)) / g, for a ray in the snow. H increases with t; Halley's steps, bisecting the bracket [low, 0]
-// where a step would leave it (an independent solver from the reference's). The first guess is `guess` (the
-// neighbouring ray's root) where it lies in the bracket, else the two springs in series; a step under 1e-7 of t
-// where H is nearly straight over it is the last (Halley's error after it is of order its cube; near the square
-// root's onset H bends sharply, and a small c0 would leave 1e-11 there without the second condition): 2.9
-// evaluations a ray, from 4.2.
+// z_w (e^t - 1)) / g, for a ray in the snow. H increases with t; Halley's steps, bisecting the bracket
+// [max(low, bottom), top] (all of [low, 0] but for strips_law's pieces) where a step would leave it (an
+// independent solver from the reference's). The first guess is `guess` (the neighbouring ray's root) where it
+// lies in the bracket, else the two springs in series; a step under 1e-7 of t where H is nearly straight over it
+// is the last (Halley's error after it is of order its cube; near the square root's onset H bends sharply, and a
+// small c0 would leave 1e-11 there without the second condition): 2.9 evaluations a ray, from 4.2.
 // tire.root_gain: sqrt(e + c0) - sqrt(c0) without their cancellation, given both roots.
 static inline double root_gain(double shortening, double root, double root_onset) {
   return shortening / (root + root_onset);
@@ -547,12 +547,14 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
         strips.count = b->square_root_rays ? b->field_strips : 0;
         double column_top = column_rut;  // the shallowest level the column meets
         if (strips.count > 0) {
+          // A strip pressed below the column's z_w holds it at z_w (strips_law's levels).
+          double cap = interpolate(sx, b->max_sinkage, n, column_x, bracket(sx, n, column_x));
           column_top = INFINITY;
           for (int64_t row = 0; row < strips.count; row++) {
             double g;
             strips.level[row] = rut_gradient_at(b, b->field_rows + row * b->rut_nodes, column_x, &g);
             strips.motion[row] = (Motion){g * d_column.x, g * d_column.z};
-            column_top = smaller(column_top, strips.level[row]);
+            column_top = smaller(column_top, smaller(strips.level[row], cap));
           }
         }
         if (b->unilateral && overlap <= column_top) {
