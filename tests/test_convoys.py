@@ -73,8 +73,9 @@ def test_a_pass_half_over_old_ruts_compacts_only_the_strips_on_virgin_snow():
 def test_the_radial_tyre_half_over_old_ruts_compacts_only_the_strips_on_virgin_snow():
     """The default radial tyre at constant speed, half a tyre width aside: its rays' columns reach the first
     pass's strips at their rut and compact only the virgin strips, each from its own level, so its rays push
-    back the first pass's compaction times the share of its strips on virgin snow. (The mean rut across the
-    width made each pressed column read deeper than it was pressed: 4 % of the first pass's, not half.)"""
+    back the first pass's compaction times the share of its strips on virgin snow, and so does the Bekker
+    compaction it reports, read ahead of its leading column. (The mean rut across the width made each pressed
+    column read deeper than it was pressed: 4 % of the first pass's, not half.)"""
     from snowcontact.runs import lane_field
 
     setup = VehicleSetup("radial", "normal", "constant-speed")
@@ -88,6 +89,9 @@ def test_the_radial_tyre_half_over_old_ruts_compacts_only_the_strips_on_virgin_s
     assert rays_first > 200.0  # the first pass's compaction of 14.5 cm of fresh snow
     assert rays_half / rays_first == pytest.approx(virgin_share, rel=0.05)
     assert _steady(half, "sinkage_m") == pytest.approx(_steady(first, "sinkage_m"), abs=1e-4)
+    # The reported resistance's Bekker compaction, each strip from its own level, agrees.
+    reported = _compaction_n(half, TRAILING_RESISTANCE_COEFFICIENTS[0]) / _compaction_n(first)
+    assert reported == pytest.approx(virgin_share, rel=0.02)
 
 
 def test_passes_refuse_snow_without_memory_and_the_cli_writes_a_pass_column(tmp_path, capsys):

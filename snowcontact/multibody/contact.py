@@ -48,9 +48,9 @@ from snowcontact.tire import (
 )
 
 STRIP_LOOKAHEAD_NODES = 2
-"""Where the point tyre reads the snow field's strips to compact them each from its own level: this many rut
-nodes (2 mm each) past the one at or behind its centre, nodes it has not pressed (``strips_compaction_work_j_per_m2``;
-the plugin's SW_STRIP_LOOKAHEAD_NODES)."""
+"""Where a tyre reads the snow field's strips to compact them each from its own level: this many rut nodes
+(2 mm each) past the one at or behind its centre (the radial tyre's leading loaded column), nodes it has not
+pressed (``strips_compaction_work_j_per_m2``; the plugin's SW_STRIP_LOOKAHEAD_NODES)."""
 LINEAR_STAGES = 4
 """Evaluations of the contact a base serves: the stages of one RK4 step (``mj_step`` calls the passive force at
 each), after which the rays are evaluated in full until the step loop rebases."""
@@ -187,10 +187,11 @@ class TrackRuts:
     def strips_compaction_work_j_per_m2(self, x_m, sinkage_m, strength_pa) -> np.ndarray:
         """On a snow field: the work of compacting each strip under the footprint from its own rut to ``sinkage_m``
         (at most to its own z_w, as the strips are pressed), averaged over the strips, J/m^2 (a strip pressed deeper
-        gives none). Each strip is read at the second node ahead of x (``STRIP_LOOKAHEAD_NODES``), which the point
-        tyre there has not pressed yet: it presses the nodes it passed, and its run-in's rut ends at x = 0, where
-        a pitched body's front wheel may stand a fraction of a millimetre behind. (A wheel rolling back by more
-        than that, a stuck vehicle rocking, reads its own rut there and compacts nothing.)"""
+        gives none). Each strip is read at the second node ahead of x (``STRIP_LOOKAHEAD_NODES``), which the tyre
+        has not pressed yet when x is where it presses now (the point tyre's centre, the radial tyre's leading
+        loaded column): it presses the nodes it passed, and its run-in's rut ends at x = 0, where a pitched
+        body's front wheel may stand a fraction of a millimetre behind. (A wheel rolling back by more than that,
+        a stuck vehicle rocking, reads its own rut there and compacts nothing.)"""
         layout = self.field_strips[0]
         node = np.floor((x_m - layout.start_m) / layout.spacing_m).astype(np.int64)
         node = np.clip(node + STRIP_LOOKAHEAD_NODES - layout.first_node, 0, layout.sinkage_nodes_m.size - 1)
@@ -454,8 +455,15 @@ class WongContact:
                 self.trailing_coefficient, fz, met, max_sinkage, strength, self.scenario.snow_law.final_density_gcc
             )
             not_by_rays = not_by_rays + trailing
-            if setup.tire_model == "point" and self.ruts.field_strips:  # each strip from its own level
-                work = self.ruts.strips_compaction_work_j_per_m2(wheel_x_m, sinkage, strength)
+            if self.ruts.field_strips and (setup.tire_model == "point" or self.tire.law == "square-root"):
+                # Each strip from its own level, read ahead of where the tyre presses it: its centre, or the
+                # radial tyre's leading loaded column (at a linearised stage, its centre).
+                read_x = wheel_x_m
+                if columns.get("column_x_m") is not None:
+                    loaded = np.isfinite(columns["column_sinkage_m"])
+                    leading = np.where(loaded, columns["column_x_m"], -np.inf).max(axis=-1)
+                    read_x = np.where(np.isfinite(leading), leading, wheel_x_m)
+                work = self.ruts.strips_compaction_work_j_per_m2(read_x, sinkage, strength)
                 compaction = self.tire_width_m * work
             else:
                 compaction = compaction_resistance_n(self.tire_width_m, sinkage, met, max_sinkage, strength)

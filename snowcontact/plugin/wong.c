@@ -481,6 +481,7 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
     int64_t j = bracket(sx, n, x);
     double max_sinkage = interpolate(sx, b->max_sinkage, n, x, j);
     double ray_fx, fz, sinkage, normal, area;
+    double read_x = x;  // where a snow field's strips are read for the compaction resistance
 #define BASE(k) base[(k) * SW_MAX_WHEELS + wheel]
     if (linear) {
       double dx = x - BASE(SW_BASE_X), dz = z - BASE(SW_BASE_Z);
@@ -495,7 +496,7 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
       area = BASE(SW_BASE_AREA);
     } else if (b->radial) {
       Motion d_fx = {0.0, 0.0}, d_fz = {0.0, 0.0};
-      double deepest = -INFINITY;
+      double deepest = -INFINITY, leading = -INFINITY;  // the deepest loaded column, the one furthest ahead
       double guess = NAN;  // the last solved ray's root
       double* out_x = out + columns + wheel * rays;
       double* out_sinkage = out + columns + (wheels + wheel) * rays;
@@ -583,7 +584,10 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
         scratch[i] = r.fx;
         scratch[rays + i] = r.fz;
         scratch[2 * rays + i] = r.fz > 0.0 ? b->ray_area[i] : 0.0;
-        if (r.fz > 0.0) deepest = larger(deepest, r.sinkage);
+        if (r.fz > 0.0) {
+          deepest = larger(deepest, r.sinkage);
+          leading = larger(leading, column_x);
+        }
         out_x[i] = column_x;
         out_sinkage[i] = r.fz > 0.0 ? r.sinkage : NAN;
       }
@@ -593,6 +597,7 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
       area = sum(scratch + 2 * rays, rays);
       // The deepest loaded column; a wheel in the air stands over the rut under its centre.
       sinkage = isfinite(deepest) ? deepest : rut_at(b, b->rut, x);
+      if (isfinite(leading)) read_x = leading;
       if (rebase) {
         BASE(SW_BASE_X) = x;
         BASE(SW_BASE_Z) = z;
@@ -637,10 +642,11 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
                                         larger(fz, 0.0);
       }
       // Bekker's compaction resistance of the snow this wheel presses anew: on a snow field under the point tyre
-      // each strip from its own level to at most its own z_w, read ahead of the wheel
-      // (TrackRuts.strips_compaction_work_j_per_m2).
-      if (b->field_strips > 0 && !b->radial) {
-        int64_t node = (int64_t)floor((x - b->rut_start) / b->rut_spacing) + SW_STRIP_LOOKAHEAD_NODES - b->rut_first;
+      // and the square-root rays each strip from its own level to at most its own z_w, read ahead of where the
+      // tyre presses (WongContact._wheel_forces, TrackRuts.strips_compaction_work_j_per_m2).
+      if (b->field_strips > 0 && (!b->radial || b->square_root_rays)) {
+        int64_t node =
+            (int64_t)floor((read_x - b->rut_start) / b->rut_spacing) + SW_STRIP_LOOKAHEAD_NODES - b->rut_first;
         node = node < 0 ? 0 : (node > b->rut_nodes - 1 ? b->rut_nodes - 1 : node);
         double total = 0.0;
         for (int64_t row = 0; row < b->field_strips; row++) {
