@@ -31,21 +31,14 @@ def _contact(depth_m: float = 0.145, snow_surface: str = "uniform"):
     return run, run.contacts[0]
 
 
-@pytest.mark.parametrize("snow_surface", ["uniform", "level"])
-def test_jacobian_is_the_rays_own_derivative(snow_surface):
-    """On the snow, the bump's faces and an old rut the rear rays stand on, d(ray_fx, fz)/d(x, z) is what
-    central differences of ``evaluate`` give, to 1e-6 of its largest entry; also under level snow, thinner over
-    the bump, whose z_w varies along the track (a ray's column moves with it)."""
-    _, contact = _contact(0.3 if snow_surface == "level" else 0.145, snow_surface)
-    # Level snow's z_w is linear between the 0.5 mm samples, with a kink at each: a difference straddling one
-    # is no derivative. At 1e-8 m a ray's column does once in 25,000, still far above round-off.
-    step_m = STEP_M if snow_surface == "uniform" else 1e-8
-    rut = contact.ruts.rut
-    rut.sinkage_nodes_m[:] = 0.03 * np.sin(0.01 * np.arange(rut.sinkage_nodes_m.size)) ** 2
+def _checked_jacobians(contact, wheel_x_m, wheel_z_m, rear_offset_m: float, step_m: float = STEP_M) -> int:
+    """At each (x, z) of the front wheel (the rear wheel ``rear_offset_m`` along and 1 cm lower) where a wheel
+    carries a ton, the rays' Jacobian against central differences of ``evaluate``, to 1e-6 of its largest
+    entry; how many states were checked."""
     checked = 0
-    for x_m in (0.3, 0.9, 1.05, 1.2, 1.4):  # flat snow, the bump's rise, top and fall (bump1 starts at 1 m)
-        for z_m in (0.40, 0.46, 0.55):
-            x, z = np.array([x_m, x_m + 0.05]), np.array([z_m, z_m - 0.01])
+    for x_m in wheel_x_m:
+        for z_m in wheel_z_m:
+            x, z = np.array([x_m, x_m + rear_offset_m]), np.array([z_m, z_m - 0.01])
             forces = contact.evaluate(x, z)
             if np.max(forces.fz_n) < 1e3:
                 continue
@@ -59,7 +52,22 @@ def test_jacobian_is_the_rays_own_derivative(snow_surface):
             assert scale > 1e4  # a stiffness, N/m
             np.testing.assert_allclose(forces.ray_jacobian, numeric, rtol=0, atol=1e-6 * scale)
             checked += 1
-    assert checked >= 8
+    return checked
+
+
+@pytest.mark.parametrize("snow_surface", ["uniform", "level"])
+def test_jacobian_is_the_rays_own_derivative(snow_surface):
+    """On the snow, the bump's faces and an old rut the rear rays stand on, d(ray_fx, fz)/d(x, z) is what
+    central differences of ``evaluate`` give, to 1e-6 of its largest entry; also under level snow, thinner over
+    the bump, whose z_w varies along the track (a ray's column moves with it)."""
+    _, contact = _contact(0.3 if snow_surface == "level" else 0.145, snow_surface)
+    # Level snow's z_w is linear between the 0.5 mm samples, with a kink at each: a difference straddling one
+    # is no derivative. At 1e-8 m a ray's column does once in 25,000, still far above round-off.
+    step_m = STEP_M if snow_surface == "uniform" else 1e-8
+    rut = contact.ruts.rut
+    rut.sinkage_nodes_m[:] = 0.03 * np.sin(0.01 * np.arange(rut.sinkage_nodes_m.size)) ** 2
+    # Flat snow, the bump's rise, top and fall (bump1 starts at 1 m).
+    assert _checked_jacobians(contact, (0.3, 0.9, 1.05, 1.2, 1.4), (0.40, 0.46, 0.55), 0.05, step_m) >= 8
 
 
 def test_jacobian_over_a_snow_fields_strips_is_the_rays_own_derivative():
@@ -77,23 +85,7 @@ def test_jacobian_over_a_snow_fields_strips_is_the_rays_own_derivative():
     run = prepare_run(resolve_run(scenario, "half-mujoco", "wong", VehicleSetup(), field=field))
     contact = run.contacts[0]
     assert len(contact.ruts.field_strips) > 10
-    checked = 0
-    for x_m in (0.3, 0.9, 1.6, 2.2):
-        for z_m in (0.42, 0.46, 0.5):
-            x, z = np.array([x_m, x_m - 3.3]), np.array([z_m, z_m - 0.01])
-            forces = contact.evaluate(x, z)
-            if np.max(forces.fz_n) < 1e3:
-                continue
-            numeric = np.empty((2, 2, 2))
-            for motion, (dx, dz) in enumerate(((STEP_M, 0.0), (0.0, STEP_M))):
-                ahead = contact.evaluate(x + dx, z + dz)
-                behind = contact.evaluate(x - dx, z - dz)
-                numeric[:, 0, motion] = (ahead.ray_fx_n - behind.ray_fx_n) / (2 * STEP_M)
-                numeric[:, 1, motion] = (ahead.fz_n - behind.fz_n) / (2 * STEP_M)
-            scale = np.max(np.abs(numeric))
-            np.testing.assert_allclose(forces.ray_jacobian, numeric, rtol=0, atol=1e-6 * scale)
-            checked += 1
-    assert checked >= 6
+    assert _checked_jacobians(contact, (0.3, 0.9, 1.6, 2.2), (0.42, 0.46, 0.5), -3.3) >= 6
 
 
 def test_a_base_serves_one_step_and_the_reach():
