@@ -429,7 +429,8 @@ def strips_ray_law(overlap_m, incidence, axial_rate, column_strength_n, max_sink
     """The square-root ray's column over strips at their own levels (a snow field's, under a tyre that meets
     an old rut over part of its width), for rays in the snow (overlap > 0, z_w > 0), each of shape (n,).
 
-    The column's area is shared equally by its strips (``strips_m``, (strips, n), each at most z_w). A strip
+    The column's area is shared equally by its strips (``strips_m``, (strips, n); a level below z_w counts as
+    z_w, where the strip is pressed through and holds the column). A strip
     carries nothing until the column reaches its level r_j (snow pressed to r_j is rigid up to the pressure that
     pressed it, on the plastic reload), and the Wong pressure of the column's z_w beyond it: with a share f of
     the strips reached, the column carries f a P_w (-t) at t = ln(1 - z / z_w). The ray's balance
@@ -447,7 +448,7 @@ def strips_ray_law(overlap_m, incidence, axial_rate, column_strength_n, max_sink
     levels = np.minimum(strips_m, max_sinkage_m)
     order = np.argsort(levels, axis=0, kind="stable")
     ordered = np.take_along_axis(levels, order, axis=0)
-    share = np.sum(levels[None, :, :] <= ordered[:, None, :], axis=1) / count  # of the strips at or above each level
+    share = np.sum(levels[None, :, :] <= ordered[:, None, :], axis=1) / count  # of the strips at each level or above
     with np.errstate(divide="ignore"):
         level_t = np.log1p(-ordered / max_sinkage_m)  # -inf at z_w
 
@@ -456,9 +457,8 @@ def strips_ray_law(overlap_m, incidence, axial_rate, column_strength_n, max_sink
         return axial_rate * root_gain(shortening) + share * column_strength_n * t
 
     below_t = np.concatenate([level_t[1:], np.full((1, level_t.shape[1]), -np.inf)])
-    with np.errstate(invalid="ignore"):
-        at_level = balance(level_t, share) <= 0.0
-        below = np.where(np.isfinite(below_t), balance(below_t, share), -np.inf) <= 0.0
+    at_level = balance(level_t, share) <= 0.0  # at t = -inf (z_w) the balance is -inf
+    below = balance(below_t, share) <= 0.0
     piece = np.argmax(below, axis=0)  # the first piece whose bottom balances: the last one always does
     rays = np.arange(levels.shape[1])
     held = at_level[piece, rays]
