@@ -183,6 +183,8 @@ def test_a_kept_static_height_is_the_solve_of_the_same_inputs_and_only_of_them(m
         on_field.ruts.field_strips = [RutMemory(-2.0, 30.0) for _ in levels_m]
         for strip, level_m in zip(on_field.ruts.field_strips, levels_m, strict=True):
             strip.sinkage_nodes_m[:] = level_m
+        caps_shape = (len(levels_m), on_field.ruts.rut.sinkage_nodes_m.size)  # each strip's z_w, the track's
+        on_field.ruts.field_caps_m = np.full(caps_shape, on_field.scenario.snow_law.max_sinkage_m)
         heights.append(_static_height_m(on_field, x, 0, HMMWV))
         assert on_field.evaluate(x, np.array(heights[-1:])).fz_n[0] == pytest.approx(HMMWV.static_load_n, rel=1e-9)
     assert len(solves) == 4 and heights[0] != heights[1]
