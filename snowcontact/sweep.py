@@ -235,7 +235,9 @@ def _worker_loop(tasks, results) -> None:
 
 @contextlib.contextmanager
 def _interruptible() -> Iterator[None]:
-    """SIGTERM stops the sweep as SIGINT does (a KeyboardInterrupt in the main thread)."""
+    """SIGTERM stops the sweep as SIGINT does (a KeyboardInterrupt in the main thread), also where the process
+    was started with SIGINT ignored (a script's background job, a test runner's worker): a sweep keeps its
+    journal and is meant to be stopped."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -244,10 +246,15 @@ def _interruptible() -> Iterator[None]:
         raise KeyboardInterrupt
 
     previous = signal.signal(signal.SIGTERM, interrupt)
+    ignored = signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    if ignored:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+        if ignored:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _journal_rows(parts: Sequence[Path], specs: Sequence[RunSpec]) -> tuple[dict[int, dict], int]:

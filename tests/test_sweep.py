@@ -249,9 +249,20 @@ def _alive(pid: int) -> bool:
         return False
 
 
-def _start_sweep(out, workers):
+def _start_sweep(out, workers, interrupts_ignored: bool = False):
+    """The sweep in a process of its own; ``interrupts_ignored``: started with SIGINT ignored, as a script's
+    background job is (the sweep stops on it all the same)."""
+
+    def ignore_interrupts() -> None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
     return subprocess.Popen(
-        _sweep_command(out, workers), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+        _sweep_command(out, workers),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=ignore_interrupts if interrupts_ignored else None,
     )
 
 
@@ -259,7 +270,7 @@ def test_sigint_stops_a_two_worker_sweep_at_once_and_the_rerun_completes(tmp_pat
     reference = tmp_path / "reference.csv"
     subprocess.run(_sweep_command(reference, 2), check=True, capture_output=True)
     out = tmp_path / "stopped.csv"
-    process = _start_sweep(out, 2)
+    process = _start_sweep(out, 2, interrupts_ignored=True)
     _wait_for_parts(process, tmp_path / "stopped.csv.parts", 3)
     workers = _children(process.pid)
     assert workers, "the sweep should be running on worker processes"
@@ -442,5 +453,6 @@ def test_a_dask_cluster_that_loses_all_its_workers_is_reported_and_the_rerun_res
         kept = len(list(journal.glob("*.json")))
         assert 2 <= kept < len(specs) and f"{kept} of {len(specs)} scenarios are kept" in message
         cluster.scale(1)
+        cluster.wait_for_workers(1, timeout=HANG_S)  # the sweep's 2 s without workers starts at once
         rows = sweep.run_sweep(specs, out, scheduler=cluster.scheduler_address)
     assert rows == sweep.run_sweep(specs, tmp_path / "reference.csv", workers=1)
