@@ -57,6 +57,7 @@ def test_in_deep_snow_the_belly_carries_the_weight_the_wheels_lose():
     assert np.all(deep.body["belly_drag_n"][settled] > 0.0)
 
 
+@pytest.mark.slow  # 35 s; the quick suite compares the belly's forces state by state (test_native_outputs)
 def test_the_belly_on_the_snow_is_the_same_on_both_backends():
     # A 1.5 m run in 1.5 m of snow, short and on 60 rays because the Python reference root-finds every square-root
     # ray at every state: the tyres sink and the belly meets the snow from the start.

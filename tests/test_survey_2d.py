@@ -311,7 +311,9 @@ def test_a_convoy_vehicle_offset_across_a_2d_survey_runs_on_its_own_line(tmp_pat
     assert aside.front["sinkage_m"].max() > first.front["sinkage_m"].max()  # 42 cm of snow, not 10
 
 
-def test_a_track_over_snow_that_thins_across_its_tyre_presses_no_strip_below_its_ground(tmp_path):
+def _thinning_snow_fields(tmp_path, backends):
+    """The full car over snow that thins across each track's tyre, on a snow field, with each backend: the field
+    each run leaves, after checking that no strip was compacted past its own z_w (below its ground)."""
     from snowcontact import VehicleSetup, simulate
     from snowcontact.runs import lane_field
 
@@ -321,10 +323,21 @@ def test_a_track_over_snow_that_thins_across_its_tyre_presses_no_strip_below_its
     scenario = survey_scenario(HMMWV, read_terrain_file(_write(tmp_path / "edge.csv", lines)))
     scenario = replace(scenario, snow=replace(scenario.snow, memory="plastic"))
     fields = {}
-    for backend in ("compiled", "python"):
+    for backend in backends:
         fields[backend] = field = lane_field(scenario, "full-mujoco")
         simulate(scenario, "full-mujoco", setup=VehicleSetup.as_in_report(), field=field, backend=backend)
         assert np.all(field.sinkage_m <= field.max_sinkage_m)  # no strip compacted past its own z_w
         assert np.all(field.level_m >= field.ground_m - 1e-15)
         assert np.any(field.sinkage_m == field.max_sinkage_m) and np.all(field.max_pressure_pa >= 0.0)
+    return fields
+
+
+def test_a_track_over_snow_that_thins_across_its_tyre_presses_no_strip_below_its_ground(tmp_path):
+    _thinning_snow_fields(tmp_path, ("compiled",))
+
+
+@pytest.mark.slow
+def test_a_track_over_snow_that_thins_across_its_tyre_presses_it_alike_on_both_backends(tmp_path):
+    """The Python reference's step loop over the full car's field (most of a minute): the same field to 1e-12."""
+    fields = _thinning_snow_fields(tmp_path, ("compiled", "python"))
     np.testing.assert_allclose(fields["compiled"].sinkage_m, fields["python"].sinkage_m, rtol=0, atol=1e-12)
