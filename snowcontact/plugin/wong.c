@@ -210,6 +210,22 @@ static double square_root_law(double overlap, double incidence, double axial_rat
   return t;
 }
 
+// Whether the square-root law's column stands on a rut 0 < rut < z_w (the law's sinkage less than the rut's)
+// without solving the law: H, increasing in t, is negative at the rut's t = ln(1 - rut / z_w), where the
+// ray's force over a P_w, F, falls short of -ln(1 - x), x = rut / z_w; x <= -ln(1 - x) <= x / (1 - x) decide
+// most rays without the logarithm. Half the loaded rays of a wheel on plastic snow stand on the rut its front
+// rays pressed or the wheel ahead left.
+static int stands_on_rut(double overlap, double incidence, double axial_rate, double strength, double max_sinkage,
+                         double onset, double rut) {
+  if (!(rut > 0.0 && rut < max_sinkage)) return 0;
+  double shortening = (overlap - rut) / incidence;  // that of H at the rut's t, overlap + z_w (e^t - 1) = overlap - rut
+  double force = axial_rate * root_gain(shortening, sqrt(onset + shortening), sqrt(onset)) / strength;
+  double x = rut / max_sinkage;
+  if (force < x) return 1;
+  if (force >= x / (1.0 - x)) return 0;
+  return force < -log1p(-x);
+}
+
 // The strips under a square-root ray's column on a snow field (tire.strips_ray_law): each one's level there and
 // its derivative along the wheel's motion.
 typedef struct {
@@ -282,7 +298,12 @@ static Ray square_root_ray(const SwBinding* b, double overlap, double cos_angle,
   double grown = 0.0;                     // e^t - 1 (where a strip's level holds the column: not read)
   int on_level;
   Motion d_level = {0.0, 0.0};
-  if (!strips) {
+  if (!strips && active && stands_on_rut(overlap, incidence, axial_rate, strength, max_sinkage, onset, rut)) {
+    on_level = 1;  // the law's root is not needed: the rut holds the column
+    sinkage = rut;
+    active = 0;    // no root solved
+    if (motion) d_level = motion->rut;
+  } else if (!strips) {
     t = active ? square_root_law(overlap, incidence, axial_rate, strength, max_sinkage, onset, guess, 0.0,
                                  -INFINITY)
                : 0.0;
