@@ -224,8 +224,10 @@ def radial_tire(
     return calibrated
 
 
+@functools.lru_cache(maxsize=64)
 def tire_static_deflection_m(corner: VehicleCorner, setup: VehicleSetup | None) -> float:
-    """Static deflection on flat rigid ground of the tyre a run uses (the point tyre's without a setup), m."""
+    """Static deflection on flat rigid ground of the tyre a run uses (the point tyre's without a setup), m (kept:
+    a run reads it several times, a sweep's crossings share it)."""
     if setup is None or setup.tire_model == "point" or setup.ray_count == 1:
         return corner.static_tire_deflection_m
     return static_deflection_m(radial_tire(corner, setup.ray_count, setup.ray_law), corner.static_load_n)

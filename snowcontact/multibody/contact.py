@@ -334,8 +334,8 @@ class WongContact:
     def inputs_digest(self) -> bytes:
         """A digest of everything ``evaluate`` reads for the vertical force and the rays' Jacobian (without a
         belly): the window's samples, the track's rut and a snow field's strips, the tyre, the setup and the
-        contact's constants. Contacts of equal digests give equal ``fz_n`` and ``ray_jacobian`` at equal wheel
-        positions, bit for bit (what ``prepare``'s statics rely on to reuse a solve); not the resistance and
+        contact's constants. Contacts of equal digests give equal ``fz_n``, ``ray_jacobian`` and ``sinkage_m`` at
+        equal wheel positions, bit for bit (what ``prepare``'s statics rely on to reuse a solve); not the resistance and
         traction, which read the met ruts, the trailing coefficients and the drive's command too."""
         window, tire, rut = self.window, self.tire, self.ruts.rut
         scalars = (self.setup, tire.radius_m, tire.law, self.tire_stiffness_n_per_m, self.contact_area_m2)

@@ -154,9 +154,7 @@ def _press_run_in(contact, scenario, setup, front_corner, start_m, end_m, window
         static_sinkage = float(law.sinkage_at_pressure_m(front_corner.static_ground_pressure_pa))
     else:
         probe = WongContact(scenario, setup, contact.wheel_body_ids[:1], None, start_m, end_m, window_m)
-        x0 = np.zeros(1)
-        z0 = _static_height_m(probe, x0, 0, front_corner)
-        static_sinkage = float(probe.evaluate(x0, np.array([z0])).sinkage_m[0])
+        static_sinkage = _static_height_m(probe, np.zeros(1), 0, front_corner, sinkage=True)[1]
     # The front wheel's own past: in the rut and in what the wheels behind meet, not in what it meets.
     contact.ruts.press(0, lambda pressed: pressed.commit(start_m, 0.0, static_sinkage, static_sinkage))
 
@@ -183,17 +181,26 @@ def run_steps(run: ResolvedRun) -> int:
 STATICS_KEPT = 4096
 """Static heights a process keeps (``_static_height_m``): a sweep's crossings share their starts (the same
 snow, tyre and load at other speeds or with an obstacle further on), each solve costs tens of ms."""
-_kept_statics: dict[bytes, float] = {}
+_kept_statics: dict[bytes, list] = {}
 
 
-def _static_height_m(contact: WongContact, wheel_x_m: np.ndarray, wheel: int, corner: VehicleCorner) -> float:
-    """Height of one wheel's centre standing at rest under its static load (the others off the ground), m.
+def _static_height_m(
+    contact: WongContact,
+    wheel_x_m: np.ndarray,
+    wheel: int,
+    corner: VehicleCorner,
+    digest: bytes | None = None,
+    sinkage: bool = False,
+):
+    """Height of one wheel's centre standing at rest under its static load (the others off the ground), m; with
+    ``sinkage``, (height, the wheel's sinkage there, m).
 
     The radial tyre's statics have no closed form: Newton's method on the vertical ground force with the rays'
     own Jacobian, from the point tyre's closed form (report eq. 3), converges in 4-5 evaluations; where it does
     not (a wheel starting in the air, a kink between rays), ``brentq`` over every height the wheel can have.
-    A solve is kept, keyed on everything it reads (``WongContact.inputs_digest``, the wheels, the load and the
-    first guess), and a later one of the same inputs takes it: the same height, bit for bit.
+    A solve is kept, keyed on everything it reads (``WongContact.inputs_digest``, or ``digest`` if the caller has
+    it, the wheels, the load and the first guess), and a later one of the same inputs takes it: the same height
+    and sinkage, bit for bit.
     """
     clear = contact.window.surface_m(wheel_x_m) + contact.tire.radius_m + 1.0
     load_n = corner.static_load_n
@@ -202,9 +209,24 @@ def _static_height_m(contact: WongContact, wheel_x_m: np.ndarray, wheel: int, co
     x = wheel_x_m[wheel : wheel + 1]
     law = contact.scenario.snow_law_at(float(x[0]))
     guess = top - static_overlap_m(law, corner, float(contact.ruts.rut_m(x)[0]))
-    key = contact.inputs_digest() + repr((wheel_x_m.tolist(), wheel, load_n, guess)).encode()
-    if key in _kept_statics:
-        return _kept_statics[key]
+    key = (digest or contact.inputs_digest()) + repr((wheel_x_m.tolist(), wheel, load_n, guess)).encode()
+    kept = _kept_statics.get(key)
+    if kept is None:
+        kept = [_solve_static_height_m(contact, wheel_x_m, wheel, clear, load_n, guess, deepest, top), None]
+        if len(_kept_statics) >= STATICS_KEPT:
+            del _kept_statics[next(iter(_kept_statics))]  # the oldest
+        _kept_statics[key] = kept
+    if not sinkage:
+        return kept[0]
+    if kept[1] is None:
+        z = clear.copy()
+        z[wheel] = kept[0]
+        kept[1] = float(contact.evaluate(wheel_x_m, z).sinkage_m[wheel])
+    return kept[0], kept[1]
+
+
+def _solve_static_height_m(contact, wheel_x_m, wheel, clear, load_n, guess, deepest, top) -> float:
+    """``_static_height_m``'s solve: Newton from ``guess``, else ``brentq`` over [deepest, top]."""
 
     def excess(z_m: float) -> tuple[float, float]:
         z = clear.copy()
@@ -216,13 +238,8 @@ def _static_height_m(contact: WongContact, wheel_x_m: np.ndarray, wheel: int, co
         warnings.simplefilter("ignore", RuntimeWarning)
         newton = root_scalar(excess, x0=guess, fprime=True, method="newton", xtol=1e-12)
     if newton.converged and deepest <= newton.root <= top:
-        height_m = float(newton.root)
-    else:
-        height_m = brentq(lambda z_m: excess(z_m)[0], deepest, top, xtol=1e-12)
-    if len(_kept_statics) >= STATICS_KEPT:
-        del _kept_statics[next(iter(_kept_statics))]  # the oldest
-    _kept_statics[key] = height_m
-    return height_m
+        return float(newton.root)
+    return brentq(lambda z_m: excess(z_m)[0], deepest, top, xtol=1e-12)
 
 
 def _set_initial_state(mj_model, data, scenario, contacts, tracks, corners, wheel_offsets, front_x0) -> None:
@@ -237,6 +254,7 @@ def _set_initial_state(mj_model, data, scenario, contacts, tracks, corners, whee
     centre_z = np.zeros(len(corners))
     for contact, (_, wheels) in zip(contacts, tracks, strict=True):
         offsets = np.asarray(wheel_offsets[wheels], float)
+        digest = contact.inputs_digest() if contact.tire.ray_count > 1 else None  # the track's wheels share it
         for index, wheel in enumerate(wheels):
             corner, x = corners[wheel], offsets[index : index + 1]
             if contact.tire.ray_count == 1:  # one ray on the level start: the report's closed form (eq. 3)
@@ -244,7 +262,7 @@ def _set_initial_state(mj_model, data, scenario, contacts, tracks, corners, whee
                 overlap = static_overlap_m(law, corner, float(contact.ruts.rut_m(x)[0]))
                 centre_z[wheel] = float(contact.window.surface_m(x)[0]) + corner.tire_radius_m - overlap
             else:
-                centre_z[wheel] = _static_height_m(contact, offsets, index, corner)
+                centre_z[wheel] = _static_height_m(contact, offsets, index, corner, digest)
     ride_height = corners[0].ride_height_m
     body_z0 = mj_model.body("chassis").pos[2]
     if len(corners) == 1:

@@ -161,7 +161,7 @@ typedef struct {
 // z_w (e^t - 1)) / g, for a ray in the snow. H increases with t; Halley's steps, bisecting the bracket
 // [max(low, bottom), top] (all of [low, 0] but for strips_law's pieces) where a step would leave it (an
 // independent solver from the reference's). The first guess is `guess` (extrapolated from the neighbouring rays'
-// roots) where it lies in the bracket, else the two springs in series; a step under 1e-7 of t where H is nearly
+// roots) where it lies in the bracket, else the two springs in series; a step under 1e-5 of t where H is nearly
 // straight over it is the last (Halley's error after it is of order its cube; near the square root's onset H bends
 // sharply, and a small c0 would leave 1e-11 there without the second condition).
 // tire.root_gain: sqrt(e + c0) - sqrt(c0) without their cancellation, given both roots.
@@ -203,7 +203,7 @@ static double square_root_law(double overlap, double incidence, double axial_rat
       return next > low && next < high ? next : t;
     }
     if (!(next > low && next < high)) next = 0.5 * (low + high);
-    else if (fabs(next - t) <= 1e-7 * fabs(next) && fabs(bend * (next - t)) <= 1e-5 * slope) return next;
+    else if (fabs(next - t) <= 1e-5 * fabs(next) && fabs(bend * (next - t)) <= 1e-5 * slope) return next;
     if (next == t) return t;
     t = next;
   }
