@@ -387,7 +387,8 @@ static Ray ray(const SwBinding* b, double overlap, double cos_angle, double sin_
     if (overlap > 0.0) {
       double scale = (vertical_rate / b->tire_stiffness) * (b->contact_area / area);
       double ray_kappa = kappa * scale;
-      double omega = wright_omega(ray_kappa * (max_sinkage - overlap) + (log_term + log(scale)));
+      double log_scale = scale == 1.0 ? 0.0 : log(scale);  // the point tyre's vertical ray: ln 1 = 0
+      double omega = wright_omega(ray_kappa * (max_sinkage - overlap) + (log_term + log_scale));
       double free_depth = omega / ray_kappa;
       depth = smaller(free_depth, max_sinkage);
       if (motion && !(max_sinkage < free_depth)) {
@@ -429,7 +430,7 @@ static Ray ray(const SwBinding* b, double overlap, double cos_angle, double sin_
 static double compaction_work(double sinkage, double max_sinkage, double strength) {
   if (!(max_sinkage > 0.0)) return 0.0;
   double u = smaller(larger(1.0 - sinkage / max_sinkage, 0.0), 1.0);
-  double u_log_u = u == 0.0 ? 0.0 : u * log(u);
+  double u_log_u = u == 0.0 || u == 1.0 ? 0.0 : u * log(u);  // 1 log 1 = 0: untouched snow, no logarithm
   return strength * max_sinkage * (1.0 - u + u_log_u);
 }
 
@@ -609,11 +610,15 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
           slack_ray(scratch, rays, i, sin_angle, column_x, out_x, out_sinkage);
           continue;
         }
-        int64_t jc = bracket(sx, n, column_x);
-        double gm, gk, gl;
-        double column_max_sinkage = interpolate_gradient(sx, b->max_sinkage, n, column_x, jc, &gm);
+        // A column under its tip (the ray not through the snow) reads the samples the tip read.
+        int64_t jc = column_x == tip_x ? jt : bracket(sx, n, column_x);
+        double gm = tip_max_sinkage_gradient, gk, gl = 0.0, column_log = 0.0;
+        double column_max_sinkage = column_x == tip_x ? tip_max_sinkage
+                                                      : interpolate_gradient(sx, b->max_sinkage, n, column_x, jc, &gm);
         double column_kappa = interpolate_gradient(sx, b->kappa, n, column_x, jc, &gk);
-        double column_log = interpolate_gradient(sx, b->log_kappa_max_sinkage, n, column_x, jc, &gl);
+        if (!b->square_root_rays) {  // ln(kappa z_w) is the linear law's alone
+          column_log = interpolate_gradient(sx, b->log_kappa_max_sinkage, n, column_x, jc, &gl);
+        }
         motion.max_sinkage = (Motion){gm * d_column.x, gm * d_column.z};
         motion.kappa = (Motion){gk * d_column.x, gk * d_column.z};
         motion.log_term = (Motion){gl * d_column.x, gl * d_column.z};
