@@ -539,9 +539,9 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
       Motion d_fx = {0.0, 0.0}, d_fz = {0.0, 0.0};
       double deepest = -INFINITY, leading = -INFINITY;  // the deepest loaded column, the one furthest ahead
       // The roots of the last rays solved one after the other (NAN: none), the latest first, and its ray: the next
-      // ray's first guess extrapolates them, the roots varying smoothly from ray to ray (2.3 evaluations a ray on
-      // bumps 1-3 under 14.5 cm of snow, from 2.9 with the neighbour's root alone, 4.2 with none; 5 % fewer
-      // instructions in the law).
+      // ray's first guess extrapolates them, the roots varying smoothly from ray to ray (2.3 evaluations a solved
+      // ray on bumps 1-3 under 14.5 cm of snow with square_root_law's 1e-7 stop, 2.1 with its 1e-5 one, from 2.9
+      // with the neighbour's root alone, 4.2 with none; a fourth root gains nothing).
       double solved[3] = {NAN, NAN, NAN};
       int64_t latest = -2;
       double* out_x = out + columns + wheel * rays;
