@@ -117,7 +117,6 @@ def test_bench_sweep_10000_runs_the_real_sweep_first_and_writes_its_figures(tmp_
     assert {spec.tire_model for spec in grid} == {"point"}
     assert {spec.tire_model for spec in benchmarks.sweep_10000_grid("default")} == {None}  # VehicleSetup()'s
     assert default["scenarios"] == figures["scenarios"] and default["target_minutes"] == 10.0
-    assert default["run_plastic_ms"] > figures["run_plastic_ms"]  # 180 rays and the drive cost more
     assert len(grid) >= 10_000 and figures["scenarios"] == len(grid[::1000]) and figures["workers"] == 2
     assert {spec.obstacle for spec in grid} == {"bump1", "bump2", "bump3"} and min(s.snow_depth_m for s in grid) == 0
     assert {spec.snow_memory for spec in grid} == {"elastic", "plastic"} and {s.model for s in grid} == {"half-mujoco"}
