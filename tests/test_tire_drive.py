@@ -190,6 +190,25 @@ def test_a_kept_static_height_is_the_solve_of_the_same_inputs_and_only_of_them(m
     assert len(solves) == 4 and heights[0] != heights[1]
 
 
+def test_a_kept_static_sinkage_is_a_fresh_evaluation_at_the_kept_height(monkeypatch):
+    """The run-in's static sinkage (``_static_height_m(..., sinkage=True)``) is ``evaluate``'s at the height, bit
+    for bit, whether the height was solved by that call or kept from one before; a digest handed in (a track's
+    wheels share it) keys the same entry as the contact's own."""
+    import snowcontact.multibody.prepare as prepare
+
+    monkeypatch.setattr(prepare, "_kept_statics", {})
+    scenario = obstacle_scenario(HMMWV, "flat", snow=SnowCover(0.145, 0.25, memory="plastic"), profile="point")
+    contact = WongContact(scenario, RADIAL_CONSTANT_SPEED, np.array([1]), None, -2.0, scenario.distance_m + 2)
+    x = np.array([3.0])
+    height = _static_height_m(contact, x, 0, HMMWV, digest=contact.inputs_digest())
+    kept_height, sinkage = _static_height_m(contact, x, 0, HMMWV, sinkage=True)
+    assert kept_height == height and len(prepare._kept_statics) == 1
+    assert sinkage == contact.evaluate(x, np.array([height])).sinkage_m[0]
+    assert 0.0 < sinkage < scenario.snow_law.max_sinkage_m
+    monkeypatch.setattr(prepare, "_kept_statics", {})
+    assert _static_height_m(contact, x, 0, HMMWV, sinkage=True) == (height, sinkage)  # solved with it: the same
+
+
 @pytest.mark.parametrize(("depth_m", "density_gcc"), [(0.145, 0.25), (0.3, 0.25), (0.145, 0.15), (0.6, 0.25)])
 def test_radial_static_sinkage_is_the_point_law_of_the_same_area(depth_m, density_gcc):
     """The deepest column of the radial tyre at rest on snow sinks as the point law under the same load on the

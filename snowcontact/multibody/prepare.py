@@ -191,7 +191,7 @@ def _static_height_m(
     corner: VehicleCorner,
     digest: bytes | None = None,
     sinkage: bool = False,
-):
+) -> float | tuple[float, float]:
     """Height of one wheel's centre standing at rest under its static load (the others off the ground), m; with
     ``sinkage``, (height, the wheel's sinkage there, m).
 

@@ -162,8 +162,9 @@ typedef struct {
 // [max(low, bottom), top] (all of [low, 0] but for strips_law's pieces) where a step would leave it (an
 // independent solver from the reference's). The first guess is `guess` (extrapolated from the neighbouring rays'
 // roots) where it lies in the bracket, else the two springs in series; a step under 1e-5 of t where H is nearly
-// straight over it is the last (Halley's error after it is of order its cube; near the square root's onset H bends
-// sharply, and a small c0 would leave 1e-11 there without the second condition).
+// straight over it is the last (Halley's error after it is of order the step's cube times H's curvature: the
+// sinkage to about 1e-15 of z_w; near the square root's onset H bends sharply, and a small c0 would leave 1e-11
+// there without the second condition).
 // tire.root_gain: sqrt(e + c0) - sqrt(c0) without their cancellation, given both roots.
 static inline double root_gain(double shortening, double root, double root_onset) {
   return shortening / (root + root_onset);
@@ -218,6 +219,7 @@ static double square_root_law(double overlap, double incidence, double axial_rat
 static int stands_on_rut(double overlap, double incidence, double axial_rate, double strength, double max_sinkage,
                          double onset, double rut) {
   if (!(rut > 0.0 && rut < max_sinkage)) return 0;
+  if (overlap <= rut) return 1;  // the law never sinks deeper than the ray reaches (bilateral rays only here)
   double shortening = (overlap - rut) / incidence;  // that of H at the rut's t, overlap + z_w (e^t - 1) = overlap - rut
   double force = axial_rate * root_gain(shortening, sqrt(onset + shortening), sqrt(onset)) / strength;
   double x = rut / max_sinkage;
