@@ -40,8 +40,9 @@ def _mujoco_library() -> str:
 
 # -O3 and no errno from libm (sqrt inline): 9 % fewer instructions a default half-car step than -O2, whose bits
 # it matched (GCC 12). No fused multiply-adds and no fast-math reordering, whatever CFLAGS say (these come after
-# them): numpy rounds every operation as written, and the tests hold the plugin to its Python reference.
-COMPILE_ARGS = ["-O3", "-std=c11", "-fno-math-errno", "-fno-fast-math", "-ffp-contract=off", "-fvisibility=default"]
+# them; -fno-fast-math first, as it turns libm's errno back on): numpy rounds every operation as written, and the
+# tests hold the plugin to its Python reference.
+COMPILE_ARGS = ["-O3", "-std=c11", "-fno-fast-math", "-fno-math-errno", "-ffp-contract=off", "-fvisibility=default"]
 
 setup(
     ext_modules=[
