@@ -78,7 +78,9 @@ STATE_HAS_BASE = STATE_INTEGRAL + 1
 STATE_BASE_USES = STATE_HAS_BASE + 1
 BASE_VALUES = 10
 """What the radial tyre's stages linearise about, per wheel (the C enum ``SW_BASE_*``)."""
-STATE_SIZE = STATE_BASE_USES + 1 + BASE_VALUES * MAX_WHEELS
+STATE_KEPT_QPOS = STATE_BASE_USES + 1 + BASE_VALUES * MAX_WHEELS
+STATE_KEPT_FORCES_HOLD = STATE_KEPT_QPOS + MAX_WHEELS * MAX_CHAIN
+STATE_SIZE = STATE_KEPT_FORCES_HOLD + MAX_WHEELS
 """The instance's plugin state (the C enum ``SW_STATE_*``)."""
 
 _double_p = ctypes.POINTER(ctypes.c_double)
@@ -134,6 +136,7 @@ class SwBinding(ctypes.Structure):
         ("final_strength", ctypes.c_double),
         ("bulldozing_cohesive_pa", ctypes.c_double),
         ("bulldozing_weight_per_m", ctypes.c_double),
+        ("full_outputs", ctypes.c_int64),
     ]
 
 
@@ -314,6 +317,7 @@ class BoundContact:
             binding.target_mps, binding.proportional = controller.target_mps, controller.proportional_n_per_mps
             binding.integral_gain = controller.integral_n_per_m
         binding.commits = int(commits)
+        binding.full_outputs = 1  # until `start` has read them, or for `record`
         binding.linear_stages = int(contact.linear_stages)
         binding.square_root_rays = int(tire.law == "square-root")
         binding.ray_onset_compression = RAY_ONSET_COMPRESSION_M
@@ -380,10 +384,12 @@ class BoundContact:
         self.state[STATE_PREVIOUS_SINKAGE : STATE_PREVIOUS_SINKAGE + wheels] = sinkage
         self.state[STATE_HAS_PREVIOUS] = 1.0
         self.state[STATE_BASE_USES] = 0.0  # the first step's stages linearise about the start, as the loop's
+        self._live.full_outputs = 0  # from here on advance's evaluations alone are read
 
     def refresh(self) -> None:
         """After ``WongContact.follow``: the window's arrays changed in place, the ruts hold other nodes."""
         self.block_top[:] = block_tops(self.contact.window.virgin_surface_m)
+        self.state[STATE_KEPT_FORCES_HOLD : STATE_KEPT_FORCES_HOLD + MAX_WHEELS] = 0.0  # found in the old window
         if self.contact.ruts.rut is not None:
             self._live.rut_first = self.contact.ruts.rut.first_node
 

@@ -30,9 +30,15 @@ int snowcontact_wong_header_version(void) { return mjVERSION_HEADER; }
 // ---------------------------------------------------------------------------------------------------------
 // Arithmetic of numpy
 
+// floor(v) for |v| < 2^63, inline: libm's floor is a call, and every ray's column looks up two grids.
+static inline double round_down(double v) {
+  double truncated = (double)(int64_t)v;
+  return truncated > v ? truncated - 1.0 : truncated;
+}
+
 // np.interp's bracket: x[j] <= value < x[j + 1] inside the grid.
 static int64_t bracket(const double* x, int64_t n, double value) {
-  int64_t j = (int64_t)floor((value - x[0]) / (x[1] - x[0]));
+  int64_t j = (int64_t)round_down((value - x[0]) / (x[1] - x[0]));
   if (j < 0) j = 0;
   if (j > n - 2) j = n - 2;
   while (j > 0 && value < x[j]) j--;
@@ -125,7 +131,7 @@ static double rut_gradient_at(const SwBinding* b, const double* nodes, double x,
   *gradient = 0.0;
   if (b->rut_nodes == 0) return 0.0;
   double position = (x - b->rut_start) / b->rut_spacing;
-  double node = floor(position);
+  double node = round_down(position);
   int64_t index = (int64_t)node - b->rut_first;
   if (index >= 0 && index < b->rut_nodes - 1) {
     double fraction = position - node;
@@ -368,6 +374,19 @@ static Ray square_root_ray(const SwBinding* b, double overlap, double cos_angle,
 
 // tire.ray_forces for one ray; with `motion`, also its RayForces.d_fz_n along x and along z; the square-root law
 // over a snow field's `strips` (else NULL; the linear law reads the rut, their mean).
+// Whether the linear law's column stands on a rut deeper than the law's own sinkage, decided without Wright omega
+// (with the law's `argument` y and `held` h = k (z_w - rut), k the ray's kappa): the law's depth below the surface,
+// w(y) / k, passes the rut's z_w - rut where w(y) > h, that is where y > h + ln h (w inverts w + ln w, both
+// increasing); h + 1 - 1/h <= h + ln h <= 2h - 1 decide most rays without the logarithm. The rear wheel on
+// plastic snow stands on the front wheel's rut.
+static int linear_stands_on_rut(double argument, double held, double rut) {
+  if (!(rut > 0.0)) return 0;
+  if (held <= 0.0) return 1;  // the rut at or below z_w: the law's sinkage is at most z_w
+  if (argument > 2.0 * held - 1.0) return 1;
+  if (held * (argument - held - 1.0) <= -1.0) return 0;
+  return argument > held + log(held);
+}
+
 static Ray ray(const SwBinding* b, double overlap, double cos_angle, double sin_angle, double slope,
                double stiffness, double area, double max_sinkage, double kappa, double log_term, double rut,
                const RayMotion* motion, double guess, const Strips* strips) {
@@ -378,6 +397,7 @@ static Ray ray(const SwBinding* b, double overlap, double cos_angle, double sin_
   }
   double vertical_rate = stiffness * cos_angle / incidence;
   double sinkage = 0.0;
+  int on_rut = 0;  // the column stands on the rut, deeper than the law's sinkage
   Motion d_law = {0.0, 0.0};  // of the law's sinkage: 0 while it is held at none
   Motion d_log_scale = {0.0, 0.0};
   if (motion) {
@@ -390,10 +410,12 @@ static Ray ray(const SwBinding* b, double overlap, double cos_angle, double sin_
       double scale = (vertical_rate / b->tire_stiffness) * (b->contact_area / area);
       double ray_kappa = kappa * scale;
       double log_scale = scale == 1.0 ? 0.0 : log(scale);  // the point tyre's vertical ray: ln 1 = 0
-      double omega = wright_omega(ray_kappa * (max_sinkage - overlap) + (log_term + log_scale));
+      double argument = ray_kappa * (max_sinkage - overlap) + (log_term + log_scale);
+      on_rut = linear_stands_on_rut(argument, ray_kappa * (max_sinkage - rut), rut);
+      double omega = on_rut ? 0.0 : wright_omega(argument);
       double free_depth = omega / ray_kappa;
       depth = smaller(free_depth, max_sinkage);
-      if (motion && !(max_sinkage < free_depth)) {
+      if (motion && !on_rut && !(max_sinkage < free_depth)) {
         // w' = w / (1 + w): the root's derivative without a second solve.
         double rate = omega / (1.0 + omega) / ray_kappa;
         double dk_x = motion->kappa.x * scale + ray_kappa * d_log_scale.x;
@@ -408,8 +430,8 @@ static Ray ray(const SwBinding* b, double overlap, double cos_angle, double sin_
     }
     sinkage = max_sinkage - depth;
   }
-  int on_rut = rut > sinkage;
-  sinkage = larger(sinkage, rut);
+  on_rut = on_rut || rut > sinkage;
+  if (on_rut) sinkage = rut;
   double compression = overlap - sinkage;
   int slack = b->unilateral && compression < 0.0;
   if (b->unilateral) compression = larger(compression, 0.0);
@@ -463,6 +485,142 @@ static void slack_ray(double* scratch, int64_t rays, int64_t i, double sin_angle
   out_sinkage[i] = NAN;
 }
 
+// Where the track's wheels and its belly body are: each wheel's centre, the belly body's origin and rotation.
+typedef struct {
+  double centre[SW_MAX_WHEELS][3];
+  double belly_pos[3], belly_mat[9];
+} Poses;
+
+// The poses at d's kinematics (a stage's: mj_forward's).
+static void poses_of(const SwBinding* b, const mjData* d, Poses* poses) {
+  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
+    memcpy(poses->centre[wheel], d->xpos + 3 * b->wheel_body[wheel], 3 * sizeof(double));
+  }
+  if (b->torque_drive && b->belly_body >= 0) {
+    memcpy(poses->belly_pos, d->xpos + 3 * b->belly_body, 3 * sizeof(double));
+    memcpy(poses->belly_mat, d->xmat + 9 * b->belly_body, 9 * sizeof(double));
+  }
+}
+
+// A body's frame in the world: its origin, and its rotation matrix as xmat (`oriented` 0: not found).
+typedef struct {
+  int body, oriented;
+  double pos[3], mat[9];
+} Frame;
+
+#define SW_MAX_FRAMES 32
+
+static void rotate(double result[3], const double mat[9], const double v[3]) {
+  for (int i = 0; i < 3; i++) result[i] = mat[3 * i] * v[0] + mat[3 * i + 1] * v[1] + mat[3 * i + 2] * v[2];
+}
+
+static void turn(double mat[9], const double by[9]) {  // mat = mat by
+  double product[9];
+  for (int i = 0; i < 3; i++) {
+    for (int k = 0; k < 3; k++) {
+      product[3 * i + k] = mat[3 * i] * by[k] + mat[3 * i + 1] * by[3 + k] + mat[3 * i + 2] * by[6 + k];
+    }
+  }
+  memcpy(mat, product, sizeof(product));
+}
+
+// The frame of `body` at d's qpos, from the world down its joints as mj_kinematics composes it (the parent's
+// frame, the body's offset, then each joint's motion about its anchor), with rotation matrices for its
+// quaternions: its pose to rounding, without mj_kinematics' pass over every body, geom and site. With `oriented`
+// 0 only the origin is needed: a last hinge about the origin (a wheel's spin) is left out. The frames found are
+// kept in `frames`. NULL where a body on the way is a mocap body or has a joint other than slide or hinge, or
+// the chains pass more than SW_MAX_FRAMES bodies.
+static const Frame* frame_of(const mjModel* m, const mjData* d, int body, int oriented, Frame* frames, int* count) {
+  static const Frame world = {0, 1, {0.0, 0.0, 0.0}, {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}};
+  if (body == 0) return &world;
+  Frame* frame = NULL;
+  for (int i = 0; i < *count && !frame; i++) frame = frames[i].body == body ? &frames[i] : NULL;
+  if (frame && (frame->oriented || !oriented)) return frame;
+  if (!frame) {
+    if (*count == SW_MAX_FRAMES || m->body_mocapid[body] >= 0) return NULL;
+    frame = &frames[(*count)++];
+    frame->body = body;
+  }
+  const Frame* parent = frame_of(m, d, m->body_parentid[body], 1, frames, count);
+  if (!parent) return NULL;
+  double* pos = frame->pos;
+  double* mat = frame->mat;
+  rotate(pos, parent->mat, m->body_pos + 3 * body);
+  for (int i = 0; i < 3; i++) pos[i] += parent->pos[i];
+  memcpy(mat, parent->mat, sizeof(frame->mat));
+  const mjtNum* quat = m->body_quat + 4 * body;
+  if (!(quat[0] == 1.0 && quat[1] == 0.0 && quat[2] == 0.0 && quat[3] == 0.0)) {
+    double local[9];
+    mju_quat2Mat(local, quat);
+    turn(mat, local);
+  }
+  for (int j = 0; j < m->body_jntnum[body]; j++) {
+    int joint = m->body_jntadr[body] + j, address = m->jnt_qposadr[joint];
+    const mjtNum* axis = m->jnt_axis + 3 * joint;
+    const mjtNum* anchor = m->jnt_pos + 3 * joint;  // in the body's frame
+    double motion = d->qpos[address] - m->qpos0[address];
+    if (m->jnt_type[joint] == mjJNT_SLIDE) {
+      double along[3];
+      rotate(along, mat, axis);
+      for (int i = 0; i < 3; i++) pos[i] += along[i] * motion;
+      continue;
+    }
+    if (m->jnt_type[joint] != mjJNT_HINGE) return NULL;
+    int about_origin = anchor[0] == 0.0 && anchor[1] == 0.0 && anchor[2] == 0.0;
+    if (!oriented && about_origin && j == m->body_jntnum[body] - 1) continue;
+    double at[3];  // the anchor in the world, which the turn leaves in place
+    rotate(at, mat, anchor);
+    for (int i = 0; i < 3; i++) at[i] += pos[i];
+    // Rodrigues' rotation about the joint's unit axis in the body's frame.
+    double c = cos(motion), s = sin(motion), t = 1.0 - c, x = axis[0], y = axis[1], z = axis[2];
+    double by[9] = {t * x * x + c,     t * x * y - s * z, t * x * z + s * y,  //
+                    t * x * y + s * z, t * y * y + c,     t * y * z - s * x,  //
+                    t * x * z - s * y, t * y * z + s * x, t * z * z + c};
+    turn(mat, by);
+    double moved[3];
+    rotate(moved, mat, anchor);
+    for (int i = 0; i < 3; i++) pos[i] = at[i] - moved[i];
+  }
+  frame->oriented = oriented;
+  return frame;
+}
+
+// The poses at d's qpos without d's kinematics (advance's, after integration); 0 where frame_of finds none.
+static int place(const mjModel* m, const mjData* d, const SwBinding* b, Poses* poses) {
+  Frame frames[SW_MAX_FRAMES];
+  int count = 0;
+  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
+    const Frame* frame = frame_of(m, d, (int)b->wheel_body[wheel], 0, frames, &count);
+    if (!frame) return 0;
+    memcpy(poses->centre[wheel], frame->pos, sizeof(frame->pos));
+  }
+  if (b->torque_drive && b->belly_body >= 0) {
+    const Frame* frame = frame_of(m, d, (int)b->belly_body, 1, frames, &count);
+    if (!frame) return 0;
+    memcpy(poses->belly_pos, frame->pos, sizeof(frame->pos));
+    memcpy(poses->belly_mat, frame->mat, sizeof(frame->mat));
+  }
+  return 1;
+}
+
+// J^T F of a wheel's force (fx, fz) at its centre over its joint chain into qfrc: F . a for a slide joint,
+// (a x (p - anchor)) . F for a hinge.
+static void apply_force(const SwBinding* b, const mjData* d, int64_t wheel, double fx, double fz, mjtNum* qfrc) {
+  const mjtNum* centre = d->xpos + 3 * b->wheel_body[wheel];
+  for (int64_t k = 0; k < b->chain_length[wheel]; k++) {
+    int64_t dof = b->chain_dof[wheel][k], joint = b->chain_joint[wheel][k];
+    const mjtNum* a = d->xaxis + 3 * joint;
+    if (b->chain_type[wheel][k] == mjJNT_SLIDE) {
+      qfrc[dof] += fx * a[0] + fz * a[2];
+    } else {
+      double rx = centre[0] - d->xanchor[3 * joint];
+      double ry = centre[1] - d->xanchor[3 * joint + 1];
+      double rz = centre[2] - d->xanchor[3 * joint + 2];
+      qfrc[dof] += fx * (a[1] * rz - a[2] * ry) + fz * (a[0] * ry - a[1] * rx);
+    }
+  }
+}
+
 // Whether the radial tyre's forces at d's kinematics are linearised about the base (WongContact.stage_forces):
 // the stages of the step that began there, every wheel within SW_LINEAR_REACH_M of it.
 static int near_base(const SwBinding* b, const mjData* d, const mjtNum* state) {
@@ -477,12 +635,25 @@ static int near_base(const SwBinding* b, const mjData* d, const mjtNum* state) {
   return 1;
 }
 
-// The ground's forces on the track's wheels at d's kinematics, written to b->output (with `linear` the columns
+// Whether the forces advance kept for this wheel are what an evaluation gets at d's state (a step's first stage):
+// they hold, and the qpos of the wheel's joint chain is the one they were found at.
+static int at_kept_forces(const mjModel* m, const mjData* d, const SwBinding* b, const mjtNum* state,
+                          int64_t wheel) {
+  if (state[SW_STATE_KEPT_FORCES_HOLD + wheel] == 0) return 0;
+  const mjtNum* kept = state + SW_STATE_KEPT_QPOS + wheel * SW_MAX_CHAIN;
+  for (int64_t k = 0; k < b->chain_length[wheel]; k++) {
+    if (d->qpos[m->jnt_qposadr[b->chain_joint[wheel][k]]] != kept[k]) return 0;
+  }
+  return 1;
+}
+
+// The ground's forces on the track's wheels at `poses`, written to b->output (with `linear` the columns
 // are left as they were) and added to `qfrc` unless it is NULL; `state` holds each wheel's traction command.
 // With `linear` the radial tyre's rays' resultant is the base's, moved by its Jacobian (WongContact.stage_forces);
-// with `rebase` a full evaluation becomes the base, used `uses` times already.
-static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, int rebase, int uses,
-                mjtNum* qfrc) {
+// with `rebase` a full evaluation becomes the base, used `uses` times already. With `forces_only` (no torque drive)
+// only fx and fz are written: the resistance is then an output, which no stage's force depends on.
+static void law(const mjModel* m, const SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state,
+                int linear, int rebase, int uses, int forces_only, mjtNum* qfrc) {
   const mjtNum* command = state + SW_STATE_COMMAND;
   mjtNum* base = state + SW_STATE_BASE;
   rebase = rebase && b->radial && b->linear_stages && !linear;
@@ -494,11 +665,10 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
   double belly_share = 0.0, belly_load = 0.0;
   if (b->torque_drive && b->belly_body >= 0) {
     // WongContact.belly_forces_n at the belly point, shared by the wheels: its drag, then its support.
-    int64_t body = b->belly_body;
-    const mjtNum* m9 = d->xmat + 9 * body;
+    const double* m9 = poses->belly_mat;
     double ox = b->belly_offset[0], oy = b->belly_offset[1], oz = b->belly_offset[2];
-    double belly_x = d->xpos[3 * body] + ((m9[0] * ox + m9[1] * oy) + m9[2] * oz);
-    double belly_z = d->xpos[3 * body + 2] + ((m9[6] * ox + m9[7] * oy) + m9[8] * oz);
+    double belly_x = poses->belly_pos[0] + ((m9[0] * ox + m9[1] * oy) + m9[2] * oz);
+    double belly_z = poses->belly_pos[2] + ((m9[6] * ox + m9[7] * oy) + m9[8] * oz);
     int64_t j = bracket(sx, n, belly_x);
     double penetration = larger(interpolate(sx, b->snow_top, n, belly_x, j) - belly_z, 0.0);
     double belly_sinkage = interpolate(sx, b->max_sinkage, n, belly_x, j);
@@ -519,8 +689,15 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
   }
   if (linear) state[SW_STATE_BASE_USES] += 1;
   for (int64_t wheel = 0; wheel < wheels; wheel++) {
-    int64_t body = b->wheel_body[wheel];
-    double x = d->xpos[3 * body], y = d->xpos[3 * body + 1], z = d->xpos[3 * body + 2];
+    double x = poses->centre[wheel][0], z = poses->centre[wheel][2];
+    if (forces_only && at_kept_forces(m, d, b, state, wheel)) {
+      double kept_fx = state[SW_STATE_OUTPUT + SW_FX * SW_MAX_WHEELS + wheel];
+      double kept_fz = state[SW_STATE_OUTPUT + SW_FZ * SW_MAX_WHEELS + wheel];
+      out[SW_FX * wheels + wheel] = kept_fx;
+      out[SW_FZ * wheels + wheel] = kept_fz;
+      if (qfrc) apply_force(b, d, wheel, kept_fx, kept_fz, qfrc);
+      continue;
+    }
     int64_t j = bracket(sx, n, x);
     double max_sinkage = interpolate(sx, b->max_sinkage, n, x, j);
     double ray_fx, fz, sinkage, normal, area;
@@ -692,64 +869,65 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
       normal = r.along;
       area = fz > 0.0 ? b->contact_area : 0.0;
     }
-    double fx = ray_fx;
-    double loaded = larger(normal, 0.0);
-    double rolling = b->rolling_coefficient * loaded;
-    double not_by_rays = rolling;  // what the radial tyre's rays do not push back: rolling and the rut's
-    double resistance = rolling;
-    if (b->rut_nodes > 0) {
-      double met = rut_at(b, b->met_rut[wheel], x);
-      double strength = interpolate(sx, b->strength, n, x, j);
-      if (met > 0.0) {  // in the rut of the wheels ahead (snow.trailing_resistance_n)
-        double depth = law_depth(b, max_sinkage, strength);
-        not_by_rays = not_by_rays + b->trailing_coefficient[wheel] * larger(depth / b->trailing_depth_scale, 1.0) *
-                                        larger(fz, 0.0);
-      }
-      // A tyre buried past its centre bulldozes the snow a radius ahead between its centre and its top, over the
-      // rut it meets and above the ground (WongContact._wheel_forces).
-      double ahead_x = x + b->radius;
-      int64_t ja = bracket(sx, n, ahead_x);
-      double met_ahead = rut_at(b, b->met_rut[wheel], ahead_x);
-      double centre_depth = interpolate(sx, b->snow_top, n, ahead_x, ja) - met_ahead - z;
-      if (centre_depth > 0.0) {  // else it meets nothing to push
-        double ahead_strength = interpolate(sx, b->strength, n, ahead_x, ja);
-        double snow_depth = law_depth(b, interpolate(sx, b->max_sinkage, n, ahead_x, ja), ahead_strength);
-        not_by_rays = not_by_rays + bulldozing(b, b->tire_width, ahead_strength,
-                                               smaller(centre_depth, snow_depth - met_ahead), centre_depth - b->radius);
-      }
-      // Bekker's compaction resistance of the snow this wheel presses anew: on a snow field under the point tyre
-      // and the square-root rays each strip from its own level to at most its own z_w, read ahead of where the
-      // tyre presses (WongContact._wheel_forces, TrackRuts.strips_compaction_work_j_per_m2).
-      if (b->field_strips > 0 && (!b->radial || b->square_root_rays)) {
-        int64_t node =
-            (int64_t)floor((read_x - b->rut_start) / b->rut_spacing) + SW_STRIP_LOOKAHEAD_NODES - b->rut_first;
-        node = node < 0 ? 0 : (node > b->rut_nodes - 1 ? b->rut_nodes - 1 : node);
-        double total = 0.0;
-        for (int64_t row = 0; row < b->field_strips; row++) {
-          double cap = b->field_caps[row * b->rut_nodes + node];
-          double pressed = compaction_work(smaller(sinkage, cap), cap, strength);
-          double already = compaction_work(b->field_rows[row * b->rut_nodes + node], cap, strength);
-          total = total + larger(pressed - already, 0.0);
+    double fx = ray_fx, resistance = 0.0, traction = 0.0;
+    if (!forces_only) {
+      double loaded = larger(normal, 0.0);
+      double rolling = b->rolling_coefficient * loaded;
+      double not_by_rays = rolling;  // what the radial tyre's rays do not push back: rolling and the rut's
+      resistance = rolling;
+      if (b->rut_nodes > 0) {
+        double met = rut_at(b, b->met_rut[wheel], x);
+        double strength = interpolate(sx, b->strength, n, x, j);
+        if (met > 0.0) {  // in the rut of the wheels ahead (snow.trailing_resistance_n)
+          double depth = law_depth(b, max_sinkage, strength);
+          not_by_rays = not_by_rays + b->trailing_coefficient[wheel] * larger(depth / b->trailing_depth_scale, 1.0) *
+                                          larger(fz, 0.0);
         }
-        resistance = not_by_rays + b->tire_width * (total / (double)b->field_strips);
-      } else {
-        double pressed = compaction_work(sinkage, max_sinkage, strength);
-        double already = compaction_work(met, max_sinkage, strength);
-        resistance = not_by_rays + b->tire_width * larger(pressed - already, 0.0);
+        // A tyre buried past its centre bulldozes the snow a radius ahead between its centre and its top, over the
+        // rut it meets and above the ground (WongContact._wheel_forces).
+        double ahead_x = x + b->radius;
+        int64_t ja = bracket(sx, n, ahead_x);
+        double met_ahead = rut_at(b, b->met_rut[wheel], ahead_x);
+        double centre_depth = interpolate(sx, b->snow_top, n, ahead_x, ja) - met_ahead - z;
+        if (centre_depth > 0.0) {  // else it meets nothing to push
+          double ahead_strength = interpolate(sx, b->strength, n, ahead_x, ja);
+          double snow_depth = law_depth(b, interpolate(sx, b->max_sinkage, n, ahead_x, ja), ahead_strength);
+          double bottom = smaller(centre_depth, snow_depth - met_ahead);
+          not_by_rays = not_by_rays + bulldozing(b, b->tire_width, ahead_strength, bottom, centre_depth - b->radius);
+        }
+        // Bekker's compaction resistance of the snow this wheel presses anew: on a snow field under the point tyre
+        // and the square-root rays each strip from its own level to at most its own z_w, read ahead of where the
+        // tyre presses (WongContact._wheel_forces, TrackRuts.strips_compaction_work_j_per_m2).
+        if (b->field_strips > 0 && (!b->radial || b->square_root_rays)) {
+          int64_t node =
+              (int64_t)floor((read_x - b->rut_start) / b->rut_spacing) + SW_STRIP_LOOKAHEAD_NODES - b->rut_first;
+          node = node < 0 ? 0 : (node > b->rut_nodes - 1 ? b->rut_nodes - 1 : node);
+          double total = 0.0;
+          for (int64_t row = 0; row < b->field_strips; row++) {
+            double cap = b->field_caps[row * b->rut_nodes + node];
+            double pressed = compaction_work(smaller(sinkage, cap), cap, strength);
+            double already = compaction_work(b->field_rows[row * b->rut_nodes + node], cap, strength);
+            total = total + larger(pressed - already, 0.0);
+          }
+          resistance = not_by_rays + b->tire_width * (total / (double)b->field_strips);
+        } else {
+          double pressed = compaction_work(sinkage, max_sinkage, strength);
+          double already = compaction_work(met, max_sinkage, strength);
+          resistance = not_by_rays + b->tire_width * larger(pressed - already, 0.0);
+        }
       }
-    }
-    double traction = 0.0;
-    if (b->torque_drive) {
-      double shear = area * b->cohesion_pa + loaded * b->tan_friction;
-      if (!(loaded > 0.0)) shear = 0.0;  // a wheel in the air has no traction
-      double limit = max_sinkage > 0.0 ? shear : b->bare_friction * loaded;
-      traction = smaller(larger(command[wheel], -limit), limit);
-      double applied = b->radial ? not_by_rays : resistance;
-      if (b->belly_body >= 0) {
-        resistance = resistance + belly_share;
-        applied = applied + belly_share;
+      if (b->torque_drive) {
+        double shear = area * b->cohesion_pa + loaded * b->tan_friction;
+        if (!(loaded > 0.0)) shear = 0.0;  // a wheel in the air has no traction
+        double limit = max_sinkage > 0.0 ? shear : b->bare_friction * loaded;
+        traction = smaller(larger(command[wheel], -limit), limit);
+        double applied = b->radial ? not_by_rays : resistance;
+        if (b->belly_body >= 0) {
+          resistance = resistance + belly_share;
+          applied = applied + belly_share;
+        }
+        fx = ray_fx + traction - applied;
       }
-      fx = ray_fx + traction - applied;
     }
     out[SW_FX * wheels + wheel] = fx;
     out[SW_FZ * wheels + wheel] = fz;
@@ -760,21 +938,7 @@ static void law(const SwBinding* b, const mjData* d, mjtNum* state, int linear, 
     out[SW_BELLY_LOAD * wheels + wheel] = belly_load;
     out[SW_BELLY_DRAG * wheels + wheel] = belly_share;
 #undef BASE
-    if (!qfrc) continue;
-    // J^T F over the wheel's joint chain: F . a for a slide joint, (a x (p - anchor)) . F for a hinge.
-    for (int64_t k = 0; k < b->chain_length[wheel]; k++) {
-      int64_t dof = b->chain_dof[wheel][k], joint = b->chain_joint[wheel][k];
-      const mjtNum* a = d->xaxis + 3 * joint;
-      double applied_fz = fz + belly_load;  // the belly rests on the snow through the wheels (WheelForces)
-      if (b->chain_type[wheel][k] == mjJNT_SLIDE) {
-        qfrc[dof] += fx * a[0] + applied_fz * a[2];
-      } else {
-        double rx = x - d->xanchor[3 * joint];
-        double ry = y - d->xanchor[3 * joint + 1];
-        double rz = z - d->xanchor[3 * joint + 2];
-        qfrc[dof] += fx * (a[1] * rz - a[2] * ry) + applied_fz * (a[0] * ry - a[1] * rx);
-      }
-    }
+    if (qfrc) apply_force(b, d, wheel, fx, fz + belly_load, qfrc);  // the belly rests on the snow through the wheels
   }
 }
 
@@ -886,10 +1050,10 @@ static int press(const SwBinding* b, int64_t wheel, const mjtNum* state, double 
 
 // TrackRuts.commit of the step just completed: each wheel presses the rut and the ruts the wheels behind it
 // meet, or on a snow field the strips under it (each at most to its z_w), whose mean those ruts then take.
-static void commit(const SwBinding* b, const mjData* d, const mjtNum* state) {
+static void commit(const SwBinding* b, const Poses* poses, const mjtNum* state) {
   int64_t wheels = b->wheels, nodes = b->rut_nodes, first, last;
   for (int64_t wheel = 0; wheel < wheels; wheel++) {
-    double x = d->xpos[3 * b->wheel_body[wheel]];
+    double x = poses->centre[wheel][0];
     if (b->field_strips == 0) {  // one pass over the columns for the rut and the met ruts behind
       double* targets[SW_MAX_WHEELS];
       targets[0] = b->rut;
@@ -985,10 +1149,14 @@ static int ready(const mjModel* m, const mjData* d, int instance) {
   return self->binding.bound;
 }
 
-// The outputs of the state just evaluated as the last state's: the next commit presses from there.
-static void keep_outputs(const SwBinding* b, const mjData* d, mjtNum* state) {
+// The outputs of the state just evaluated, at `poses` and d's qpos, as the last state's: the next commit presses
+// from there.
+static void keep_outputs(const mjModel* m, const mjData* d, const SwBinding* b, const Poses* poses, mjtNum* state) {
   for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
-    state[SW_STATE_PREVIOUS_X + wheel] = d->xpos[3 * b->wheel_body[wheel]];
+    state[SW_STATE_PREVIOUS_X + wheel] = poses->centre[wheel][0];
+    for (int64_t k = 0; k < b->chain_length[wheel]; k++) {
+      state[SW_STATE_KEPT_QPOS + wheel * SW_MAX_CHAIN + k] = d->qpos[m->jnt_qposadr[b->chain_joint[wheel][k]]];
+    }
     state[SW_STATE_PREVIOUS_SINKAGE + wheel] = b->output[SW_SINKAGE * b->wheels + wheel];
     for (int k = 0; k < SW_OUTPUTS; k++) {
       state[SW_STATE_OUTPUT + k * SW_MAX_WHEELS + wheel] = b->output[k * b->wheels + wheel];
@@ -1001,13 +1169,16 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
   if (!(capability_bit & mjPLUGIN_PASSIVE) || !ready(m, d, instance)) return;
   mjtNum* state = state_of(m, d, instance);
   const SwBinding* b = binding(d, instance);
-  // Without a base (after a reset) this evaluation, the first stage of a step, becomes it.
-  law(b, d, state, near_base(b, d, state), state[SW_STATE_HAS_BASE] == 0, 1, d->qfrc_passive);
   // A configured instance's first evaluation after a reset is at the state the run starts from: its outputs
   // are the first row's, as BoundContact.start makes them for a bound one.
-  if (((SwInstance*)d->plugin_data[instance])->configured && state[SW_STATE_HAS_PREVIOUS] == 0) {
-    keep_outputs(binding(d, instance), d, state);
-  }
+  int starts = ((SwInstance*)d->plugin_data[instance])->configured && state[SW_STATE_HAS_PREVIOUS] == 0;
+  int forces_only = !b->torque_drive && !b->full_outputs && !starts;
+  Poses poses;
+  poses_of(b, d, &poses);
+  // Without a base (after a reset) this evaluation, the first stage of a step, becomes it.
+  law(m, b, d, &poses, state, near_base(b, d, state), state[SW_STATE_HAS_BASE] == 0, 1, forces_only,
+      d->qfrc_passive);
+  if (starts) keep_outputs(m, d, b, &poses, state);
 }
 
 // drive.pi_step: each wheel's next command; the integral is updated in place.
@@ -1020,6 +1191,10 @@ static double pi_step(const SwBinding* b, double speed, double dt, int capped_by
   return smaller(larger(per_wheel, -b->force_limit_n), b->force_limit_n);
 }
 
+// How far a rut must stay below the law's sinkage for a stage to take the law's without deciding again, m: far
+// beyond the rounding at which linear_stands_on_rut and the comparison after the law may disagree.
+#define SW_RUT_CLEARANCE_M 1e-12
+
 // An instance's advance evaluates the contact at the state reached: to record it, or to rebase its stages.
 static int evaluates_at_advance(const SwBinding* b) {
   return b && b->bound && (b->commits || (b->radial && b->linear_stages));
@@ -1030,16 +1205,31 @@ static void advance(const mjModel* m, mjData* d, int instance) {
   SwBinding* b = binding(d, instance);
   if (!evaluates_at_advance(b)) return;
   mjtNum* state = state_of(m, d, instance);
-  int first = 1;  // the first instance to evaluate computes the kinematics for all
-  for (int i = 0; i < instance; i++) {
-    if (m->plugin[i] == g_slot && evaluates_at_advance(binding(d, i))) first = 0;
+  // The wheels where integration took them; the outputs there are the next row's.
+  Poses poses;
+  if (!place(m, d, b, &poses)) {
+    mj_kinematics(m, d);
+    poses_of(b, d, &poses);
   }
-  if (first) mj_kinematics(m, d);  // the state integration reached; its outputs are the next row's
   // In full: the next step's stages linearise about the state it starts from.
-  law(b, d, state, 0, 1, 0, NULL);
+  law(m, b, d, &poses, state, 0, 1, 0, 0, NULL);
   if (!b->commits) return;
-  if (state[SW_STATE_HAS_PREVIOUS] != 0 && b->rut_nodes > 0) commit(b, d, state);
-  keep_outputs(b, d, state);
+  // The point tyre's force without torque drive depends on the wheel's x and z and on the rut there where the
+  // rut holds the wheel up: where the commit leaves that rut as it was, or leaves it clear below the law's own
+  // sinkage, the next step's first stage, at this state, gets the forces just found.
+  int keeps_forces = !b->radial && !b->torque_drive;
+  double rut_before[SW_MAX_WHEELS];
+  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
+    rut_before[wheel] = rut_at(b, b->rut, poses.centre[wheel][0]);
+  }
+  if (state[SW_STATE_HAS_PREVIOUS] != 0 && b->rut_nodes > 0) commit(b, &poses, state);
+  keep_outputs(m, d, b, &poses, state);
+  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
+    double rut = rut_at(b, b->rut, poses.centre[wheel][0]);
+    double sinkage = b->output[SW_SINKAGE * b->wheels + wheel];
+    int clear = sinkage > rut_before[wheel] && rut < sinkage - SW_RUT_CLEARANCE_M;  // the law's sinkage, not the rut's
+    state[SW_STATE_KEPT_FORCES_HOLD + wheel] = keeps_forces && (rut == rut_before[wheel] || clear);
+  }
   if (!b->torque_drive) return;
   // The driver acts once every track's outputs are in: in the last bound instance, for all of them.
   int last = instance;

@@ -39,7 +39,12 @@ enum {
   SW_STATE_HAS_BASE,   // 1: the base holds a full evaluation of the radial tyre
   SW_STATE_BASE_USES,  // the stages linearised about it since the step began there
   SW_STATE_BASE,      // SW_BASE_VALUES x SW_MAX_WHEELS, value-major
-  SW_STATE_SIZE = SW_STATE_BASE + SW_BASE_VALUES * SW_MAX_WHEELS
+  // Per wheel, the qpos of its joint chain at the last state (SW_MAX_CHAIN each), and 1 where the outputs kept
+  // there hold the fx and fz an evaluation there gets with the ruts as they are (the point tyre without torque
+  // drive, whose commit left the rut under it as it was or clear below the law's sinkage).
+  SW_STATE_KEPT_QPOS = SW_STATE_BASE + SW_BASE_VALUES * SW_MAX_WHEELS,
+  SW_STATE_KEPT_FORCES_HOLD = SW_STATE_KEPT_QPOS + SW_MAX_WHEELS * SW_MAX_CHAIN,
+  SW_STATE_SIZE = SW_STATE_KEPT_FORCES_HOLD + SW_MAX_WHEELS
 };
 
 // Outputs per wheel, in the order of `WheelForces` (fx, fz, normal force, sinkage, resistance, traction, and the
@@ -131,6 +136,9 @@ typedef struct {
   // Bulldozing (snow.bulldozing_resistance_n): b z (cohesive + weight_per_m P_w z) for z of snow pushed ahead.
   double bulldozing_cohesive_pa;
   double bulldozing_weight_per_m;
+  // 1: every evaluation writes every output (a caller reads them after mj_forward); 0: a step's stages without
+  // torque drive, whose forces the resistance does not push, leave all but fx and fz unwritten.
+  int64_t full_outputs;
 } SwBinding;
 
 // An instance's own data (d->plugin_data): the binding first, which snowcontact's Python side may overwrite
