@@ -19,6 +19,7 @@ from snowcontact.multibody.plugin import (
     STATE_COMMAND,
     STATE_HAS_PREVIOUS,
     STATE_INTEGRAL,
+    STATE_KEPT_FORCES_HOLD,
     PluginError,
     bound_contacts,
     check_build,
@@ -112,3 +113,34 @@ def test_a_plugin_built_for_another_mujoco_is_refused_in_one_line():
     assert "\n" not in str(error.value)
     with pytest.raises(PluginError, match="disagree"):
         check_build(running, running, 8, 0)
+
+
+@pytest.mark.parametrize("memory", ["elastic", "plastic"])
+def test_a_first_stage_takes_advances_forces_only_at_the_state_advance_reached(memory):
+    """The report's setup (point tyre, constant speed): an evaluation at the state a step reached takes the forces
+    advance found there (the same to rounding as evaluating again), and one at a state set anew at that time (a
+    wheel lifted 1 mm) evaluates again."""
+    snow = SnowCover(0.145, memory=memory)
+    scenario = obstacle_scenario(vehicle("hmmwv"), "bump1", snow=snow, run_up_m=0.5, run_out_m=0.5)
+    run = prepare_run(resolve_run(scenario, "half-mujoco", setup=VehicleSetup.as_in_report()))
+    mj_model, data = run.mj_model, run.data
+    heave = mj_model.joint("heave").qposadr[0]
+    with bound_contacts(run.contacts, mj_model, data) as tracks:
+        mujoco.mj_forward(mj_model, data)
+        tracks[0].start(data)
+        for _ in range(400):
+            mujoco.mj_step(mj_model, data)
+        hold = tracks[0].state[STATE_KEPT_FORCES_HOLD : STATE_KEPT_FORCES_HOLD + 2].copy()
+        assert np.all(hold == 1.0)  # the rut under both wheels left as it was or below their sinkage
+
+        def passive(kept: bool) -> np.ndarray:
+            tracks[0].state[STATE_KEPT_FORCES_HOLD : STATE_KEPT_FORCES_HOLD + 2] = hold if kept else 0.0
+            mujoco.mj_forward(mj_model, data)
+            return data.qfrc_passive.copy()
+
+        taken, evaluated = passive(True), passive(False)
+        np.testing.assert_allclose(taken, evaluated, rtol=1e-12, atol=1e-9)
+        data.qpos[heave] += 1e-3
+        lifted = passive(True)
+        np.testing.assert_array_equal(lifted, passive(False))
+        assert np.max(np.abs(lifted - taken)) > 100.0  # the lifted wheels carry less

@@ -499,6 +499,9 @@ static void poses_of(const SwBinding* b, const mjData* d, Poses* poses) {
   if (b->torque_drive && b->belly_body >= 0) {
     memcpy(poses->belly_pos, d->xpos + 3 * b->belly_body, 3 * sizeof(double));
     memcpy(poses->belly_mat, d->xmat + 9 * b->belly_body, 9 * sizeof(double));
+  } else {  // not read
+    memset(poses->belly_pos, 0, sizeof(poses->belly_pos));
+    memset(poses->belly_mat, 0, sizeof(poses->belly_mat));
   }
 }
 
@@ -635,16 +638,17 @@ static int near_base(const SwBinding* b, const mjData* d, const mjtNum* state) {
   return 1;
 }
 
-// Whether the forces advance kept for this wheel are what an evaluation gets at d's state (a step's first stage):
-// they hold, and the qpos of the wheel's joint chain is the one they were found at.
-static int at_kept_forces(const mjModel* m, const mjData* d, const SwBinding* b, const mjtNum* state,
-                          int64_t wheel) {
-  if (state[SW_STATE_KEPT_FORCES_HOLD + wheel] == 0) return 0;
-  const mjtNum* kept = state + SW_STATE_KEPT_QPOS + wheel * SW_MAX_CHAIN;
-  for (int64_t k = 0; k < b->chain_length[wheel]; k++) {
-    if (d->qpos[m->jnt_qposadr[b->chain_joint[wheel][k]]] != kept[k]) return 0;
-  }
-  return 1;
+// How close a wheel at the last state's time must be to where advance placed it to be at that state, m: the two
+// placings (mj_kinematics' and frame_of's) agree to rounding, 1e-15 m; any other state at that time, one whose
+// qpos was set anew, is further.
+#define SW_SAME_PLACE_M 1e-9
+
+// Whether the forces advance kept for a wheel at (x, z) are what an evaluation gets at d's state: they hold, and
+// d is at the last state (a step's first stage).
+static int at_kept_forces(const mjData* d, const mjtNum* state, int64_t wheel, double x, double z) {
+  return state[SW_STATE_KEPT_FORCES_HOLD + wheel] != 0 && d->time == state[SW_STATE_PREVIOUS_TIME] &&
+         fabs(x - state[SW_STATE_PREVIOUS_X + wheel]) <= SW_SAME_PLACE_M &&
+         fabs(z - state[SW_STATE_PREVIOUS_Z + wheel]) <= SW_SAME_PLACE_M;
 }
 
 // The ground's forces on the track's wheels at `poses`, written to b->output (with `linear` the columns
@@ -652,8 +656,8 @@ static int at_kept_forces(const mjModel* m, const mjData* d, const SwBinding* b,
 // With `linear` the radial tyre's rays' resultant is the base's, moved by its Jacobian (WongContact.stage_forces);
 // with `rebase` a full evaluation becomes the base, used `uses` times already. With `forces_only` (no torque drive)
 // only fx and fz are written: the resistance is then an output, which no stage's force depends on.
-static void law(const mjModel* m, const SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state,
-                int linear, int rebase, int uses, int forces_only, mjtNum* qfrc) {
+static void law(const SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state, int linear, int rebase,
+                int uses, int forces_only, mjtNum* qfrc) {
   const mjtNum* command = state + SW_STATE_COMMAND;
   mjtNum* base = state + SW_STATE_BASE;
   rebase = rebase && b->radial && b->linear_stages && !linear;
@@ -690,7 +694,7 @@ static void law(const mjModel* m, const SwBinding* b, const mjData* d, const Pos
   if (linear) state[SW_STATE_BASE_USES] += 1;
   for (int64_t wheel = 0; wheel < wheels; wheel++) {
     double x = poses->centre[wheel][0], z = poses->centre[wheel][2];
-    if (forces_only && at_kept_forces(m, d, b, state, wheel)) {
+    if (forces_only && at_kept_forces(d, state, wheel, x, z)) {
       double kept_fx = state[SW_STATE_OUTPUT + SW_FX * SW_MAX_WHEELS + wheel];
       double kept_fz = state[SW_STATE_OUTPUT + SW_FZ * SW_MAX_WHEELS + wheel];
       out[SW_FX * wheels + wheel] = kept_fx;
@@ -1149,14 +1153,13 @@ static int ready(const mjModel* m, const mjData* d, int instance) {
   return self->binding.bound;
 }
 
-// The outputs of the state just evaluated, at `poses` and d's qpos, as the last state's: the next commit presses
+// The outputs of the state just evaluated, at `poses` and d's time, as the last state's: the next commit presses
 // from there.
-static void keep_outputs(const mjModel* m, const mjData* d, const SwBinding* b, const Poses* poses, mjtNum* state) {
+static void keep_outputs(const mjData* d, const SwBinding* b, const Poses* poses, mjtNum* state) {
+  state[SW_STATE_PREVIOUS_TIME] = d->time;
   for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
     state[SW_STATE_PREVIOUS_X + wheel] = poses->centre[wheel][0];
-    for (int64_t k = 0; k < b->chain_length[wheel]; k++) {
-      state[SW_STATE_KEPT_QPOS + wheel * SW_MAX_CHAIN + k] = d->qpos[m->jnt_qposadr[b->chain_joint[wheel][k]]];
-    }
+    state[SW_STATE_PREVIOUS_Z + wheel] = poses->centre[wheel][2];
     state[SW_STATE_PREVIOUS_SINKAGE + wheel] = b->output[SW_SINKAGE * b->wheels + wheel];
     for (int k = 0; k < SW_OUTPUTS; k++) {
       state[SW_STATE_OUTPUT + k * SW_MAX_WHEELS + wheel] = b->output[k * b->wheels + wheel];
@@ -1176,9 +1179,8 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
   Poses poses;
   poses_of(b, d, &poses);
   // Without a base (after a reset) this evaluation, the first stage of a step, becomes it.
-  law(m, b, d, &poses, state, near_base(b, d, state), state[SW_STATE_HAS_BASE] == 0, 1, forces_only,
-      d->qfrc_passive);
-  if (starts) keep_outputs(m, d, b, &poses, state);
+  law(b, d, &poses, state, near_base(b, d, state), state[SW_STATE_HAS_BASE] == 0, 1, forces_only, d->qfrc_passive);
+  if (starts) keep_outputs(d, b, &poses, state);
 }
 
 // drive.pi_step: each wheel's next command; the integral is updated in place.
@@ -1212,7 +1214,7 @@ static void advance(const mjModel* m, mjData* d, int instance) {
     poses_of(b, d, &poses);
   }
   // In full: the next step's stages linearise about the state it starts from.
-  law(m, b, d, &poses, state, 0, 1, 0, 0, NULL);
+  law(b, d, &poses, state, 0, 1, 0, 0, NULL);
   if (!b->commits) return;
   // The point tyre's force without torque drive depends on the wheel's x and z and on the rut there where the
   // rut holds the wheel up: where the commit leaves that rut as it was, or leaves it clear below the law's own
@@ -1223,7 +1225,7 @@ static void advance(const mjModel* m, mjData* d, int instance) {
     rut_before[wheel] = rut_at(b, b->rut, poses.centre[wheel][0]);
   }
   if (state[SW_STATE_HAS_PREVIOUS] != 0 && b->rut_nodes > 0) commit(b, &poses, state);
-  keep_outputs(m, d, b, &poses, state);
+  keep_outputs(d, b, &poses, state);
   for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
     double rut = rut_at(b, b->rut, poses.centre[wheel][0]);
     double sinkage = b->output[SW_SINKAGE * b->wheels + wheel];

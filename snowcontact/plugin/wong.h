@@ -39,11 +39,12 @@ enum {
   SW_STATE_HAS_BASE,   // 1: the base holds a full evaluation of the radial tyre
   SW_STATE_BASE_USES,  // the stages linearised about it since the step began there
   SW_STATE_BASE,      // SW_BASE_VALUES x SW_MAX_WHEELS, value-major
-  // Per wheel, the qpos of its joint chain at the last state (SW_MAX_CHAIN each), and 1 where the outputs kept
-  // there hold the fx and fz an evaluation there gets with the ruts as they are (the point tyre without torque
-  // drive, whose commit left the rut under it as it was or clear below the law's sinkage).
-  SW_STATE_KEPT_QPOS = SW_STATE_BASE + SW_BASE_VALUES * SW_MAX_WHEELS,
-  SW_STATE_KEPT_FORCES_HOLD = SW_STATE_KEPT_QPOS + SW_MAX_WHEELS * SW_MAX_CHAIN,
+  SW_STATE_PREVIOUS_Z = SW_STATE_BASE + SW_BASE_VALUES * SW_MAX_WHEELS,  // each wheel's z at the last state, m
+  SW_STATE_PREVIOUS_TIME = SW_STATE_PREVIOUS_Z + SW_MAX_WHEELS,          // the last state's time, s
+  // Per wheel, 1 where the outputs kept at the last state hold the fx and fz an evaluation there gets with the
+  // ruts as they are (the point tyre without torque drive, whose commit left the rut under it as it was or clear
+  // below the law's sinkage).
+  SW_STATE_KEPT_FORCES_HOLD,
   SW_STATE_SIZE = SW_STATE_KEPT_FORCES_HOLD + SW_MAX_WHEELS
 };
 
