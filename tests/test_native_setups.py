@@ -142,8 +142,12 @@ def test_compiled_run_gives_the_python_run(model, setup_name, snow_name, monkeyp
         assert _close(reference["sinkage_m"], native["sinkage_m"], 1e-6) <= TOLERANCE
         assert _close(reference["longitudinal_force_n"], native["longitudinal_force_n"], 1.0) <= TOLERANCE
         assert _close(reference["wheel_z_m"], native["wheel_z_m"], 1e-3) <= TOLERANCE
-        # The ground pushes back along the track: up the bump's face (normal force) and against the drive.
-        assert np.max(np.abs(reference["longitudinal_force_n"])) > 100.0
+        # The ground pushes back along the track: up the bump's face (normal force) and against the drive; the
+        # report's vertical force at constant speed not at all.
+        if setup.is_report:
+            assert np.all(reference["longitudinal_force_n"] == 0.0) and np.all(native["longitudinal_force_n"] == 0.0)
+        else:
+            assert np.max(np.abs(reference["longitudinal_force_n"])) > 100.0
         if snow.depth_m > 0:
             assert np.max(reference["sinkage_m"]) > 0.01
         else:

@@ -261,17 +261,14 @@ def _plugin_steps(run: PreparedRun, tracks: list[BoundContact], controller, prog
         for wheel in range(track.wheels)
     ]
     columns = np.array([[MAX_WHEELS * OUTPUT_NAMES.index(name) + column for column in wheel_columns] for name in names])
-    plugin_rows = np.empty((block_steps, data.plugin_state.size))
     front = mj_model.plugin_stateadr[tracks[0].instance] + STATE_PREVIOUS_X  # the front wheel's x
     chunk = _Chunks(mj_model, data, contacts)
     front_at = chunk.plugin_at + front
+    output_at = chunk.plugin_at + columns  # each row's outputs, read off its state alone
+    last_plugin_state = None  # that of the last row taken
     previous_front_x = None
     move_at_m = contacts[0].window.move_at_m
     count = 0
-
-    def filled(count: int):
-        rows["outputs"][:count] = plugin_rows[:count][:, columns]
-        return rows, count
 
     def stops(row_states: np.ndarray, first_step: int) -> np.ndarray:
         """Whether the reference ends the run at each of these consecutive rows (it records such a row and steps
@@ -285,15 +282,13 @@ def _plugin_steps(run: PreparedRun, tracks: list[BoundContact], controller, prog
     step = 0
     while True:
         moving = previous_front_x is not None and previous_front_x > move_at_m
-        if moving:
-            previous = plugin_rows[count - 1].copy()
         if count == block_steps or (moving and count):
-            yield *filled(count), False, False
+            yield rows, count, False, False
             count = 0
         if moving:
             for contact, track in zip(contacts, tracks, strict=True):
                 first = mj_model.plugin_stateadr[track.instance] + STATE_PREVIOUS_X
-                contact.follow(float(np.min(previous[first : first + track.wheels])))
+                contact.follow(float(np.min(last_plugin_state[first : first + track.wheels])))
                 track.refresh()
             move_at_m = contacts[0].window.move_at_m
         if progress is not None and step % BLOCK_STEPS == 0:
@@ -316,13 +311,14 @@ def _plugin_steps(run: PreparedRun, tracks: list[BoundContact], controller, prog
         rows["time"][taken] = states[:, 0]
         rows["qpos"][taken] = states[:, chunk.qpos_at : chunk.qpos_at + mj_model.nq]
         rows["qvel"][taken] = states[:, chunk.qvel_at : chunk.qvel_at + mj_model.nv]
-        plugin_rows[taken] = states[:, chunk.plugin_at :]
+        rows["outputs"][taken] = states[:, output_at]
+        last_plugin_state = states[-1, chunk.plugin_at :].copy()
         count += states.shape[0]
         step += states.shape[0]
         previous_front_x = float(states[-1, front_at])
         if sensors is None:  # the run's last row
             stuck = controller is not None and previous_front_x < run.end_m
-            yield *filled(count), True, stuck
+            yield rows, count, True, stuck
             return
         rows["sensors"][taken] = sensors
 
@@ -431,15 +427,27 @@ class _Chunks:
             count = max(1, min(count, int(travel_m / (speed_bound_mps * mj_model.opt.timestep))))
         saved = self._rut_snapshot(travel_m)
         warmstart = data.qacc_warmstart.copy()  # not in the physics state; mj_step carries it from step to step
-        states, sensors = rollout.rollout(mj_model, data, start[None], nstep=count, initial_warmstart=warmstart[None])
-        states, sensors = states[0], sensors[0]
+        # The rows: the start, then the states rolled out, written in place after it (no copy of the chunk).
+        rows = np.empty((1, count + 1, start.size))
+        rows[0, 0] = start
+        sensors = np.empty((1, count, mj_model.nsensordata))
+        rollout.rollout(
+            mj_model,
+            data,
+            start[None],
+            nstep=count,
+            initial_warmstart=warmstart[None],
+            state=rows[:, 1:],
+            sensordata=sensors,
+        )
+        states, sensors = rows[0, 1:], sensors[0]
         stopping = np.flatnonzero(stops(states[:-1], step + 1))
         end = int(stopping[0]) + 1 if stopping.size else None
         warned = bool(np.any(data.warning.number))
         travel_at = self.qpos_at + self.travel
         too_far = float(states[-1][travel_at] - start[travel_at]) > travel_m
         if end is None and not warned and not too_far:
-            self._keep(np.concatenate([start[None], states[:-1]]), sensors)
+            self._keep(rows[0, :-1], sensors)
             return
         # Back to the chunk's start; roll out or step as far as the reference steps.
         for rut, (held, before) in zip(self.ruts, saved, strict=True):
@@ -449,7 +457,7 @@ class _Chunks:
         for warning in data.warning:  # none before the chunk: _check_warnings stops at the first
             warning.number = 0
         if end is not None or not warned:  # the same steps, fewer: to the stop row (a warning past it is not met)
-            del states, sensors  # or a quarter as far
+            del rows, states, sensors  # or a quarter as far
             self.roll(end if end is not None else max(1, count // 4), limit, stops, step, travel_m)
             return
         kept_states, kept_sensors = np.empty((count, start.size)), np.empty((count, mj_model.nsensordata))
