@@ -160,12 +160,39 @@ def bench_callback(steps: int) -> dict:
     }
 
 
+def _plugin_rollout_s(scenario, setup: VehicleSetup, steps: int) -> float:
+    """Wall time of ``steps`` steps of the bound half-car in ``mujoco.rollout`` alone, s: the plugin as any MuJoCo
+    program runs it (advance presses the ruts and drives), without snowcontact's step loop around it."""
+    from mujoco import rollout
+
+    from snowcontact.multibody.stepping import _drive_first_step, _speed_controller
+
+    run = prepare_run(resolve_run(scenario, "half-mujoco", "wong", setup))
+    mj_model, data = run.mj_model, run.data
+    controller = _speed_controller(run) if setup.drive == "torque" else None
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    with bound_contacts(run.contacts, mj_model, data, controller=controller) as tracks:
+        mujoco.mj_forward(mj_model, data)
+        for track in tracks:
+            track.start(data)
+        if controller is not None:
+            speed_mps = float(data.qvel[mj_model.joint("travel").dofadr[0]])
+            _drive_first_step(tracks, controller, speed_mps, mj_model.opt.timestep)
+        start = np.empty(mujoco.mj_stateSize(mj_model, spec))
+        mujoco.mj_getState(mj_model, data, start, spec)
+        began = time.perf_counter()
+        rollout.rollout(mj_model, data, start[None], nstep=steps)
+        return time.perf_counter() - began
+
+
 def bench_plastic_run(run_out_m: float) -> dict:
     """Half-car runs on plastic snow (each step commits the rut), compiled, with the report's setup, the
     default (radial tyre, torque drive) and the default with the linear ray law: the step loop's rate
-    (``steps_per_s_*``) and that of the whole ``simulate`` (model building, statics and result assembly too),
-    against bare native MuJoCo steps of the same model with contact off (``mujoco.rollout``, no callback), timed
-    after each run of a setup too and taken at their best, so that a busy spell meets both sides."""
+    (``steps_per_s_*``), that of the plugin in ``mujoco.rollout`` alone (``rollout_steps_per_s_*``: the same
+    steps without snowcontact's loop, as any MuJoCo program runs the scene) and that of the whole ``simulate``
+    (model building, statics and result assembly too), against bare native MuJoCo steps of the same model with
+    contact off (``mujoco.rollout``, no callback), timed after each run of a setup too and taken at their best,
+    so that a busy spell meets both sides."""
     from mujoco import rollout
 
     from snowcontact.multibody.stepping import _step_blocks
@@ -189,17 +216,19 @@ def bench_plastic_run(run_out_m: float) -> dict:
     off_s = [bare_s()]  # measured beside each setup's runs: the machine's load meets both alike
     for name, setup in setups:
         simulate(scenario, "half-mujoco", setup=setup)  # warm the caches
-        loop_s, whole_s = [], []
+        loop_s, whole_s, alone_s = [], [], []
         for _ in range(3):
             run = prepare_run(resolve_run(scenario, "half-mujoco", "wong", setup))
             start = time.perf_counter()
             steps = sum(rows["time"].size for rows, _ in _step_blocks(run, "wong", "compiled")) - 1
             loop_s.append(time.perf_counter() - start)
+            alone_s.append(_plugin_rollout_s(scenario, setup, steps))
             start = time.perf_counter()
             simulate(scenario, "half-mujoco", setup=setup)
             whole_s.append(time.perf_counter() - start)
             off_s.append(bare_s())
         figures[f"steps_per_s_{name}"] = steps / min(loop_s)
+        figures[f"rollout_steps_per_s_{name}"] = steps / min(alone_s)
         figures[f"whole_run_steps_per_s_{name}"] = steps / min(whole_s)
     run = bare
     no_contact = run.steps / min(off_s)
@@ -211,6 +240,8 @@ def bench_plastic_run(run_out_m: float) -> dict:
         "whole_run_over_no_contact": figures["whole_run_steps_per_s_report_setup"] / no_contact,
         "default_setup_over_no_contact": figures["steps_per_s_default_setup"] / no_contact,
         "linear_rays_over_no_contact": figures["steps_per_s_linear_rays"] / no_contact,
+        "rollout_report_setup_over_no_contact": figures["rollout_steps_per_s_report_setup"] / no_contact,
+        "rollout_default_setup_over_no_contact": figures["rollout_steps_per_s_default_setup"] / no_contact,
         "target_compiled_over_no_contact": 0.9,
         "target_default_setup_over_no_contact": 0.5,
     }
