@@ -157,7 +157,8 @@ def _double(value: float) -> ctypes.c_double:
 
 
 def test_wright_omega_is_scipys():
-    """The plugin's Wright omega (Newton's iteration, and e^x e^-w far left) against scipy's, to a few ulps."""
+    """The plugin's Wright omega (its first guesses, then Fritsch, Shafer and Crowley's iteration; e^x far left)
+    against scipy's, to a few ulps."""
     from scipy.special import wrightomega
 
     omega = load_plugin().snowcontact_wong_wright_omega

@@ -97,18 +97,24 @@ static double sum(const double* v, int64_t count) { return 0.0 + pairwise(v, cou
 static inline double larger(double a, double b) { return b > a ? b : a; }
 static inline double smaller(double a, double b) { return b < a ? b : a; }
 
-// The real branch of the Wright omega function, w + log(w) = x: an approximation from e^x's series, a
-// quadratic through w(-1), w(0) = Omega and w(1) = 1, or the asymptote, then the iteration of Fritsch, Shafer
-// and Crowley (fourth order: a residual r leaves an error of order r^4, so it stops once r < 1e-5).
+// The real branch of the Wright omega function, w + log(w) = x: a first guess, then the iteration of Fritsch,
+// Shafer and Crowley (fourth order: a residual r leaves an error of order r^4, so it stops once r < 1e-5). The
+// guess: below x = -2.5 Lambert W's series in e^x to its fifth term; up to x = 1 a rational function fitted to
+// w there (residual under 1.6e-5: one iteration, one logarithm, where the contact's laws mostly are); above,
+// the asymptote.
 static double wright_omega(double x) {
   if (!(x > -36.0)) return x != x ? x : exp(x);  // w = e^(x - w): e^x to the last bit
   if (x > 1e15) return x - log(x);
   double w;
-  if (x < -2.0) {
+  if (x < -2.5) {
     double t = exp(x);
-    w = t * (1.0 - t * (1.0 - 1.5 * t));
+    w = t * (1.0 - t * (1.0 - t * (1.5 - t * (8.0 / 3.0 - t * (125.0 / 24.0)))));
   } else if (x < 1.0) {
-    w = 0.5671 + x * (0.36075 + 0.07215 * x);
+    double above = 0.5671438684129502 +
+                   x * (0.38818050029724205 + x * (0.11683720447288087 + x * (0.01805457569569808 +
+                                                                             x * 0.0011859049203251004)));
+    double below = 1.0 + x * (0.04633944218626639 + x * (0.046535840687679485 - x * 0.001481674299491171));
+    w = above / below;
   } else {
     double l = log(x);
     w = x - l + l / x;
