@@ -168,6 +168,8 @@ def _plugin_rollout_s(scenario, setup: VehicleSetup, steps: int) -> float:
     from snowcontact.multibody.stepping import _drive_first_step, _speed_controller
 
     run = prepare_run(resolve_run(scenario, "half-mujoco", "wong", setup))
+    if math.isfinite(run.contacts[0].window.move_at_m):  # rollout alone never moves the window
+        raise ValueError("the run outgrows its track window: time it with the step loop only")
     mj_model, data = run.mj_model, run.data
     controller = _speed_controller(run) if setup.drive == "torque" else None
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS

@@ -14,12 +14,15 @@ import mujoco
 import numpy as np
 import pytest
 
-from snowcontact import SnowCover, VehicleSetup, obstacle_scenario, vehicle
+from snowcontact import RutMemory, SnowCover, VehicleSetup, obstacle_scenario, vehicle
 from snowcontact.multibody.plugin import (
+    MAX_WHEELS,
+    OUTPUT_NAMES,
     STATE_COMMAND,
     STATE_HAS_PREVIOUS,
     STATE_INTEGRAL,
-    STATE_KEPT_FORCES_HOLD,
+    STATE_KEPT_RUT,
+    STATE_OUTPUT,
     PluginError,
     bound_contacts,
     check_build,
@@ -115,32 +118,66 @@ def test_a_plugin_built_for_another_mujoco_is_refused_in_one_line():
         check_build(running, running, 8, 0)
 
 
+def _report_run(model: str, memory: str, rut=None):
+    snow = SnowCover(0.145, memory=memory)
+    scenario = obstacle_scenario(vehicle("hmmwv"), "bump1", snow=snow, run_up_m=0.5, run_out_m=0.5)
+    return prepare_run(resolve_run(scenario, model, setup=VehicleSetup.as_in_report(), rut=rut))
+
+
+def _passive(mj_model, data, tracks, kept: bool) -> np.ndarray:
+    """qfrc_passive at the data's state, the forces advance kept taken again where they hold (``kept``), or
+    every wheel evaluated anew (no rut seen: NaN)."""
+    saved = [track.state[STATE_KEPT_RUT : STATE_KEPT_RUT + track.wheels].copy() for track in tracks]
+    if not kept:
+        for track in tracks:
+            track.state[STATE_KEPT_RUT : STATE_KEPT_RUT + track.wheels] = np.nan
+    mujoco.mj_forward(mj_model, data)
+    for track, seen in zip(tracks, saved, strict=True):
+        track.state[STATE_KEPT_RUT : STATE_KEPT_RUT + track.wheels] = seen
+    return data.qfrc_passive.copy()
+
+
 @pytest.mark.parametrize("memory", ["elastic", "plastic"])
 def test_a_first_stage_takes_advances_forces_only_at_the_state_advance_reached(memory):
     """The report's setup (point tyre, constant speed): an evaluation at the state a step reached takes the forces
-    advance found there (the same to rounding as evaluating again), and one at a state set anew at that time (a
-    wheel lifted 1 mm) evaluates again."""
-    snow = SnowCover(0.145, memory=memory)
-    scenario = obstacle_scenario(vehicle("hmmwv"), "bump1", snow=snow, run_up_m=0.5, run_out_m=0.5)
-    run = prepare_run(resolve_run(scenario, "half-mujoco", setup=VehicleSetup.as_in_report()))
+    advance found there (the same to rounding as evaluating again), and one at a state set anew at that time (the
+    wheels lifted 1 mm) evaluates again."""
+    run = _report_run("half-mujoco", memory)
     mj_model, data = run.mj_model, run.data
-    heave = mj_model.joint("heave").qposadr[0]
     with bound_contacts(run.contacts, mj_model, data) as tracks:
         mujoco.mj_forward(mj_model, data)
         tracks[0].start(data)
         for _ in range(400):
             mujoco.mj_step(mj_model, data)
-        hold = tracks[0].state[STATE_KEPT_FORCES_HOLD : STATE_KEPT_FORCES_HOLD + 2].copy()
-        assert np.all(hold == 1.0)  # the rut under both wheels left as it was or below their sinkage
-
-        def passive(kept: bool) -> np.ndarray:
-            tracks[0].state[STATE_KEPT_FORCES_HOLD : STATE_KEPT_FORCES_HOLD + 2] = hold if kept else 0.0
-            mujoco.mj_forward(mj_model, data)
-            return data.qfrc_passive.copy()
-
-        taken, evaluated = passive(True), passive(False)
-        np.testing.assert_allclose(taken, evaluated, rtol=1e-12, atol=1e-9)
-        data.qpos[heave] += 1e-3
-        lifted = passive(True)
-        np.testing.assert_array_equal(lifted, passive(False))
+        taken = _passive(mj_model, data, tracks, kept=True)
+        np.testing.assert_allclose(taken, _passive(mj_model, data, tracks, kept=False), rtol=1e-12, atol=1e-9)
+        kept_fz = tracks[0].state[STATE_OUTPUT + OUTPUT_NAMES.index("fz_n") * MAX_WHEELS]
+        tracks[0].state[STATE_OUTPUT + OUTPUT_NAMES.index("fz_n") * MAX_WHEELS] = kept_fz + 1000.0
+        assert np.max(np.abs(_passive(mj_model, data, tracks, kept=True) - taken)) > 500.0  # they were taken
+        tracks[0].state[STATE_OUTPUT + OUTPUT_NAMES.index("fz_n") * MAX_WHEELS] = kept_fz
+        data.qpos[mj_model.joint("heave").qposadr[0]] += 1e-3
+        lifted = _passive(mj_model, data, tracks, kept=True)
+        np.testing.assert_array_equal(lifted, _passive(mj_model, data, tracks, kept=False))
         assert np.max(np.abs(lifted - taken)) > 100.0  # the lifted wheels carry less
+
+
+def test_a_first_stage_reads_the_rut_another_track_pressed_since():
+    """The full car on plastic snow with one rut for both tracks, started rolled: each track's commit presses
+    the rut under the other's wheels after that one kept its forces; a first stage takes them only where the rut
+    under the wheel is still the one they saw (or clear below the law's sinkage), so its forces are those of
+    evaluating again."""
+    run = _report_run("full-mujoco", "plastic", rut=RutMemory(-5.0, 10.0))
+    mj_model, data = run.mj_model, run.data
+    data.qvel[mj_model.joint("roll").dofadr[0]] = 0.2  # the tracks apart: unlike ruts under the wheels
+    with bound_contacts(run.contacts, mj_model, data) as tracks:
+        assert len(tracks) == 2
+        mujoco.mj_forward(mj_model, data)
+        for track in tracks:
+            track.start(data)
+        worst_n = 0.0
+        for step in range(600):
+            mujoco.mj_step(mj_model, data)
+            if step % 20 == 19:
+                taken, evaluated = (_passive(mj_model, data, tracks, kept) for kept in (True, False))
+                worst_n = max(worst_n, float(np.max(np.abs(taken - evaluated))))
+        assert worst_n < 1e-6

@@ -80,8 +80,8 @@ BASE_VALUES = 10
 """What the radial tyre's stages linearise about, per wheel (the C enum ``SW_BASE_*``)."""
 STATE_PREVIOUS_Z = STATE_BASE_USES + 1 + BASE_VALUES * MAX_WHEELS
 STATE_PREVIOUS_TIME = STATE_PREVIOUS_Z + MAX_WHEELS
-STATE_KEPT_FORCES_HOLD = STATE_PREVIOUS_TIME + 1
-STATE_SIZE = STATE_KEPT_FORCES_HOLD + MAX_WHEELS
+STATE_KEPT_RUT = STATE_PREVIOUS_TIME + 1
+STATE_SIZE = STATE_KEPT_RUT + MAX_WHEELS
 """The instance's plugin state (the C enum ``SW_STATE_*``)."""
 
 _double_p = ctypes.POINTER(ctypes.c_double)
@@ -318,7 +318,6 @@ class BoundContact:
             binding.target_mps, binding.proportional = controller.target_mps, controller.proportional_n_per_mps
             binding.integral_gain = controller.integral_n_per_m
         binding.commits = int(commits)
-        binding.full_outputs = 1  # until `start` has read them, or for `record`
         binding.linear_stages = int(contact.linear_stages)
         binding.square_root_rays = int(tire.law == "square-root")
         binding.ray_onset_compression = RAY_ONSET_COMPRESSION_M
@@ -367,7 +366,11 @@ class BoundContact:
         import mujoco
 
         self.state[STATE_HAS_BASE] = 0.0
-        mujoco.mj_forward(mj_model, data)
+        self._live.full_outputs = 1
+        try:
+            mujoco.mj_forward(mj_model, data)
+        finally:
+            self._live.full_outputs = 0
         rows = len(OUTPUT_NAMES) * self.wheels
         values = tuple(self.output[:rows].reshape(len(OUTPUT_NAMES), self.wheels).copy())
         if not self.radial:
@@ -385,12 +388,12 @@ class BoundContact:
         self.state[STATE_PREVIOUS_SINKAGE : STATE_PREVIOUS_SINKAGE + wheels] = sinkage
         self.state[STATE_HAS_PREVIOUS] = 1.0
         self.state[STATE_BASE_USES] = 0.0  # the first step's stages linearise about the start, as the loop's
-        self._live.full_outputs = 0  # from here on advance's evaluations alone are read
+        self.state[STATE_KEPT_RUT : STATE_KEPT_RUT + MAX_WHEELS] = np.nan  # advance's own forces alone are taken again
 
     def refresh(self) -> None:
         """After ``WongContact.follow``: the window's arrays changed in place, the ruts hold other nodes."""
         self.block_top[:] = block_tops(self.contact.window.virgin_surface_m)
-        self.state[STATE_KEPT_FORCES_HOLD : STATE_KEPT_FORCES_HOLD + MAX_WHEELS] = 0.0  # found in the old window
+        self.state[STATE_KEPT_RUT : STATE_KEPT_RUT + MAX_WHEELS] = np.nan  # forces found in the old window
         if self.contact.ruts.rut is not None:
             self._live.rut_first = self.contact.ruts.rut.first_node
 

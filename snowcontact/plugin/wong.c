@@ -100,8 +100,8 @@ static inline double smaller(double a, double b) { return b < a ? b : a; }
 // The real branch of the Wright omega function, w + log(w) = x: a first guess, then the iteration of Fritsch,
 // Shafer and Crowley (fourth order: a residual r leaves an error of order r^4, so it stops once r < 1e-5). The
 // guess: below x = -2.5 Lambert W's series in e^x to its fifth term; up to x = 1 a rational function fitted to
-// w there (residual under 1.6e-5: one iteration, one logarithm, where the contact's laws mostly are); above,
-// the asymptote.
+// w there (residual under 1.6e-5: one iteration, one logarithm, for 99 % of x in [-6, 1), where the contact's
+// laws mostly are); above, the asymptote.
 static double wright_omega(double x) {
   if (!(x > -36.0)) return x != x ? x : exp(x);  // w = e^(x - w): e^x to the last bit
   if (x > 1e15) return x - log(x);
@@ -378,8 +378,6 @@ static Ray square_root_ray(const SwBinding* b, double overlap, double cos_angle,
   return result;
 }
 
-// tire.ray_forces for one ray; with `motion`, also its RayForces.d_fz_n along x and along z; the square-root law
-// over a snow field's `strips` (else NULL; the linear law reads the rut, their mean).
 // Whether the linear law's column stands on a rut deeper than the law's own sinkage, decided without Wright omega
 // (with the law's `argument` y and `held` h = k (z_w - rut), k the ray's kappa): the law's depth below the surface,
 // w(y) / k, passes the rut's z_w - rut where w(y) > h, that is where y > h + ln h (w inverts w + ln w, both
@@ -393,6 +391,8 @@ static int linear_stands_on_rut(double argument, double held, double rut) {
   return argument > held + log(held);
 }
 
+// tire.ray_forces for one ray; with `motion`, also its RayForces.d_fz_n along x and along z; the square-root law
+// over a snow field's `strips` (else NULL; the linear law reads the rut, their mean).
 static Ray ray(const SwBinding* b, double overlap, double cos_angle, double sin_angle, double slope,
                double stiffness, double area, double max_sinkage, double kappa, double log_term, double rut,
                const RayMotion* motion, double guess, const Strips* strips) {
@@ -511,7 +511,8 @@ static void poses_of(const SwBinding* b, const mjData* d, Poses* poses) {
   }
 }
 
-// A body's frame in the world: its origin, and its rotation matrix as xmat (`oriented` 0: not found).
+// A body's frame in the world: its origin, and its rotation matrix as xmat (`oriented` 0: without the turn of a
+// last hinge about the origin, which moves no child).
 typedef struct {
   int body, oriented;
   double pos[3], mat[9];
@@ -644,24 +645,37 @@ static int near_base(const SwBinding* b, const mjData* d, const mjtNum* state) {
   return 1;
 }
 
-// How close a wheel at the last state's time must be to where advance placed it to be at that state, m: the two
-// placings (mj_kinematics' and frame_of's) agree to rounding, 1e-15 m; any other state at that time, one whose
-// qpos was set anew, is further.
-#define SW_SAME_PLACE_M 1e-9
+// How close a wheel at the last state's time must be to where advance placed it to be at that state, m per m of
+// x (and at least 1e-12 m): mj_kinematics' and frame_of's placings agree to rounding (a few 1e-16 of x); any
+// other state at that time, one whose qpos was set anew (a finite difference's too), is further.
+#define SW_SAME_PLACE 1e-12
 
-// Whether the forces advance kept for a wheel at (x, z) are what an evaluation gets at d's state: they hold, and
-// d is at the last state (a step's first stage).
-static int at_kept_forces(const mjData* d, const mjtNum* state, int64_t wheel, double x, double z) {
-  return state[SW_STATE_KEPT_FORCES_HOLD + wheel] != 0 && d->time == state[SW_STATE_PREVIOUS_TIME] &&
-         fabs(x - state[SW_STATE_PREVIOUS_X + wheel]) <= SW_SAME_PLACE_M &&
-         fabs(z - state[SW_STATE_PREVIOUS_Z + wheel]) <= SW_SAME_PLACE_M;
+// How far a rut must stay below the law's sinkage for an evaluation to take the law's without deciding again,
+// m: far beyond the rounding at which linear_stands_on_rut and the comparison after the law may disagree.
+#define SW_RUT_CLEARANCE_M 1e-12
+
+// Whether the forces advance kept for the point tyre's wheel at (x, z) are what an evaluation gets at d's state:
+// d is at the last state (a step's first stage), and the rut under the wheel, which a commit of another track
+// or a caller may have changed since, is the one advance saw there, or stays clear below the law's sinkage.
+static int at_kept_forces(const SwBinding* b, const mjData* d, const mjtNum* state, int64_t wheel, double x,
+                          double z) {
+  double tolerance = SW_SAME_PLACE * larger(fabs(x), 1.0);
+  if (state[SW_STATE_HAS_PREVIOUS] == 0 || d->time != state[SW_STATE_PREVIOUS_TIME] ||
+      !(fabs(x - state[SW_STATE_PREVIOUS_X + wheel]) <= tolerance) ||
+      !(fabs(z - state[SW_STATE_PREVIOUS_Z + wheel]) <= tolerance)) {
+    return 0;
+  }
+  double seen = state[SW_STATE_KEPT_RUT + wheel], rut = rut_at(b, b->rut, x);
+  double sinkage = state[SW_STATE_OUTPUT + SW_SINKAGE * SW_MAX_WHEELS + wheel];
+  return rut == seen || (sinkage > seen && rut < sinkage - SW_RUT_CLEARANCE_M);  // NaN seen: neither
 }
 
 // The ground's forces on the track's wheels at `poses`, written to b->output (with `linear` the columns
 // are left as they were) and added to `qfrc` unless it is NULL; `state` holds each wheel's traction command.
 // With `linear` the radial tyre's rays' resultant is the base's, moved by its Jacobian (WongContact.stage_forces);
 // with `rebase` a full evaluation becomes the base, used `uses` times already. With `forces_only` (no torque drive)
-// only fx and fz are written: the resistance is then an output, which no stage's force depends on.
+// the resistance, an output no stage's force depends on, is left out (written as 0), and the point tyre's wheels
+// at the state advance kept take its fx and fz and write nothing else.
 static void law(const SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state, int linear, int rebase,
                 int uses, int forces_only, mjtNum* qfrc) {
   const mjtNum* command = state + SW_STATE_COMMAND;
@@ -700,7 +714,7 @@ static void law(const SwBinding* b, const mjData* d, const Poses* poses, mjtNum*
   if (linear) state[SW_STATE_BASE_USES] += 1;
   for (int64_t wheel = 0; wheel < wheels; wheel++) {
     double x = poses->centre[wheel][0], z = poses->centre[wheel][2];
-    if (forces_only && at_kept_forces(d, state, wheel, x, z)) {
+    if (forces_only && !b->radial && at_kept_forces(b, d, state, wheel, x, z)) {
       double kept_fx = state[SW_STATE_OUTPUT + SW_FX * SW_MAX_WHEELS + wheel];
       double kept_fz = state[SW_STATE_OUTPUT + SW_FZ * SW_MAX_WHEELS + wheel];
       out[SW_FX * wheels + wheel] = kept_fx;
@@ -1164,6 +1178,7 @@ static int ready(const mjModel* m, const mjData* d, int instance) {
 static void keep_outputs(const mjData* d, const SwBinding* b, const Poses* poses, mjtNum* state) {
   state[SW_STATE_PREVIOUS_TIME] = d->time;
   for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
+    state[SW_STATE_KEPT_RUT + wheel] = NAN;  // advance sets it where its forces may be taken again
     state[SW_STATE_PREVIOUS_X + wheel] = poses->centre[wheel][0];
     state[SW_STATE_PREVIOUS_Z + wheel] = poses->centre[wheel][2];
     state[SW_STATE_PREVIOUS_SINKAGE + wheel] = b->output[SW_SINKAGE * b->wheels + wheel];
@@ -1179,9 +1194,10 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
   mjtNum* state = state_of(m, d, instance);
   const SwBinding* b = binding(d, instance);
   // A configured instance's first evaluation after a reset is at the state the run starts from: its outputs
-  // are the first row's, as BoundContact.start makes them for a bound one.
+  // are the first row's, as BoundContact.start makes them for a bound one. Until a state is kept every output
+  // is written: they are the first row's.
   int starts = ((SwInstance*)d->plugin_data[instance])->configured && state[SW_STATE_HAS_PREVIOUS] == 0;
-  int forces_only = !b->torque_drive && !b->full_outputs && !starts;
+  int forces_only = !b->torque_drive && !b->full_outputs && state[SW_STATE_HAS_PREVIOUS] != 0;
   Poses poses;
   poses_of(b, d, &poses);
   // Without a base (after a reset) this evaluation, the first stage of a step, becomes it.
@@ -1198,10 +1214,6 @@ static double pi_step(const SwBinding* b, double speed, double dt, int capped_by
   if (!capped || (error < 0.0) == (per_wheel > 0.0)) *integral += error * dt;
   return smaller(larger(per_wheel, -b->force_limit_n), b->force_limit_n);
 }
-
-// How far a rut must stay below the law's sinkage for a stage to take the law's without deciding again, m: far
-// beyond the rounding at which linear_stands_on_rut and the comparison after the law may disagree.
-#define SW_RUT_CLEARANCE_M 1e-12
 
 // An instance's advance evaluates the contact at the state reached: to record it, or to rebase its stages.
 static int evaluates_at_advance(const SwBinding* b) {
@@ -1222,22 +1234,16 @@ static void advance(const mjModel* m, mjData* d, int instance) {
   // In full: the next step's stages linearise about the state it starts from.
   law(b, d, &poses, state, 0, 1, 0, 0, NULL);
   if (!b->commits) return;
-  // The point tyre's force without torque drive depends on the wheel's x and z and on the rut there where the
-  // rut holds the wheel up: where the commit leaves that rut as it was, or leaves it clear below the law's own
-  // sinkage, the next step's first stage, at this state, gets the forces just found.
+  // The point tyre's force without torque drive depends on the wheel's x and z and on the rut there: the next
+  // step's first stage, at this state, may take the forces just found (at_kept_forces), given the rut they saw.
   int keeps_forces = !b->radial && !b->torque_drive;
-  double rut_before[SW_MAX_WHEELS];
-  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
-    rut_before[wheel] = rut_at(b, b->rut, poses.centre[wheel][0]);
+  double seen[SW_MAX_WHEELS];
+  for (int64_t wheel = 0; keeps_forces && wheel < b->wheels; wheel++) {
+    seen[wheel] = rut_at(b, b->rut, poses.centre[wheel][0]);
   }
   if (state[SW_STATE_HAS_PREVIOUS] != 0 && b->rut_nodes > 0) commit(b, &poses, state);
   keep_outputs(d, b, &poses, state);
-  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
-    double rut = rut_at(b, b->rut, poses.centre[wheel][0]);
-    double sinkage = b->output[SW_SINKAGE * b->wheels + wheel];
-    int clear = sinkage > rut_before[wheel] && rut < sinkage - SW_RUT_CLEARANCE_M;  // the law's sinkage, not the rut's
-    state[SW_STATE_KEPT_FORCES_HOLD + wheel] = keeps_forces && (rut == rut_before[wheel] || clear);
-  }
+  for (int64_t wheel = 0; keeps_forces && wheel < b->wheels; wheel++) state[SW_STATE_KEPT_RUT + wheel] = seen[wheel];
   if (!b->torque_drive) return;
   // The driver acts once every track's outputs are in: in the last bound instance, for all of them.
   int last = instance;

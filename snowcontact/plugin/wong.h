@@ -41,11 +41,10 @@ enum {
   SW_STATE_BASE,      // SW_BASE_VALUES x SW_MAX_WHEELS, value-major
   SW_STATE_PREVIOUS_Z = SW_STATE_BASE + SW_BASE_VALUES * SW_MAX_WHEELS,  // each wheel's z at the last state, m
   SW_STATE_PREVIOUS_TIME = SW_STATE_PREVIOUS_Z + SW_MAX_WHEELS,          // the last state's time, s
-  // Per wheel, 1 where the outputs kept at the last state hold the fx and fz an evaluation there gets with the
-  // ruts as they are (the point tyre without torque drive, whose commit left the rut under it as it was or clear
-  // below the law's sinkage).
-  SW_STATE_KEPT_FORCES_HOLD,
-  SW_STATE_SIZE = SW_STATE_KEPT_FORCES_HOLD + SW_MAX_WHEELS
+  // Per wheel, the rut under it that advance's evaluation at the last state saw, m (NaN: its forces are not to be
+  // taken again: the radial tyre, torque drive, or outputs kept by another path).
+  SW_STATE_KEPT_RUT,
+  SW_STATE_SIZE = SW_STATE_KEPT_RUT + SW_MAX_WHEELS
 };
 
 // Outputs per wheel, in the order of `WheelForces` (fx, fz, normal force, sinkage, resistance, traction, and the
@@ -137,8 +136,9 @@ typedef struct {
   // Bulldozing (snow.bulldozing_resistance_n): b z (cohesive + weight_per_m P_w z) for z of snow pushed ahead.
   double bulldozing_cohesive_pa;
   double bulldozing_weight_per_m;
-  // 1: every evaluation writes every output (a caller reads them after mj_forward); 0: a step's stages without
-  // torque drive, whose forces the resistance does not push, leave all but fx and fz unwritten.
+  // 1: every evaluation writes every output (BoundContact.record reads them after mj_forward); 0: once a state
+  // is kept, a step's stages without torque drive, whose forces the resistance does not push, leave it out
+  // (written as 0, with the traction and the belly's shares).
   int64_t full_outputs;
 } SwBinding;
 
