@@ -35,9 +35,10 @@ def validity_warnings(run: RunTally, metrics: CrossingMetrics) -> list[str]:
             "cannot, the report's bilateral linear tyre is outside its validity here (--tire-contact unilateral)"
         )
     elif run.first_lift_off_s is not None:
+        tyre = "radial" if run.setup is not None and run.setup.tire_model == "radial" else "linear point"
         found.append(
             f"the wheel left the ground at t = {run.first_lift_off_s:.3f} s"
-            f"{_chirp_note(scenario.ground, run.first_lift_off_s)}: the linear point tyre models contact, not the "
+            f"{_chirp_note(scenario.ground, run.first_lift_off_s)}: the {tyre} tyre models contact, not the "
             "landing impact, so forces and accelerations after it are indicative"
         )
     if metrics.high_centred:

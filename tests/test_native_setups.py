@@ -28,7 +28,7 @@ SETUPS = {
     "radial-linear-rays-torque": VehicleSetup("radial", "normal", "torque", ray_law="linear"),
     "point-normal-constant-speed": VehicleSetup("point", "normal", "constant-speed"),
     "point-normal-torque": VehicleSetup("point", "normal", "torque"),
-    "report": VehicleSetup.as_in_report(),  # point, vertical, constant speed: a first stage takes advance's forces
+    "report": VehicleSetup.as_in_report(),  # point tyre, vertical force, constant speed
 }
 SNOWS = {
     "bare-plastic": SnowCover(0.0, memory="plastic"),

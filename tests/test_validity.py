@@ -100,6 +100,12 @@ def test_each_warning_is_triggered_where_the_run_leaves_the_model(text, scenario
     assert any(text in warning for warning in _warnings(scenario)), _warnings(scenario)
 
 
+def test_the_lift_off_warning_names_the_tyre_the_run_used():
+    (point,) = [w for w in _warnings(LIFTING_OFF) if "left the ground" in w]
+    (radial,) = [w for w in _warnings(LIFTING_OFF, "half-mujoco") if "left the ground" in w]
+    assert "the linear point tyre models contact" in point and "the radial tyre models contact" in radial
+
+
 def test_a_run_inside_the_model_has_no_warning():
     assert _warnings(INSIDE) == []
     assert _warnings(replace(INSIDE, snow=SnowCover()), "half-mujoco") == []

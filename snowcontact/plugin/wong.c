@@ -609,6 +609,9 @@ static int place(const mjModel* m, const mjData* d, const SwBinding* b, Poses* p
     if (!frame) return 0;
     memcpy(poses->belly_pos, frame->pos, sizeof(frame->pos));
     memcpy(poses->belly_mat, frame->mat, sizeof(frame->mat));
+  } else {  // not read, as in poses_of
+    memset(poses->belly_pos, 0, sizeof(poses->belly_pos));
+    memset(poses->belly_mat, 0, sizeof(poses->belly_mat));
   }
   return 1;
 }
