@@ -165,7 +165,7 @@ def _plugin_rollout_s(scenario, setup: VehicleSetup, steps: int) -> float:
     program runs it (advance presses the ruts and drives), without snowcontact's step loop around it."""
     from mujoco import rollout
 
-    from snowcontact.multibody.stepping import _drive_first_step, _speed_controller
+    from snowcontact.multibody.stepping import _speed_controller, _start_bound
 
     run = prepare_run(resolve_run(scenario, "half-mujoco", "wong", setup))
     if math.isfinite(run.contacts[0].window.move_at_m):  # rollout alone never moves the window
@@ -174,12 +174,7 @@ def _plugin_rollout_s(scenario, setup: VehicleSetup, steps: int) -> float:
     controller = _speed_controller(run) if setup.drive == "torque" else None
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     with bound_contacts(run.contacts, mj_model, data, controller=controller) as tracks:
-        mujoco.mj_forward(mj_model, data)
-        for track in tracks:
-            track.start(data)
-        if controller is not None:
-            speed_mps = float(data.qvel[mj_model.joint("travel").dofadr[0]])
-            _drive_first_step(tracks, controller, speed_mps, mj_model.opt.timestep)
+        _start_bound(mj_model, data, tracks, controller)
         start = np.empty(mujoco.mj_stateSize(mj_model, spec))
         mujoco.mj_getState(mj_model, data, start, spec)
         began = time.perf_counter()

@@ -65,10 +65,11 @@ print(model.nplugin, repr(float(data.qvel[0])), repr(-9.81 * 100 * model.opt.tim
     assert float(speed) == pytest.approx(float(free_fall), rel=1e-12)
 
 
-def _driven_plastic_run():
-    snow = SnowCover(0.145, memory="plastic")
+def _bump1_run(setup: VehicleSetup, model: str = "half-mujoco", memory: str = "plastic", rut=None):
+    """A short crossing of bump 1 under 14.5 cm of snow, prepared."""
+    snow = SnowCover(0.145, memory=memory)
     scenario = obstacle_scenario(vehicle("hmmwv"), "bump1", snow=snow, run_up_m=0.5, run_out_m=0.5)
-    return prepare_run(resolve_run(scenario, "half-mujoco", setup=VehicleSetup("point", "normal", "torque")))
+    return prepare_run(resolve_run(scenario, model, setup=setup, rut=rut))
 
 
 def test_rollout_steps_a_driven_plastic_run_as_mj_step_does():
@@ -76,7 +77,7 @@ def test_rollout_steps_a_driven_plastic_run_as_mj_step_does():
     state gives mj_step's states (plugin state included) and rut bit for bit."""
     from mujoco import rollout
 
-    run = _driven_plastic_run()
+    run = _bump1_run(VehicleSetup("point", "normal", "torque"))
     mj_model, data, contact = run.mj_model, run.data, run.contact
     controller = _speed_controller(run)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -118,12 +119,6 @@ def test_a_plugin_built_for_another_mujoco_is_refused_in_one_line():
         check_build(running, running, 8, 0)
 
 
-def _report_run(model: str, memory: str, rut=None):
-    snow = SnowCover(0.145, memory=memory)
-    scenario = obstacle_scenario(vehicle("hmmwv"), "bump1", snow=snow, run_up_m=0.5, run_out_m=0.5)
-    return prepare_run(resolve_run(scenario, model, setup=VehicleSetup.as_in_report(), rut=rut))
-
-
 def _passive(mj_model, data, tracks, kept: bool) -> np.ndarray:
     """qfrc_passive at the data's state, the forces advance kept taken again where they hold (``kept``), or
     every wheel evaluated anew (no rut seen: NaN)."""
@@ -142,7 +137,7 @@ def test_a_first_stage_takes_advances_forces_only_at_the_state_advance_reached(m
     """The report's setup (point tyre, constant speed): an evaluation at the state a step reached takes the forces
     advance found there (the same to rounding as evaluating again), and one at a state set anew at that time (the
     wheels lifted 1 mm) evaluates again."""
-    run = _report_run("half-mujoco", memory)
+    run = _bump1_run(VehicleSetup.as_in_report(), memory=memory)
     mj_model, data = run.mj_model, run.data
     with bound_contacts(run.contacts, mj_model, data) as tracks:
         mujoco.mj_forward(mj_model, data)
@@ -166,7 +161,7 @@ def test_a_first_stage_reads_the_rut_another_track_pressed_since():
     the rut under the other's wheels after that one kept its forces; a first stage takes them only where the rut
     under the wheel is still the one they saw (or clear below the law's sinkage), so its forces are those of
     evaluating again."""
-    run = _report_run("full-mujoco", "plastic", rut=RutMemory(-5.0, 10.0))
+    run = _bump1_run(VehicleSetup.as_in_report(), "full-mujoco", rut=RutMemory(-5.0, 10.0))
     mj_model, data = run.mj_model, run.data
     data.qvel[mj_model.joint("roll").dofadr[0]] = 0.2  # the tracks apart: unlike ruts under the wheels
     with bound_contacts(run.contacts, mj_model, data) as tracks:

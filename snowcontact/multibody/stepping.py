@@ -245,13 +245,7 @@ def _plugin_steps(run: PreparedRun, tracks: list[BoundContact], controller, prog
     travel = mj_model.joint("travel").dofadr[0]
     last_step = int(steps * STUCK_TIME_FACTOR) if controller is not None else steps
     rows = _empty_rows(mj_model, _wheel_count(run), block_steps)
-    # The first row's outputs at the start, with the driver's first command; then its first update, as in the
-    # reference's first pass, which the plugin's advance does from then on.
-    mujoco.mj_forward(mj_model, data)
-    for track in tracks:
-        track.start(data)
-    if controller is not None:
-        _drive_first_step(tracks, controller, float(data.qvel[travel]), mj_model.opt.timestep)
+    _start_bound(mj_model, data, tracks, controller)
     # Where each recorded output of each wheel, track by track, lies in the plugin state.
     plugin_names = {"longitudinal_force_n": "fx_n", "vertical_force_n": "fz_n"}
     names = [plugin_names.get(name, name) for name in OUTPUTS]
@@ -467,6 +461,17 @@ class _Chunks:
             _check_warnings(data, step + k, kept_states[k][0], mj_model.opt.timestep)
             kept_sensors[k] = data.sensordata
         self._keep(kept_states, kept_sensors)
+
+
+def _start_bound(mj_model: mujoco.MjModel, data: mujoco.MjData, tracks: list[BoundContact], controller) -> None:
+    """The first row's outputs at the data's state, with the driver's first command; then its first update, as in
+    the reference's first pass, which the plugin's advance does from then on."""
+    mujoco.mj_forward(mj_model, data)
+    for track in tracks:
+        track.start(data)
+    if controller is not None:
+        speed_mps = float(data.qvel[mj_model.joint("travel").dofadr[0]])
+        _drive_first_step(tracks, controller, speed_mps, mj_model.opt.timestep)
 
 
 def _drive_first_step(tracks: list[BoundContact], controller: SpeedController, speed: float, dt_s: float) -> None:
