@@ -511,14 +511,10 @@ static void poses_of(const SwBinding* b, const mjData* d, Poses* poses) {
   }
 }
 
-// A body's frame in the world: its origin, and its rotation matrix as xmat (`oriented` 0: without the turn of a
-// last hinge about the origin, which moves no child).
+// A body's frame in the world: its origin, and its rotation matrix as xmat.
 typedef struct {
-  int body, oriented;
   double pos[3], mat[9];
 } Frame;
-
-#define SW_MAX_FRAMES 32
 
 static void rotate(double result[3], const double mat[9], const double v[3]) {
   for (int i = 0; i < 3; i++) result[i] = mat[3 * i] * v[0] + mat[3 * i + 1] * v[1] + mat[3 * i + 2] * v[2];
@@ -534,81 +530,124 @@ static void turn(double mat[9], const double by[9]) {  // mat = mat by
   memcpy(mat, product, sizeof(product));
 }
 
-// The frame of `body` at d's qpos, from the world down its joints as mj_kinematics composes it (the parent's
-// frame, the body's offset, then each joint's motion about its anchor), with rotation matrices for its
-// quaternions: its pose to rounding, without mj_kinematics' pass over every body, geom and site. With `oriented`
-// 0 only the origin is needed: a last hinge about the origin (a wheel's spin) is left out. The frames found are
-// kept in `frames`. NULL where a body on the way is a mocap body or has a joint other than slide or hinge, or
-// the chains pass more than SW_MAX_FRAMES bodies.
-static const Frame* frame_of(const mjModel* m, const mjData* d, int body, int oriented, Frame* frames, int* count) {
-  static const Frame world = {0, 1, {0.0, 0.0, 0.0}, {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}};
-  if (body == 0) return &world;
-  Frame* frame = NULL;
-  for (int i = 0; i < *count && !frame; i++) frame = frames[i].body == body ? &frames[i] : NULL;
-  if (frame && (frame->oriented || !oriented)) return frame;
-  if (!frame) {
-    if (*count == SW_MAX_FRAMES || m->body_mocapid[body] >= 0) return NULL;
-    frame = &frames[(*count)++];
-    frame->body = body;
-  }
-  const Frame* parent = frame_of(m, d, m->body_parentid[body], 1, frames, count);
-  if (!parent) return NULL;
-  double* pos = frame->pos;
-  double* mat = frame->mat;
-  rotate(pos, parent->mat, m->body_pos + 3 * body);
-  for (int i = 0; i < 3; i++) pos[i] += parent->pos[i];
-  memcpy(mat, parent->mat, sizeof(frame->mat));
-  const mjtNum* quat = m->body_quat + 4 * body;
-  if (!(quat[0] == 1.0 && quat[1] == 0.0 && quat[2] == 0.0 && quat[3] == 0.0)) {
-    double local[9];
-    mju_quat2Mat(local, quat);
-    turn(mat, local);
-  }
-  for (int j = 0; j < m->body_jntnum[body]; j++) {
-    int joint = m->body_jntadr[body] + j, address = m->jnt_qposadr[joint];
-    const mjtNum* axis = m->jnt_axis + 3 * joint;
-    const mjtNum* anchor = m->jnt_pos + 3 * joint;  // in the body's frame
-    double motion = d->qpos[address] - m->qpos0[address];
-    if (m->jnt_type[joint] == mjJNT_SLIDE) {
-      double along[3];
-      rotate(along, mat, axis);
-      for (int i = 0; i < 3; i++) pos[i] += along[i] * motion;
-      continue;
+// The bodies whose frames place the track's wheels and its belly body, each after its parent (SwPlan, wong.h),
+// for the binding `b` holds in model m; `plan->count` 0 where a body on the way is a mocap body or has a joint
+// other than slide or hinge, or the chains pass more than SW_MAX_FRAMES bodies. Returns the body's index in the
+// plan (-1: the world, -2: none).
+static int plan_body(const mjModel* m, SwPlan* plan, int body, int oriented) {
+  if (body == 0) return -1;
+  for (int i = 0; i < plan->count; i++) {
+    if (plan->body[i] == body) {
+      plan->oriented[i] = plan->oriented[i] || oriented;  // its parent is oriented already
+      return i;
     }
-    if (m->jnt_type[joint] != mjJNT_HINGE) return NULL;
-    int about_origin = anchor[0] == 0.0 && anchor[1] == 0.0 && anchor[2] == 0.0;
-    if (!oriented && about_origin && j == m->body_jntnum[body] - 1) continue;
-    double at[3];  // the anchor in the world, which the turn leaves in place
-    rotate(at, mat, anchor);
-    for (int i = 0; i < 3; i++) at[i] += pos[i];
-    // Rodrigues' rotation about the joint's unit axis in the body's frame.
-    double c = cos(motion), s = sin(motion), t = 1.0 - c, x = axis[0], y = axis[1], z = axis[2];
-    double by[9] = {t * x * x + c,     t * x * y - s * z, t * x * z + s * y,  //
-                    t * x * y + s * z, t * y * y + c,     t * y * z - s * x,  //
-                    t * x * z - s * y, t * y * z + s * x, t * z * z + c};
-    turn(mat, by);
-    double moved[3];
-    rotate(moved, mat, anchor);
-    for (int i = 0; i < 3; i++) pos[i] = at[i] - moved[i];
   }
-  frame->oriented = oriented;
-  return frame;
+  if (plan->count == SW_MAX_FRAMES || m->body_mocapid[body] >= 0) return -2;
+  for (int j = 0; j < m->body_jntnum[body]; j++) {
+    int type = m->jnt_type[m->body_jntadr[body] + j];
+    if (type != mjJNT_SLIDE && type != mjJNT_HINGE) return -2;
+  }
+  int parent = plan_body(m, plan, m->body_parentid[body], 1);
+  if (parent == -2 || plan->count == SW_MAX_FRAMES) return -2;
+  int i = plan->count++;
+  plan->body[i] = body;
+  plan->parent[i] = parent;
+  plan->oriented[i] = oriented;
+  return i;
 }
 
-// The poses at d's qpos without d's kinematics (advance's, after integration); 0 where frame_of finds none.
-static int place(const mjModel* m, const mjData* d, const SwBinding* b, Poses* poses) {
-  Frame frames[SW_MAX_FRAMES];
-  int count = 0;
-  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
-    const Frame* frame = frame_of(m, d, (int)b->wheel_body[wheel], 0, frames, &count);
-    if (!frame) return 0;
-    memcpy(poses->centre[wheel], frame->pos, sizeof(frame->pos));
+static void build_plan(const mjModel* m, const SwBinding* b, SwPlan* plan) {
+  memset(plan, 0, sizeof(*plan));
+  plan->model = m;
+  plan->wheels = b->wheels;
+  memcpy(plan->wheel_body, b->wheel_body, sizeof(plan->wheel_body));
+  plan->belly_body = b->torque_drive ? b->belly_body : -1;
+  int placed = 1;
+  for (int64_t wheel = 0; wheel < b->wheels && placed; wheel++) {
+    plan->wheel_frame[wheel] = plan_body(m, plan, (int)b->wheel_body[wheel], 0);
+    placed = plan->wheel_frame[wheel] >= 0;  // a wheel is no world body
   }
-  if (b->torque_drive && b->belly_body >= 0) {
-    const Frame* frame = frame_of(m, d, (int)b->belly_body, 1, frames, &count);
-    if (!frame) return 0;
-    memcpy(poses->belly_pos, frame->pos, sizeof(frame->pos));
-    memcpy(poses->belly_mat, frame->mat, sizeof(frame->mat));
+  if (placed && plan->belly_body >= 0) {
+    plan->belly_frame = plan_body(m, plan, (int)plan->belly_body, 1);
+    placed = plan->belly_frame >= 0;
+  }
+  plan->placed = placed;
+}
+
+// Whether `plan` was built for b's bodies in m.
+static int plan_fits(const mjModel* m, const SwBinding* b, const SwPlan* plan) {
+  if (plan->model != m || plan->wheels != b->wheels || plan->belly_body != (b->torque_drive ? b->belly_body : -1)) {
+    return 0;
+  }
+  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
+    if (plan->wheel_body[wheel] != b->wheel_body[wheel]) return 0;
+  }
+  return 1;
+}
+
+// The frames of the plan's bodies at d's qpos, from the world down their joints as mj_kinematics composes them (the
+// parent's frame, the body's offset, then each joint's motion about its anchor), with rotation matrices for its
+// quaternions: their poses to rounding, without mj_kinematics' pass over every body, geom and site. A body that
+// needs no orientation leaves out a last hinge about its origin (a wheel's spin), which moves no child.
+static void run_plan(const mjModel* m, const mjData* d, const SwPlan* plan, Frame* frames) {
+  static const Frame world = {{0.0, 0.0, 0.0}, {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}};
+  for (int index = 0; index < plan->count; index++) {
+    int body = plan->body[index];
+    const Frame* parent = plan->parent[index] < 0 ? &world : &frames[plan->parent[index]];
+    double* pos = frames[index].pos;
+    double* mat = frames[index].mat;
+    rotate(pos, parent->mat, m->body_pos + 3 * body);
+    for (int i = 0; i < 3; i++) pos[i] += parent->pos[i];
+    memcpy(mat, parent->mat, sizeof(frames[index].mat));
+    const mjtNum* quat = m->body_quat + 4 * body;
+    if (!(quat[0] == 1.0 && quat[1] == 0.0 && quat[2] == 0.0 && quat[3] == 0.0)) {
+      double local[9];
+      mju_quat2Mat(local, quat);
+      turn(mat, local);
+    }
+    for (int j = 0; j < m->body_jntnum[body]; j++) {
+      int joint = m->body_jntadr[body] + j, address = m->jnt_qposadr[joint];
+      const mjtNum* axis = m->jnt_axis + 3 * joint;
+      const mjtNum* anchor = m->jnt_pos + 3 * joint;  // in the body's frame
+      double motion = d->qpos[address] - m->qpos0[address];
+      if (m->jnt_type[joint] == mjJNT_SLIDE) {
+        double along[3];
+        rotate(along, mat, axis);
+        for (int i = 0; i < 3; i++) pos[i] += along[i] * motion;
+        continue;
+      }
+      int about_origin = anchor[0] == 0.0 && anchor[1] == 0.0 && anchor[2] == 0.0;
+      if (!plan->oriented[index] && about_origin && j == m->body_jntnum[body] - 1) continue;
+      double at[3];  // the anchor in the world, which the turn leaves in place
+      rotate(at, mat, anchor);
+      for (int i = 0; i < 3; i++) at[i] += pos[i];
+      // Rodrigues' rotation about the joint's unit axis in the body's frame.
+      double c = cos(motion), s = sin(motion), t = 1.0 - c, x = axis[0], y = axis[1], z = axis[2];
+      double by[9] = {t * x * x + c,     t * x * y - s * z, t * x * z + s * y,  //
+                      t * x * y + s * z, t * y * y + c,     t * y * z - s * x,  //
+                      t * x * z - s * y, t * y * z + s * x, t * z * z + c};
+      turn(mat, by);
+      double moved[3];
+      rotate(moved, mat, anchor);
+      for (int i = 0; i < 3; i++) pos[i] = at[i] - moved[i];
+    }
+  }
+}
+
+// The poses at d's qpos without d's kinematics (advance's, after integration), by the instance's plan (built
+// anew where the binding changed); 0 where the plan places none.
+static int place(const mjModel* m, const mjData* d, SwInstance* self, Poses* poses) {
+  const SwBinding* b = &self->binding;
+  if (!plan_fits(m, b, &self->plan)) build_plan(m, b, &self->plan);
+  if (!self->plan.placed) return 0;
+  Frame frames[SW_MAX_FRAMES];
+  run_plan(m, d, &self->plan, frames);
+  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
+    memcpy(poses->centre[wheel], frames[self->plan.wheel_frame[wheel]].pos, 3 * sizeof(double));
+  }
+  if (self->plan.belly_body >= 0) {
+    memcpy(poses->belly_pos, frames[self->plan.belly_frame].pos, sizeof(poses->belly_pos));
+    memcpy(poses->belly_mat, frames[self->plan.belly_frame].mat, sizeof(poses->belly_mat));
   } else {  // not read, as in poses_of
     memset(poses->belly_pos, 0, sizeof(poses->belly_pos));
     memset(poses->belly_mat, 0, sizeof(poses->belly_mat));
@@ -649,7 +688,7 @@ static int near_base(const SwBinding* b, const mjData* d, const mjtNum* state) {
 }
 
 // How close a wheel at the last state's time must be to where advance placed it to be at that state, m per m of
-// x (and at least 1e-12 m): mj_kinematics' and frame_of's placings agree to rounding (a few 1e-16 of x); any
+// x (and at least 1e-12 m): mj_kinematics' and run_plan's placings agree to rounding (a few 1e-16 of x); any
 // other state at that time, one whose qpos was set anew (a finite difference's too), is further.
 #define SW_SAME_PLACE 1e-12
 
@@ -1033,7 +1072,8 @@ static int press_nodes(const SwBinding* b, double* const* targets, int64_t targe
   int64_t last = (int64_t)floor((xp[count - 1] - b->rut_start) / b->rut_spacing);
   if (first < b->rut_first) first = b->rut_first;
   if (last > b->rut_first + b->rut_nodes - 1) last = b->rut_first + b->rut_nodes - 1;
-  int64_t j = 0;
+  int64_t j = 0, sloped = -1;  // the nodes between two columns share their slope, as np.interp's precomputed ones
+  double slope = 0.0;
   for (int64_t k = first; k <= last; k++) {
     double x = b->rut_start + b->rut_spacing * (double)k, value;
     if (x < xp[0]) {
@@ -1045,7 +1085,10 @@ static int press_nodes(const SwBinding* b, double* const* targets, int64_t targe
       if (xp[j] == x) {
         value = fp[j];
       } else {
-        double slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]);
+        if (sloped != j) {
+          slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]);
+          sloped = j;
+        }
         value = slope * (x - xp[j]) + fp[j];
         if (value != value) {
           value = slope * (x - xp[j + 1]) + fp[j + 1];
@@ -1225,12 +1268,13 @@ static int evaluates_at_advance(const SwBinding* b) {
 
 static void advance(const mjModel* m, mjData* d, int instance) {
   if (!ready(m, d, instance)) return;
-  SwBinding* b = binding(d, instance);
+  SwInstance* self = (SwInstance*)d->plugin_data[instance];
+  SwBinding* b = &self->binding;
   if (!evaluates_at_advance(b)) return;
   mjtNum* state = state_of(m, d, instance);
   // The wheels where integration took them; the outputs there are the next row's.
   Poses poses;
-  if (!place(m, d, b, &poses)) {
+  if (!place(m, d, self, &poses)) {
     mj_kinematics(m, d);
     poses_of(b, d, &poses);
   }

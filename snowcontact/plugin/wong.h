@@ -142,6 +142,17 @@ typedef struct {
   int64_t full_outputs;
 } SwBinding;
 
+// The bodies from the world down to a binding's wheels and belly body, each after its parent (wong.c's place):
+// advance places them from qpos alone. Built for one model and binding; `placed` 0 where it cannot place them.
+#define SW_MAX_FRAMES 32
+typedef struct {
+  const mjModel* model;
+  int64_t wheels, wheel_body[SW_MAX_WHEELS], belly_body;  // what it was built for (belly_body -1: not placed)
+  int placed, count;
+  int body[SW_MAX_FRAMES], parent[SW_MAX_FRAMES], oriented[SW_MAX_FRAMES];  // parent: index in the plan, -1 world
+  int wheel_frame[SW_MAX_WHEELS], belly_frame;
+} SwPlan;
+
 // An instance's own data (d->plugin_data): the binding first, which snowcontact's Python side may overwrite
 // (multibody/plugin.py), then what an instance configured from MJCF owns.
 typedef struct {
@@ -161,6 +172,7 @@ typedef struct {
   int64_t terrain_points;
   int terrain_depth;
   double* terrain;
+  SwPlan plan;  // zeroed: built at the first advance
 } SwInstance;
 
 // The config keys (attributes) of snowcontact.wong into `names` (room for `room`); their count.
