@@ -187,31 +187,32 @@ def bench_plastic_run(run_out_m: float) -> dict:
     default (radial tyre, torque drive) and the default with the linear ray law: the step loop's rate
     (``steps_per_s_*``), that of the plugin in ``mujoco.rollout`` alone (``rollout_steps_per_s_*``: the same
     steps without snowcontact's loop, as any MuJoCo program runs the scene) and that of the whole ``simulate``
-    (model building, statics and result assembly too), against bare native MuJoCo steps of the same model with
-    contact off (``mujoco.rollout``, no callback), timed after each run of a setup too and taken at their best,
-    so that a busy spell meets both sides."""
+    (model building, statics and result assembly too), each against bare native MuJoCo steps of the setup's own
+    model with contact off (``no_contact_steps_per_s_*``: ``mujoco.rollout``, the plugin unbound; the default's
+    model, with its spinning wheels and drive, costs MuJoCo some 11 % more a step than the report's), timed after
+    each run of a setup too and taken at their best, so that a busy spell meets both sides."""
     from mujoco import rollout
 
     from snowcontact.multibody.stepping import _step_blocks
 
     snow = SnowCover(0.145, 0.25, memory="plastic")
     scenario = obstacle_scenario(vehicle("hmmwv"), "bump1", snow=snow, run_up_m=1.0, run_out_m=run_out_m)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     figures = {}
     setups = (
         ("report_setup", VehicleSetup.as_in_report()),
         ("default_setup", VehicleSetup()),
         ("linear_rays", VehicleSetup(ray_law="linear")),
     )
-    bare = prepare_run(resolve_run(scenario, "half-mujoco", "wong", VehicleSetup.as_in_report()))
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    initial = np.empty(mujoco.mj_stateSize(bare.mj_model, spec))
-    mujoco.mj_getState(bare.mj_model, bare.data, initial, spec)
-
-    def bare_s() -> float:
-        return _best_of(lambda: rollout.rollout(bare.mj_model, bare.data, initial[None], nstep=bare.steps), 3)
-
-    off_s = [bare_s()]  # measured beside each setup's runs: the machine's load meets both alike
     for name, setup in setups:
+        bare = prepare_run(resolve_run(scenario, "half-mujoco", "wong", setup))
+        initial = np.empty(mujoco.mj_stateSize(bare.mj_model, spec))
+        mujoco.mj_getState(bare.mj_model, bare.data, initial, spec)
+
+        def bare_s(bare=bare, initial=initial) -> float:
+            return _best_of(lambda: rollout.rollout(bare.mj_model, bare.data, initial[None], nstep=bare.steps), 3)
+
+        off_s = [bare_s()]  # measured beside the setup's runs: the machine's load meets both alike
         simulate(scenario, "half-mujoco", setup=setup)  # warm the caches
         loop_s, whole_s, alone_s = [], [], []
         for _ in range(3):
@@ -224,22 +225,18 @@ def bench_plastic_run(run_out_m: float) -> dict:
             simulate(scenario, "half-mujoco", setup=setup)
             whole_s.append(time.perf_counter() - start)
             off_s.append(bare_s())
+        no_contact = bare.steps / min(off_s)
+        figures[f"no_contact_steps_per_s_{name}"] = no_contact
         figures[f"steps_per_s_{name}"] = steps / min(loop_s)
         figures[f"rollout_steps_per_s_{name}"] = steps / min(alone_s)
         figures[f"whole_run_steps_per_s_{name}"] = steps / min(whole_s)
-    run = bare
-    no_contact = run.steps / min(off_s)
+        figures[f"{name}_over_no_contact"] = figures[f"steps_per_s_{name}"] / no_contact
+        figures[f"rollout_{name}_over_no_contact"] = figures[f"rollout_steps_per_s_{name}"] / no_contact
+        figures[f"whole_run_{name}_over_no_contact"] = figures[f"whole_run_steps_per_s_{name}"] / no_contact
     return {
-        "steps": run.steps,
-        "steps_per_s_no_contact": no_contact,
+        "steps": steps,
         **figures,
-        "compiled_over_no_contact": figures["steps_per_s_report_setup"] / no_contact,
-        "whole_run_over_no_contact": figures["whole_run_steps_per_s_report_setup"] / no_contact,
-        "default_setup_over_no_contact": figures["steps_per_s_default_setup"] / no_contact,
-        "linear_rays_over_no_contact": figures["steps_per_s_linear_rays"] / no_contact,
-        "rollout_report_setup_over_no_contact": figures["rollout_steps_per_s_report_setup"] / no_contact,
-        "rollout_default_setup_over_no_contact": figures["rollout_steps_per_s_default_setup"] / no_contact,
-        "target_compiled_over_no_contact": 0.9,
+        "target_report_setup_over_no_contact": 0.9,
         "target_default_setup_over_no_contact": 0.5,
     }
 
