@@ -212,6 +212,7 @@ def test_a_good_config_compiles_and_its_wheel_sinks():
         ({"snow_depth_m": "deep"}, r"config key 'snow_depth_m' is 'deep': expected a number in \[0, 5\]"),
         ({"snow_depth_m": None}, r"config key 'snow_depth_m' is missing: expected a number in \[0, 5\]"),
         ({"wheels": "tyre"}, "config key 'wheels' is 'tyre': expected the name of a body in the model"),
+        ({"wheels": "wheel wheel", "trailing_coefficients": "0 0"}, "'wheels' is 'wheel wheel': expected distinct"),
         ({"final_density_gcc": "0.2"}, "config key 'final_density_gcc' is '0.2': expected a density above"),
         ({"tire": "radial", "ray_count": "45.5"}, "config key 'ray_count' is '45.5': expected a whole number"),
         ({"track_end_m": "-3"}, "config key 'track_end_m' is '-3': expected a number above track_start_m"),
@@ -233,6 +234,17 @@ def test_a_bad_config_is_refused_at_compile_naming_the_key_its_value_and_the_val
     with pytest.raises(ValueError, match=message) as error:
         mujoco.MjModel.from_xml_string(_quarter_scene(config))
     assert "snowcontact.wong" in str(error.value).splitlines()[0]
+
+
+def test_a_wheel_two_instances_name_is_refused_naming_it_and_the_other_instance():
+    """A wheel in two tracks would meet the snow twice: refused in one line naming the wheel and the other track."""
+    scene = _quarter_scene(GOOD)
+    instance = scene.split('<extension><plugin plugin="snowcontact.wong">', 1)[1].split("</plugin>", 1)[0]
+    scene = scene.replace(instance, instance + instance.replace('name="track"', 'name="other_track"'))
+    with pytest.raises(
+        ValueError, match="expected wheels no other instance names \\('wheel' is a wheel of instance 'other"
+    ):
+        mujoco.MjModel.from_xml_string(scene)
 
 
 def test_no_ground_under_the_track_is_refused_at_compile_naming_where():

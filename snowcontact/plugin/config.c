@@ -223,6 +223,9 @@ static int wheel_names(const Reader* r, int* count, int* ids) {
       memcpy(body, w, n);
       body[n] = 0;
       if (object(r, "wheels", body, mjOBJ_BODY, 0, &ids[*count])) return -1;
+      for (int k = 0; k < *count; k++) {
+        if (ids[k] == ids[*count]) return fail(r, "wheels", value, "distinct body names, each wheel once");
+      }
     }
     (*count)++;
     w += n;
@@ -233,6 +236,27 @@ static int wheel_names(const Reader* r, int* count, int* ids) {
 static int configured(const mjModel* m, int instance) {
   const char* wheels = mj_getPluginConfig(m, instance, "wheels");
   return wheels && wheels[0];
+}
+
+// A wheel of this instance that another configured instance names too would meet the snow twice: refused.
+static int wheels_shared(const Reader* r, const int* ids, int count) {
+  const mjModel* m = r->m;
+  for (int i = 0; i < m->nplugin; i++) {
+    int others[SW_MAX_WHEELS], other_count;
+    Reader other = {m, i, r->error, r->error_size};
+    if (i == r->instance || !configured(m, i) || wheel_names(&other, &other_count, others)) continue;
+    for (int w = 0; w < count; w++) {
+      for (int k = 0; k < other_count; k++) {
+        if (ids[w] != others[k]) continue;
+        const char* name = m->names + m->name_pluginadr[i];
+        char expected[300];
+        snprintf(expected, sizeof(expected), "wheels no other instance names ('%s' is a wheel of instance '%s' too)",
+                 m->names + m->name_bodyadr[ids[w]], name[0] ? name : "(unnamed)");
+        return fail(r, "wheels", text(r, "wheels"), expected);
+      }
+    }
+  }
+  return 0;
 }
 
 // What sizes the instance: its samples, ray count, wheels and rut nodes.
@@ -467,7 +491,7 @@ int sw_configure(const mjModel* m, mjData* d, int instance, SwInstance* self, ch
   Shape s;
   int ids[SW_MAX_WHEELS], force, unilateral, drive, wheels;
   double depth, density, final_density, strength_per_gcc, friction_deg;
-  if (shape(&r, &s) || wheel_names(&r, &wheels, ids)) return -1;
+  if (shape(&r, &s) || wheel_names(&r, &wheels, ids) || wheels_shared(&r, ids, wheels)) return -1;
   if (word(&r, "contact_force", 0, &force) || word(&r, "unilateral", 0, &unilateral) ||
       word(&r, "drive", 0, &drive)) {
     return -1;
