@@ -10,6 +10,7 @@ its 48-facet mesh and the run's the exact circle, so they agree to a fraction of
 from __future__ import annotations
 
 import copy
+import shutil
 import subprocess
 import sys
 
@@ -92,6 +93,28 @@ def test_the_snow_bump_scene_runs_in_a_stock_loop_as_simulate_runs_it(folder):
     pressed_to_m = start + spacing * np.flatnonzero(rut > 0.05).max()
     front_x = data.body(config["wheels"].split()[0]).xpos[0]
     assert pressed_to_m == pytest.approx(front_x, abs=0.3)  # the rut reaches the front wheel
+
+
+@pytest.mark.parametrize(("depth_m", "warned"), [(0.145, False), (1.5, True)])
+def test_a_scene_whose_keyframe_buries_the_wheels_warns_in_one_line_and_runs(
+    tmp_path, monkeypatch, capfd, depth_m, warned
+):
+    """The quarter car's snow bump scene with its snow deepened to 1.5 m by hand: its keyframe, at rest on 14.5 cm,
+    starts the wheel 1.4 m into the snow, its tyre crushed past its rim; the first step says so in one line (MuJoCo's
+    warning) and the run goes on. The scene as published starts without it."""
+    folder = tmp_path / "hmmwv_quarter"
+    shutil.copytree(MODELS_DIR / "hmmwv_quarter", folder)
+    scene = folder / SNOW_BUMP_SCENE
+    scene.write_text(
+        scene.read_text().replace('key="snow_depth_m" value="0.145"', f'key="snow_depth_m" value="{depth_m}"')
+    )
+    monkeypatch.chdir(tmp_path)  # MuJoCo's warning also goes to MUJOCO_LOG.TXT in the working directory
+    mj_model = mujoco.MjModel.from_xml_path(str(scene))
+    stock_run(mj_model, 10)
+    lines = [line for line in capfd.readouterr().err.splitlines() if "snowcontact.wong" in line]
+    assert len(lines) == (1 if warned else 0)
+    if warned:
+        assert "wheel 'wheel' starts with its tyre deflected" in lines[0] and "past its rim" in lines[0]
 
 
 def _flat_scene(model: str, setup: VehicleSetup, depth_m: float = 0.145):

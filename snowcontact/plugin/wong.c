@@ -1235,6 +1235,25 @@ static void keep_outputs(const mjData* d, const SwBinding* b, const Poses* poses
   state[SW_STATE_HAS_PREVIOUS] = 1;
 }
 
+// A tyre deflected past its rim at the start (its normal force over its stiffness, more than the section height of
+// the HMMWV's 37x12.5R16.5, (37 - 16.5) / 2 inches = 0.55 of its radius): the scene starts its wheels buried in
+// the snow (a keyframe made for less snow, say), and the crushed tyre throws the vehicle up. One warning line; the
+// run goes on.
+#define SW_RIM_DEFLECTION_PER_RADIUS 0.55
+
+static void warn_if_crushed(const mjModel* m, int instance, const SwBinding* b) {
+  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
+    double deflection = b->output[SW_NORMAL * b->wheels + wheel] / b->tire_stiffness;
+    if (!(deflection > SW_RIM_DEFLECTION_PER_RADIUS * b->radius)) continue;
+    const char* name = m->names + m->name_pluginadr[instance];
+    mju_warning("snowcontact.wong instance '%s': wheel '%s' starts with its tyre deflected %.3g m, past its rim "
+                "(%.3g m): it starts buried in the snow; start the scene from a pose at rest on this snow",
+                name[0] ? name : "(unnamed)", m->names + m->name_bodyadr[b->wheel_body[wheel]], deflection,
+                SW_RIM_DEFLECTION_PER_RADIUS * b->radius);
+    return;
+  }
+}
+
 static void compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
   if (!(capability_bit & mjPLUGIN_PASSIVE) || !ready(m, d, instance)) return;
   mjtNum* state = state_of(m, d, instance);
@@ -1248,7 +1267,10 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
   poses_of(b, d, &poses);
   // Without a base (after a reset) this evaluation, the first stage of a step, becomes it.
   law(b, d, &poses, state, near_base(b, d, state), state[SW_STATE_HAS_BASE] == 0, 1, forces_only, d->qfrc_passive);
-  if (starts) keep_outputs(d, b, &poses, state);
+  if (starts) {
+    keep_outputs(d, b, &poses, state);
+    warn_if_crushed(m, instance, b);
+  }
 }
 
 // drive.pi_step: each wheel's next command; the integral is updated in place.
