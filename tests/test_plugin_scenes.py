@@ -10,6 +10,7 @@ its 48-facet mesh and the run's the exact circle, so they agree to a fraction of
 from __future__ import annotations
 
 import copy
+import re
 import shutil
 import subprocess
 import sys
@@ -95,6 +96,23 @@ def test_the_snow_bump_scene_runs_in_a_stock_loop_as_simulate_runs_it(folder):
     assert pressed_to_m == pytest.approx(front_x, abs=0.3)  # the rut reaches the front wheel
 
 
+def _edited_quarter_snow_scene(tmp_path, monkeypatch, key: str, value: str) -> mujoco.MjModel:
+    """The quarter car's snow bump scene with one config key's value set, compiled from a copy of its folder (MuJoCo's
+    warnings also go to MUJOCO_LOG.TXT in the working directory: the copy's)."""
+    folder = tmp_path / "hmmwv_quarter"
+    shutil.copytree(MODELS_DIR / "hmmwv_quarter", folder)
+    scene = folder / SNOW_BUMP_SCENE
+    text, count = re.subn(f'key="{key}" value="[^"]*"', f'key="{key}" value="{value}"', scene.read_text())
+    assert count == 1
+    scene.write_text(text)
+    monkeypatch.chdir(tmp_path)
+    return mujoco.MjModel.from_xml_path(str(scene))
+
+
+def _plugin_warnings(capfd) -> list[str]:
+    return [line for line in capfd.readouterr().err.splitlines() if "snowcontact.wong" in line]
+
+
 @pytest.mark.parametrize(("depth_m", "warned"), [(0.145, False), (1.5, True)])
 def test_a_scene_whose_keyframe_buries_the_wheels_warns_in_one_line_and_runs(
     tmp_path, monkeypatch, capfd, depth_m, warned
@@ -102,19 +120,23 @@ def test_a_scene_whose_keyframe_buries_the_wheels_warns_in_one_line_and_runs(
     """The quarter car's snow bump scene with its snow deepened to 1.5 m by hand: its keyframe, at rest on 14.5 cm,
     starts the wheel 1.4 m into the snow, its tyre crushed past its rim; the first step says so in one line (MuJoCo's
     warning) and the run goes on. The scene as published starts without it."""
-    folder = tmp_path / "hmmwv_quarter"
-    shutil.copytree(MODELS_DIR / "hmmwv_quarter", folder)
-    scene = folder / SNOW_BUMP_SCENE
-    scene.write_text(
-        scene.read_text().replace('key="snow_depth_m" value="0.145"', f'key="snow_depth_m" value="{depth_m}"')
-    )
-    monkeypatch.chdir(tmp_path)  # MuJoCo's warning also goes to MUJOCO_LOG.TXT in the working directory
-    mj_model = mujoco.MjModel.from_xml_path(str(scene))
-    stock_run(mj_model, 10)
-    lines = [line for line in capfd.readouterr().err.splitlines() if "snowcontact.wong" in line]
+    stock_run(_edited_quarter_snow_scene(tmp_path, monkeypatch, "snow_depth_m", str(depth_m)), 10)
+    lines = _plugin_warnings(capfd)
     assert len(lines) == (1 if warned else 0)
     if warned:
         assert "wheel 'wheel' starts with its tyre deflected" in lines[0] and "past its rim" in lines[0]
+
+
+def test_a_wheel_past_the_track_end_is_told_once_a_run(tmp_path, monkeypatch, capfd):
+    """The track cut to end at x = 1 m, the wheel (from x = 0 at 8 km/h) passes it after 0.45 s: one warning line
+    naming the wheel, the track and where, not one a step; the run goes on, and after a reset it is told again."""
+    mj_model = _edited_quarter_snow_scene(tmp_path, monkeypatch, "track_end_m", "1")
+    for _ in range(2):
+        _, data = stock_run(mj_model, 1500)
+        assert data.qpos[0] > 1.5
+    lines = _plugin_warnings(capfd)
+    assert len(lines) == 2 and lines[0] == lines[1]
+    assert "wheel 'wheel' left its track (track_start_m -1 to track_end_m 1) at x = 1.00" in lines[0]
 
 
 def _flat_scene(model: str, setup: VehicleSetup, depth_m: float = 0.145):

@@ -1204,7 +1204,10 @@ static void reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, int
   memset(plugin_state, 0, sizeof(mjtNum) * m->plugin_statenum[instance]);
   int lead = 1;  // the speed controller's integral lives in the first instance
   for (int i = 0; i < instance; i++) lead = lead && m->plugin[i] != g_slot;
-  if (plugin_data) sw_start((const SwInstance*)plugin_data, plugin_state, lead);
+  if (plugin_data) {
+    ((SwInstance*)plugin_data)->warned_off_track = 0;
+    sw_start((const SwInstance*)plugin_data, plugin_state, lead);
+  }
 }
 
 // A configured instance takes its track's samples at its first evaluation, when the geoms' poses are known.
@@ -1288,6 +1291,24 @@ static int evaluates_at_advance(const SwBinding* b) {
   return b && b->bound && (b->commits || (b->radial && b->linear_stages));
 }
 
+// A configured instance's wheel past either end of its track meets the ground and snow of the track's end, and
+// leaves no rut there: one warning line until the next reset; the run goes on. (A bound instance's track window
+// moves with the vehicle: snowcontact's step loop keeps the wheels on it.)
+static void warn_if_off_track(const mjModel* m, int instance, SwInstance* self, const Poses* poses) {
+  const SwBinding* b = &self->binding;
+  double start = b->surface_x[0], end = b->surface_x[b->samples - 1];
+  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
+    double x = poses->centre[wheel][0];
+    if (x >= start && x <= end) continue;
+    const char* name = m->names + m->name_pluginadr[instance];
+    mju_warning("snowcontact.wong instance '%s': wheel '%s' left its track (track_start_m %g to track_end_m %g) at "
+                "x = %.3f m: beyond it the ground and snow are those at the track's end, and no rut is kept",
+                name[0] ? name : "(unnamed)", m->names + m->name_bodyadr[b->wheel_body[wheel]], start, end, x);
+    self->warned_off_track = 1;
+    return;
+  }
+}
+
 static void advance(const mjModel* m, mjData* d, int instance) {
   if (!ready(m, d, instance)) return;
   SwInstance* self = (SwInstance*)d->plugin_data[instance];
@@ -1300,6 +1321,7 @@ static void advance(const mjModel* m, mjData* d, int instance) {
     mj_kinematics(m, d);
     poses_of(b, d, &poses);
   }
+  if (self->configured && !self->warned_off_track) warn_if_off_track(m, instance, self, &poses);
   // In full: the next step's stages linearise about the state it starts from.
   law(b, d, &poses, state, 0, 1, 0, 0, NULL);
   if (!b->commits) return;
