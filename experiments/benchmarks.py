@@ -189,7 +189,7 @@ def bench_plastic_run(run_out_m: float) -> dict:
     steps without snowcontact's loop, as any MuJoCo program runs the scene) and that of the whole ``simulate``
     (model building, statics and result assembly too), each against bare native MuJoCo steps of the setup's own
     model with contact off (``no_contact_steps_per_s_*``: ``mujoco.rollout``, the plugin unbound; the default's
-    model, with its spinning wheels and drive, costs MuJoCo some 11 % more a step than the report's), timed after
+    model, with its spinning wheels and drive, costs MuJoCo 4-11 % more a step than the report's), timed after
     each run of a setup too and taken at their best, so that a busy spell meets both sides."""
     from mujoco import rollout
 
@@ -226,6 +226,7 @@ def bench_plastic_run(run_out_m: float) -> dict:
             whole_s.append(time.perf_counter() - start)
             off_s.append(bare_s())
         no_contact = bare.steps / min(off_s)
+        figures[f"steps_{name}"] = steps
         figures[f"no_contact_steps_per_s_{name}"] = no_contact
         figures[f"steps_per_s_{name}"] = steps / min(loop_s)
         figures[f"rollout_steps_per_s_{name}"] = steps / min(alone_s)
@@ -234,7 +235,6 @@ def bench_plastic_run(run_out_m: float) -> dict:
         figures[f"rollout_{name}_over_no_contact"] = figures[f"rollout_steps_per_s_{name}"] / no_contact
         figures[f"whole_run_{name}_over_no_contact"] = figures[f"whole_run_steps_per_s_{name}"] / no_contact
     return {
-        "steps": steps,
         **figures,
         "target_report_setup_over_no_contact": 0.9,
         "target_default_setup_over_no_contact": 0.5,

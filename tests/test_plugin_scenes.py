@@ -129,14 +129,26 @@ def test_a_scene_whose_keyframe_buries_the_wheels_warns_in_one_line_and_runs(
 
 def test_a_wheel_past_the_track_end_is_told_once_a_run(tmp_path, monkeypatch, capfd):
     """The track cut to end at x = 1 m, the wheel (from x = 0 at 8 km/h) passes it after 0.45 s: one warning line
-    naming the wheel, the track and where, not one a step; the run goes on, and after a reset it is told again."""
+    naming the wheel, the track and where, not one a step; the run goes on. Each run from the start tells it again:
+    on one data reset to the keyframe, and in mujoco.rollout from the keyframe's state."""
+    from mujoco import rollout
+
     mj_model = _edited_quarter_snow_scene(tmp_path, monkeypatch, "track_end_m", "1")
+    data = mujoco.MjData(mj_model)
     for _ in range(2):
-        _, data = stock_run(mj_model, 1500)
+        mujoco.mj_resetDataKeyframe(mj_model, data, mj_model.key("start").id)
+        for _ in range(1500):
+            mujoco.mj_step(mj_model, data)
         assert data.qpos[0] > 1.5
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    mujoco.mj_resetDataKeyframe(mj_model, data, mj_model.key("start").id)
+    start = np.empty(mujoco.mj_stateSize(mj_model, spec))
+    mujoco.mj_getState(mj_model, data, start, spec)
+    for _ in range(2):
+        rollout.rollout(mj_model, data, start[None], nstep=1500)
     lines = _plugin_warnings(capfd)
-    assert len(lines) == 2 and lines[0] == lines[1]
-    assert "wheel 'wheel' left its track (track_start_m -1 to track_end_m 1) at x = 1.00" in lines[0]
+    assert len(lines) == 4 and len(set(lines)) == 1
+    assert "wheel 'wheel' left its track (x from -1 to 1 m) at x = 1.00" in lines[0]
 
 
 def _flat_scene(model: str, setup: VehicleSetup, depth_m: float = 0.145):
@@ -287,7 +299,7 @@ def test_a_wheel_two_instances_name_is_refused_naming_it_and_the_other_instance(
     instance = scene.split('<extension><plugin plugin="snowcontact.wong">', 1)[1].split("</plugin>", 1)[0]
     scene = scene.replace(instance, instance + instance.replace('name="track"', 'name="other_track"'))
     with pytest.raises(
-        ValueError, match="expected wheels no other instance names \\('wheel' is a wheel of instance 'other"
+        ValueError, match="expected wheels that no other instance names \\('wheel' is a wheel of instance 'other"
     ):
         mujoco.MjModel.from_xml_string(scene)
 

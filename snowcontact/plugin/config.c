@@ -244,13 +244,16 @@ static int wheels_shared(const Reader* r, const int* ids, int count) {
   for (int i = 0; i < m->nplugin; i++) {
     int others[SW_MAX_WHEELS], other_count;
     Reader other = {m, i, r->error, r->error_size};
-    if (i == r->instance || !configured(m, i) || wheel_names(&other, &other_count, others)) continue;
+    if (i == r->instance || m->plugin[i] != m->plugin[r->instance] || !configured(m, i) ||
+        wheel_names(&other, &other_count, others)) {
+      continue;  // another plugin's, or an instance whose own error its own init reports
+    }
     for (int w = 0; w < count; w++) {
       for (int k = 0; k < other_count; k++) {
         if (ids[w] != others[k]) continue;
         const char* name = m->names + m->name_pluginadr[i];
         char expected[300];
-        snprintf(expected, sizeof(expected), "wheels no other instance names ('%s' is a wheel of instance '%s' too)",
+        snprintf(expected, sizeof(expected), "wheels that no other instance names ('%s' is a wheel of instance '%s' too)",
                  m->names + m->name_bodyadr[ids[w]], name[0] ? name : "(unnamed)");
         return fail(r, "wheels", text(r, "wheels"), expected);
       }
@@ -564,7 +567,9 @@ int sw_configure(const mjModel* m, mjData* d, int instance, SwInstance* self, ch
     for (int i = 0; i < m->nplugin; i++) {
       int count;
       Reader other = {m, i, error, error_size};
-      if (configured(m, i) && !wheel_names(&other, &count, NULL)) b->all_wheels += count;
+      if (m->plugin[i] == m->plugin[instance] && configured(m, i) && !wheel_names(&other, &count, NULL)) {
+        b->all_wheels += count;
+      }
     }
     if (belly >= 0) {
       if (numbers(&r, "belly_offset_m", 3, "3 numbers, m", b->belly_offset)) return -1;

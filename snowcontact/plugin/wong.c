@@ -530,10 +530,9 @@ static void turn(double mat[9], const double by[9]) {  // mat = mat by
   memcpy(mat, product, sizeof(product));
 }
 
-// The bodies whose frames place the track's wheels and its belly body, each after its parent (SwPlan, wong.h),
-// for the binding `b` holds in model m; `plan->count` 0 where a body on the way is a mocap body or has a joint
-// other than slide or hinge, or the chains pass more than SW_MAX_FRAMES bodies. Returns the body's index in the
-// plan (-1: the world, -2: none).
+// Adds `body` and the bodies above it to the plan, each after its parent, with their orientation where `oriented`
+// (a parent's always). Returns its index in the plan (-1: the world), or -2 where a body on the way is a mocap body
+// or has a joint other than slide or hinge, or the chains pass more than SW_MAX_FRAMES bodies.
 static int plan_body(const mjModel* m, SwPlan* plan, int body, int oriented) {
   if (body == 0) return -1;
   for (int i = 0; i < plan->count; i++) {
@@ -556,6 +555,7 @@ static int plan_body(const mjModel* m, SwPlan* plan, int body, int oriented) {
   return i;
 }
 
+// The plan that places b's wheels and (with torque drive) its belly body in m; `placed` 0 where plan_body finds none.
 static void build_plan(const mjModel* m, const SwBinding* b, SwPlan* plan) {
   memset(plan, 0, sizeof(*plan));
   plan->model = m;
@@ -1204,10 +1204,7 @@ static void reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, int
   memset(plugin_state, 0, sizeof(mjtNum) * m->plugin_statenum[instance]);
   int lead = 1;  // the speed controller's integral lives in the first instance
   for (int i = 0; i < instance; i++) lead = lead && m->plugin[i] != g_slot;
-  if (plugin_data) {
-    ((SwInstance*)plugin_data)->warned_off_track = 0;
-    sw_start((const SwInstance*)plugin_data, plugin_state, lead);
-  }
+  if (plugin_data) sw_start((const SwInstance*)plugin_data, plugin_state, lead);
 }
 
 // A configured instance takes its track's samples at its first evaluation, when the geoms' poses are known.
@@ -1249,8 +1246,9 @@ static void warn_if_crushed(const mjModel* m, int instance, const SwBinding* b) 
     double deflection = b->output[SW_NORMAL * b->wheels + wheel] / b->tire_stiffness;
     if (!(deflection > SW_RIM_DEFLECTION_PER_RADIUS * b->radius)) continue;
     const char* name = m->names + m->name_pluginadr[instance];
-    mju_warning("snowcontact.wong instance '%s': wheel '%s' starts with its tyre deflected %.3g m, past its rim "
-                "(%.3g m): it starts buried in the snow; start the scene from a pose at rest on this snow",
+    mju_warning("snowcontact.wong instance '%s': wheel '%s' starts with its tyre deflected %.3g m (its load over "
+                "its stiffness), past its rim (%.3g m): it starts buried in the snow; start the scene from a pose "
+                "at rest on this snow",
                 name[0] ? name : "(unnamed)", m->names + m->name_bodyadr[b->wheel_body[wheel]], deflection,
                 SW_RIM_DEFLECTION_PER_RADIUS * b->radius);
     return;
@@ -1270,9 +1268,10 @@ static void compute(const mjModel* m, mjData* d, int instance, int capability_bi
   poses_of(b, d, &poses);
   // Without a base (after a reset) this evaluation, the first stage of a step, becomes it.
   law(b, d, &poses, state, near_base(b, d, state), state[SW_STATE_HAS_BASE] == 0, 1, forces_only, d->qfrc_passive);
-  if (starts) {
+  if (starts) {  // a run begins (after a reset, or from a start state mujoco.rollout or mj_setState set)
     keep_outputs(d, b, &poses, state);
     warn_if_crushed(m, instance, b);
+    ((SwInstance*)d->plugin_data[instance])->warned_off_track = 0;
   }
 }
 
@@ -1292,17 +1291,17 @@ static int evaluates_at_advance(const SwBinding* b) {
 }
 
 // A configured instance's wheel past either end of its track meets the ground and snow of the track's end, and
-// leaves no rut there: one warning line until the next reset; the run goes on. (A bound instance's track window
+// leaves no rut there: one warning line a run (until the next start, compute's); the run goes on. (A bound instance's track window
 // moves with the vehicle: snowcontact's step loop keeps the wheels on it.)
 static void warn_if_off_track(const mjModel* m, int instance, SwInstance* self, const Poses* poses) {
   const SwBinding* b = &self->binding;
   double start = b->surface_x[0], end = b->surface_x[b->samples - 1];
   for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
     double x = poses->centre[wheel][0];
-    if (x >= start && x <= end) continue;
+    if (!(x < start || x > end)) continue;
     const char* name = m->names + m->name_pluginadr[instance];
-    mju_warning("snowcontact.wong instance '%s': wheel '%s' left its track (track_start_m %g to track_end_m %g) at "
-                "x = %.3f m: beyond it the ground and snow are those at the track's end, and no rut is kept",
+    mju_warning("snowcontact.wong instance '%s': wheel '%s' left its track (x from %g to %g m) at x = %.3f m: "
+                "beyond it the ground and snow are those at the track's end, and no rut is kept",
                 name[0] ? name : "(unnamed)", m->names + m->name_bodyadr[b->wheel_body[wheel]], start, end, x);
     self->warned_off_track = 1;
     return;

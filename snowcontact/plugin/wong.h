@@ -173,7 +173,7 @@ typedef struct {
   int terrain_depth;
   double* terrain;
   SwPlan plan;  // zeroed: built at the first advance
-  int warned_off_track;  // a wheel has left the track since the reset, and advance has said so
+  int warned_off_track;  // a wheel has left the track since the run began, and advance has said so
 } SwInstance;
 
 // The config keys (attributes) of snowcontact.wong into `names` (room for `room`); their count.
