@@ -253,7 +253,8 @@ static int wheels_shared(const Reader* r, const int* ids, int count) {
         if (ids[w] != others[k]) continue;
         const char* name = m->names + m->name_pluginadr[i];
         char expected[300];
-        snprintf(expected, sizeof(expected), "wheels that no other instance names ('%s' is a wheel of instance '%s' too)",
+        snprintf(expected, sizeof(expected),
+                 "wheels that no other instance names ('%s' is a wheel of instance '%s' too)",
                  m->names + m->name_bodyadr[ids[w]], name[0] ? name : "(unnamed)");
         return fail(r, "wheels", text(r, "wheels"), expected);
       }

@@ -1291,8 +1291,8 @@ static int evaluates_at_advance(const SwBinding* b) {
 }
 
 // A configured instance's wheel past either end of its track meets the ground and snow of the track's end, and
-// leaves no rut there: one warning line a run (until the next start, compute's); the run goes on. (A bound instance's track window
-// moves with the vehicle: snowcontact's step loop keeps the wheels on it.)
+// leaves no rut there: one warning line a run (until compute sees the next start); the run goes on. (A bound
+// instance's track window moves with the vehicle: snowcontact's step loop keeps the wheels on it.)
 static void warn_if_off_track(const mjModel* m, int instance, SwInstance* self, const Poses* poses) {
   const SwBinding* b = &self->binding;
   double start = b->surface_x[0], end = b->surface_x[b->samples - 1];
