@@ -119,11 +119,15 @@ static const char* text(const Reader* r, const char* name) {
   return value ? value : "";
 }
 
+const char* sw_instance_name(const mjModel* m, int instance) {
+  const char* name = m->names + m->name_pluginadr[instance];
+  return name[0] ? name : "(unnamed)";
+}
+
 static int fail(const Reader* r, const char* name, const char* value, const char* expected) {
-  const char* instance = r->m->names + r->m->name_pluginadr[r->instance];
   const char* quote = value[0] ? "'" : "";
   snprintf(r->error, r->error_size, "snowcontact.wong instance '%s': config key '%s' is %s%s%s: expected %s",
-           instance[0] ? instance : "(unnamed)", name, quote, value[0] ? value : "missing", quote, expected);
+           sw_instance_name(r->m, r->instance), name, quote, value[0] ? value : "missing", quote, expected);
   return -1;
 }
 
@@ -251,11 +255,10 @@ static int wheels_shared(const Reader* r, const int* ids, int count) {
     for (int w = 0; w < count; w++) {
       for (int k = 0; k < other_count; k++) {
         if (ids[w] != others[k]) continue;
-        const char* name = m->names + m->name_pluginadr[i];
         char expected[300];
         snprintf(expected, sizeof(expected),
                  "wheels that no other instance names ('%s' is a wheel of instance '%s' too)",
-                 m->names + m->name_bodyadr[ids[w]], name[0] ? name : "(unnamed)");
+                 m->names + m->name_bodyadr[ids[w]], sw_instance_name(m, i));
         return fail(r, "wheels", text(r, "wheels"), expected);
       }
     }
@@ -710,7 +713,7 @@ int sw_sample_track(const mjModel* m, const mjData* d, SwInstance* self, char* e
       snprintf(error, error_size,
                "snowcontact.wong instance '%s': no colliding world geom under its track at x = %g m, y = %g m "
                "(below %g m): give the scene a ground there or set track_start_m, track_end_m, track_y_m",
-               m->names + m->name_pluginadr[self->instance], b->surface_x[k], self->track_y, self->ground_top);
+               sw_instance_name(m, self->instance), b->surface_x[k], self->track_y, self->ground_top);
       return -1;
     }
     double depth = self->terrain_depth ? terrain_at(self, 2, b->surface_x[k]) : self->snow_depth;
@@ -736,7 +739,7 @@ int sw_sample_track(const mjModel* m, const mjData* d, SwInstance* self, char* e
     snprintf(error, error_size,
              "snowcontact.wong instance '%s': its snow_surface_geom '%s' is above the ground nowhere along its "
              "track (y = %g m): place it over the track or give snow_depth_m",
-             m->names + m->name_pluginadr[self->instance], m->names + m->name_geomadr[self->snow_geom],
+             sw_instance_name(m, self->instance), m->names + m->name_geomadr[self->snow_geom],
              self->track_y);
     return -1;
   }

@@ -1245,11 +1245,10 @@ static void warn_if_crushed(const mjModel* m, int instance, const SwBinding* b) 
   for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
     double deflection = b->output[SW_NORMAL * b->wheels + wheel] / b->tire_stiffness;
     if (!(deflection > SW_RIM_DEFLECTION_PER_RADIUS * b->radius)) continue;
-    const char* name = m->names + m->name_pluginadr[instance];
     mju_warning("snowcontact.wong instance '%s': wheel '%s' starts with its tyre deflected %.3g m (its load over "
                 "its stiffness), past its rim (%.3g m): it starts buried in the snow; start the scene from a pose "
                 "at rest on this snow",
-                name[0] ? name : "(unnamed)", m->names + m->name_bodyadr[b->wheel_body[wheel]], deflection,
+                sw_instance_name(m, instance), m->names + m->name_bodyadr[b->wheel_body[wheel]], deflection,
                 SW_RIM_DEFLECTION_PER_RADIUS * b->radius);
     return;
   }
@@ -1299,10 +1298,9 @@ static void warn_if_off_track(const mjModel* m, int instance, SwInstance* self, 
   for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
     double x = poses->centre[wheel][0];
     if (!(x < start || x > end)) continue;
-    const char* name = m->names + m->name_pluginadr[instance];
     mju_warning("snowcontact.wong instance '%s': wheel '%s' left its track (x from %g to %g m) at x = %.3f m: "
                 "beyond it the ground and snow are those at the track's end, and no rut is kept",
-                name[0] ? name : "(unnamed)", m->names + m->name_bodyadr[b->wheel_body[wheel]], start, end, x);
+                sw_instance_name(m, instance), m->names + m->name_bodyadr[b->wheel_body[wheel]], start, end, x);
     self->warned_off_track = 1;
     return;
   }

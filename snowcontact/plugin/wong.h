@@ -176,6 +176,9 @@ typedef struct {
   int warned_off_track;  // a wheel has left the track since the run began, and advance has said so
 } SwInstance;
 
+// An instance's name in messages ("(unnamed)" for an instance without one).
+const char* sw_instance_name(const mjModel* m, int instance);
+
 // The config keys (attributes) of snowcontact.wong into `names` (room for `room`); their count.
 int sw_config_names(const char** names, int room);
 
