@@ -430,6 +430,32 @@ def test_low_torque_in_deep_snow_sticks_at_bump1_and_double_the_torque_crosses()
     assert strong.front["x_m"][-1] >= scenario.distance_m
 
 
+@pytest.mark.parametrize("tire_model", ["radial", "point"])
+def test_a_crawl_stopped_at_a_bumps_face_with_drive_in_hand_is_not_stuck(tire_model):
+    """At 2 km/h on bare ground the quarter car meets bump 1's face with too little momentum to climb it: it stops
+    there, and rolls back a little, with its drive torque far below the driveline's 2,203 N m and its tyre far from
+    its grip. That vehicle is not stuck: the driver's integral raises the command and it climbs the bump (a run
+    ended at the first stop called it stuck, by traction)."""
+    scenario = obstacle_scenario(HMMWV, "bump1", 2.0, run_up_m=0.5, run_out_m=0.5)
+    run = simulate(scenario, "quarter-mujoco", setup=VehicleSetup(tire_model, "normal", "torque"))
+    speed = run.body["speed_mps"]
+    stop = int(np.argmax(speed <= 0.0))
+    assert speed[stop] <= 0.0 and run.front["x_m"][stop] < scenario.ground.leading_edge_m  # stopped at its face
+    assert run.front["drive_torque_nm"][stop] < 0.7 * VehicleSetup().wheel_torque_limit_nm
+    assert run.crossed and run.stopped_at_m is None
+    assert run.front["x_m"][-1] >= scenario.distance_m and speed[-1] > 0.0
+
+
+@pytest.mark.slow
+def test_a_crawl_stopped_short_of_its_drives_limit_goes_on_in_both_step_loops():
+    """The stop rule of both step loops (``stepping.drive_at_limit``) on the crawl above: the same rows."""
+    scenario = obstacle_scenario(HMMWV, "bump1", 2.0, run_up_m=0.5, run_out_m=0.5)
+    setup = VehicleSetup("point", "normal", "torque")
+    python, compiled = (simulate(scenario, "quarter-mujoco", backend=b, setup=setup) for b in ("python", "compiled"))
+    np.testing.assert_array_equal(compiled.time_s, python.time_s)
+    np.testing.assert_allclose(compiled.body["speed_mps"], python.body["speed_mps"], rtol=0, atol=1e-12)
+
+
 def test_belly_in_deep_snow_adds_its_compaction_drag():
     """In 1.2 m of snow the tyres sink 60 cm, more than the 40.6 cm clearance: the belly compacts the snow between
     the tracks. Its drag is its quarter of the belly width times the Wong work per area at the belly's measured

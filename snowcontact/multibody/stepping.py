@@ -29,6 +29,7 @@ from snowcontact.multibody.plugin import (
     STATE_COMMAND,
     STATE_INTEGRAL,
     STATE_OUTPUT,
+    STATE_DRIVE_AT_LIMIT,
     STATE_PREVIOUS_X,
     BoundContact,
     bound_contacts,
@@ -86,6 +87,13 @@ def _check_warnings(data: mujoco.MjData, step: int, start_time_s: float, dt_s: f
 
 STUCK_TIME_FACTOR = 4.0
 """A driven run that has not reached its end in this many times its time at the set speed is stuck."""
+
+
+def drive_at_limit(commands_n: np.ndarray, traction_capped: bool, controller: SpeedController) -> bool:
+    """Whether the drive gave all it could over the last step: a wheel's traction fell short of its command (the
+    ground's grip), or the command was the driveline's largest. A vehicle brought to a stop short of that is not
+    stuck: the driver's integral keeps raising the command (at a crawl over a bump's face, say)."""
+    return traction_capped or bool(np.any(np.abs(commands_n) >= controller.wheel_force_limit_n))
 BLOCK_STEPS = PROGRESS_EVERY_STEPS
 """Rows of a block: the step loops return to Python (progress, Ctrl-C, outputs) after this many steps."""
 
@@ -213,11 +221,11 @@ def _python_steps(run: PreparedRun, ground_contact: str, controller, progress, b
                 yield rows, count, True, False
                 return
             speed = float(data.qvel[travel])
-            if speed <= 0.0 or step == last_step:
-                yield rows, count, True, True
-                return
             commands = np.concatenate([c.traction_command_n for c in contacts])
             saturated = bool(np.any(np.abs(outputs["traction_n"]) < np.abs(commands) - 1e-9))
+            if (speed <= 0.0 and drive_at_limit(commands, saturated, controller)) or step == last_step:
+                yield rows, count, True, True
+                return
             command = controller.command_n(speed, mj_model.opt.timestep, saturated)
             for contact in contacts:
                 contact.traction_command_n[:] = command[: len(contact.wheel_body_ids)]
@@ -258,6 +266,8 @@ def _plugin_steps(run: PreparedRun, tracks: list[BoundContact], controller, prog
     front = mj_model.plugin_stateadr[tracks[0].instance] + STATE_PREVIOUS_X  # the front wheel's x
     chunk = _Chunks(mj_model, data, contacts)
     front_at = chunk.plugin_at + front
+    # Where the drive's limit over each row's step lies: in the first track's state, which holds the integral.
+    at_limit_at = chunk.plugin_at + mj_model.plugin_stateadr[tracks[0].instance] + STATE_DRIVE_AT_LIMIT
     output_at = chunk.plugin_at + columns  # each row's outputs, read off its state alone
     last_plugin_state = None  # that of the last row taken
     previous_front_x = None
@@ -271,7 +281,8 @@ def _plugin_steps(run: PreparedRun, tracks: list[BoundContact], controller, prog
         if controller is None:
             return at == steps
         ended = row_states[:, front_at] >= run.end_m
-        return ended | (row_states[:, chunk.qvel_at + travel] <= 0.0) | (at == last_step)
+        stopped = (row_states[:, chunk.qvel_at + travel] <= 0.0) & (row_states[:, at_limit_at] != 0.0)
+        return ended | stopped | (at == last_step)
 
     step = 0
     while True:

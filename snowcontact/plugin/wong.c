@@ -1340,7 +1340,7 @@ static void advance(const mjModel* m, mjData* d, int instance) {
     if (m->plugin[i] == g_slot && other && other->bound && other->commits) last = i;
   }
   if (last != instance) return;
-  int saturated = 0, lead = -1;
+  int saturated = 0, at_limit = 0, lead = -1;
   for (int i = 0; i < m->nplugin; i++) {
     const SwBinding* track = binding(d, i);
     if (m->plugin[i] != g_slot || !track || !track->bound || !track->commits) continue;
@@ -1349,8 +1349,11 @@ static void advance(const mjModel* m, mjData* d, int instance) {
     for (int64_t wheel = 0; wheel < track->wheels; wheel++) {
       double traction = s[SW_STATE_OUTPUT + SW_TRACTION * SW_MAX_WHEELS + wheel];
       if (fabs(traction) < fabs(s[SW_STATE_COMMAND + wheel]) - 1e-9) saturated = 1;
+      if (fabs(s[SW_STATE_COMMAND + wheel]) >= b->force_limit_n) at_limit = 1;
     }
   }
+  // stepping.drive_at_limit of the step just taken: a vehicle stopped short of it is not stuck.
+  state_of(m, d, lead)[SW_STATE_DRIVE_AT_LIMIT] = saturated || at_limit;
   mjtNum* integral = state_of(m, d, lead) + SW_STATE_INTEGRAL;
   double command = pi_step(b, d->qvel[b->travel_dof], m->opt.timestep, saturated, integral);
   for (int i = 0; i < m->nplugin; i++) {

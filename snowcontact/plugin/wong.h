@@ -44,7 +44,10 @@ enum {
   // Per wheel, the rut under it that advance's evaluation at the last state saw, m (NaN: its forces are not to be
   // taken again: the radial tyre, torque drive, or outputs kept by another path).
   SW_STATE_KEPT_RUT,
-  SW_STATE_SIZE = SW_STATE_KEPT_RUT + SW_MAX_WHEELS
+  // 1 where the drive gave all it could over the step that reached this state (in the instance holding the
+  // integral): a traction short of its command, or a command at the driveline's largest.
+  SW_STATE_DRIVE_AT_LIMIT = SW_STATE_KEPT_RUT + SW_MAX_WHEELS,
+  SW_STATE_SIZE
 };
 
 // Outputs per wheel, in the order of `WheelForces` (fx, fz, normal force, sinkage, resistance, traction, and the
