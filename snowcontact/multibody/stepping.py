@@ -27,9 +27,9 @@ from snowcontact.multibody.plugin import (
     MAX_WHEELS,
     OUTPUT_NAMES,
     STATE_COMMAND,
+    STATE_DRIVE_AT_LIMIT,
     STATE_INTEGRAL,
     STATE_OUTPUT,
-    STATE_DRIVE_AT_LIMIT,
     STATE_PREVIOUS_X,
     BoundContact,
     bound_contacts,
@@ -94,6 +94,8 @@ def drive_at_limit(commands_n: np.ndarray, traction_capped: bool, controller: Sp
     ground's grip), or the command was the driveline's largest. A vehicle brought to a stop short of that is not
     stuck: the driver's integral keeps raising the command (at a crawl over a bump's face, say)."""
     return traction_capped or bool(np.any(np.abs(commands_n) >= controller.wheel_force_limit_n))
+
+
 BLOCK_STEPS = PROGRESS_EVERY_STEPS
 """Rows of a block: the step loops return to Python (progress, Ctrl-C, outputs) after this many steps."""
 
