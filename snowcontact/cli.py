@@ -548,7 +548,7 @@ def _numbers(name: str, text: str) -> list[float]:
 
 def _mobility(args: argparse.Namespace) -> None:
     from snowcontact.mobility import MobilitySearch, mobility_limits, plot_mobility
-    from snowcontact.validity import TESTED_SNOW_DENSITY_GCC, TESTED_SNOW_DEPTH_M, span
+    from snowcontact.validity import TESTED_SNOW_DENSITY_GCC, TESTED_SNOW_DEPTH_M, footprint_pressure_warning, span
     from snowcontact.vehicles import VEHICLES
 
     vehicles = [check_choice("vehicles", name.strip(), VEHICLES) for name in args.vehicles.split(",")]
@@ -571,6 +571,10 @@ def _mobility(args: argparse.Namespace) -> None:
         check_output("out", args.out, TABLE_OUTPUTS)
     if args.plot is not None:
         check_output("plot", args.plot, (".png",))
+    for name in dict.fromkeys(vehicles):
+        footprint = footprint_pressure_warning(vehicle(name), search.setup)
+        if footprint is not None:
+            _warn(f"{name}: {footprint}")
     with _progress_bar(args.quiet, "cases", "case") as progress:
         limits = mobility_limits(vehicles, densities, search, args.workers, progress)
     print(

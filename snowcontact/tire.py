@@ -233,6 +233,15 @@ def tire_static_deflection_m(corner: VehicleCorner, setup: VehicleSetup | None) 
     return static_deflection_m(radial_tire(corner, setup.ray_count, setup.ray_law), corner.static_load_n)
 
 
+def radial_footprint_pressure_pa(corner: VehicleCorner, setup: VehicleSetup) -> float:
+    """The radial tyre's mean static pressure on flat rigid ground, Pa: the static load over its width times the
+    chord its static deflection cuts from its circle. Its rays' columns press the snow over that footprint, whatever
+    ground pressure the vehicle's preset states (``VehicleCorner.contact_area_m2`` is the point tyre's)."""
+    radius_m, deflection_m = corner.tire_radius_m, tire_static_deflection_m(corner, setup)
+    chord_m = 2.0 * math.sqrt(deflection_m * (2.0 * radius_m - deflection_m))
+    return corner.static_load_n / (corner.tire_width_m * chord_m)
+
+
 def root_gain(shortening_m):
     """sqrt(e + c0) - sqrt(c0) of the square-root law, m^0.5, written without their cancellation."""
     root_onset = math.sqrt(RAY_ONSET_COMPRESSION_M)

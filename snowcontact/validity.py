@@ -12,6 +12,7 @@ import numpy as np
 from snowcontact.models import MODELS
 from snowcontact.ride import CrossingMetrics, RunTally
 from snowcontact.terrain import ChirpGround
+from snowcontact.tire import radial_footprint_pressure_pa
 
 TESTED_SPEEDS_KMH = (8.0, 16.0)
 """[R] section 2: the HMMWV crossed bumps 1-2 at 8 km/h and bump 3 at 16 km/h."""
@@ -21,6 +22,11 @@ TESTED_SNOW_DENSITY_GCC = (0.11, 0.25)
 """[C]: initial snow densities of the tests."""
 REPORT_GROUND_PRESSURE_KPA = (13.8, 55.0)
 """[R]: the static ground pressures the report applies its snow law at (the regression's own range is not given)."""
+FOOTPRINT_PRESSURE_FACTOR = 2.0
+"""A radial tyre whose footprint pressure (``tire.radial_footprint_pressure_pa``) is more than this factor from the
+vehicle's stated ground pressure does not stand for that vehicle's ground pressure (assumption: the HMMWV's 55 kPa
+against its radial tyre's 75 kPa is a reading of one vehicle; the low-ground-pressure preset's 13.8 kPa, 5.4 times
+less with the same tyre, is not)."""
 
 
 def validity_warnings(run: RunTally, metrics: CrossingMetrics) -> list[str]:
@@ -58,6 +64,9 @@ def validity_warnings(run: RunTally, metrics: CrossingMetrics) -> list[str]:
             "radial tyre's lower half presses the snow down (Bekker's compaction work), the snow above its centre "
             "is bulldozed (Wong's passive-pressure formulation, not calibrated on snow)"
         )
+    footprint = None if run.setup is None else footprint_pressure_warning(corner, run.setup)
+    if footprint is not None:
+        found.append(footprint)
     cover = None if snow.is_bare else _cover_range(scenario, run.model)
     if cover is not None:
         depths, densities = cover
@@ -98,6 +107,22 @@ def validity_warnings(run: RunTally, metrics: CrossingMetrics) -> list[str]:
             f"({TESTED_SPEEDS_KMH[0]:g} and {TESTED_SPEEDS_KMH[1]:g} km/h)"
         )
     return found
+
+
+def footprint_pressure_warning(corner, setup) -> str | None:
+    """The warning for a radial tyre that does not stand for the vehicle's stated ground pressure
+    (``FOOTPRINT_PRESSURE_FACTOR``), None where it does or the tyre is the point tyre."""
+    if setup.tire_model != "radial" or setup.ray_count == 1:
+        return None
+    footprint_kpa = radial_footprint_pressure_pa(corner, setup) / 1e3
+    stated_kpa = corner.static_ground_pressure_pa / 1e3
+    if max(footprint_kpa / stated_kpa, stated_kpa / footprint_kpa) <= FOOTPRINT_PRESSURE_FACTOR:
+        return None
+    return (
+        f"the radial tyre does not feel the vehicle's static ground pressure {stated_kpa:.3g} kPa: its footprint "
+        f"follows from its radius, width and stiffness ({footprint_kpa:.3g} kPa on rigid ground); --tire-model "
+        "point applies the stated pressure"
+    )
 
 
 def _cover_range(scenario, model: str) -> tuple[tuple[float, float], tuple[float, float]] | None:

@@ -45,6 +45,18 @@ def test_a_vehicle_crossing_every_depth_scanned_has_no_limit():
     assert limit.stopped_by == "" and {row["limited_by"] for row in limit.rows()} == {"none"}
 
 
+def test_the_command_says_once_that_the_radial_tyre_does_not_feel_the_lgps_ground_pressure(capsys):
+    """With the radial tyre the lgp preset (the HMMWV at 13.8 kPa) gives the HMMWV's limits: said before the search,
+    once, for the lgp alone; the point tyre applies its pressure and says nothing."""
+    argv = ["mobility", "--vehicles", "hmmwv,lgp,lgp", "--densities-gcc", "0.25", "--model", "quarter-mujoco"]
+    argv += ["--max-depth-m", "0.1", "--scan-step-m", "0.1", "--resolution-m", "0.1", "--quiet", "--workers", "1"]
+    assert main(argv) == 0
+    lines = [line for line in capsys.readouterr().err.splitlines() if "does not feel" in line]
+    assert len(lines) == 1 and lines[0].startswith("snowcontact: warning: lgp: the radial tyre does not feel")
+    assert main([*argv, "--tire-model", "point"]) == 0
+    assert "does not feel" not in capsys.readouterr().err
+
+
 @pytest.mark.parametrize(
     ("options", "name"),
     [

@@ -106,6 +106,28 @@ def test_the_lift_off_warning_names_the_tyre_the_run_used():
     assert "the linear point tyre models contact" in point and "the radial tyre models contact" in radial
 
 
+def test_the_radial_tyre_says_it_does_not_feel_the_low_ground_pressure_presets_pressure():
+    """The lgp preset is the HMMWV with a larger contact area (13.8 kPa): the point tyre applies it, the radial
+    tyre's footprint does not. Hand: its static load 7119 N over its 0.33 m width times the chord 2 sqrt(d (2 r - d))
+    that its static deflection d = 2.27 cm cuts from the 0.4699 m circle, 0.289 m: 75 kPa, 5.4 times the lgp's 13.8 kPa
+    and 1.36 times the HMMWV's 55 kPa (within the factor 2 that warns)."""
+    from snowcontact import VehicleSetup
+    from snowcontact.tire import radial_footprint_pressure_pa, tire_static_deflection_m
+
+    deflection_m = tire_static_deflection_m(HMMWV, VehicleSetup())
+    assert deflection_m == pytest.approx(0.0227, abs=5e-4)
+    assert HMMWV.tire_radius_m == pytest.approx(0.47, abs=1e-3)
+    chord_m = 2 * np.sqrt(deflection_m * (2 * HMMWV.tire_radius_m - deflection_m))
+    assert HMMWV.static_load_n == pytest.approx(7119.1, abs=0.1) and HMMWV.tire_width_m == 0.33
+    expected_pa = HMMWV.static_load_n / (0.33 * chord_m)
+    assert radial_footprint_pressure_pa(HMMWV, VehicleSetup()) == pytest.approx(expected_pa, rel=1e-12)
+    lgp = obstacle_scenario(vehicle("lgp"), "bump3", snow=SnowCover(0.145, 0.25), **SHORT)
+    (line,) = [w for w in _warnings(lgp, "quarter-mujoco") if "does not feel" in w]
+    assert "ground pressure 13.8 kPa" in line and "(74.8 kPa on rigid ground)" in line and "--tire-model point" in line
+    assert not any("does not feel" in w for w in _warnings(lgp))  # the point tyre applies it
+    assert not any("does not feel" in w for w in _warnings(INSIDE, "quarter-mujoco"))
+
+
 def test_a_run_inside_the_model_has_no_warning():
     assert _warnings(INSIDE) == []
     assert _warnings(replace(INSIDE, snow=SnowCover()), "half-mujoco") == []
