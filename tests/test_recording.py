@@ -492,3 +492,24 @@ def test_profile_colours_are_apart_from_the_runs_colours():
     runs = np.array(RUN_COLORS, dtype=float)
     for name, color in PROFILE_COLORS.items():
         assert np.min(np.linalg.norm(runs - np.array(color), axis=1)) > 50, name
+
+
+@pytest.mark.parametrize("model", ["quarter-mujoco", "half-mujoco"])
+def test_a_recorded_run_on_its_lane_field_records_what_the_run_on_its_ruts_does(model):
+    """A recording runs a plastic run on a lane snow field (``runs.recorded_run``) to show it: every output is the
+    unrecorded run's. The square-root rays' compaction is read from the snow at their leading loaded column, pressed
+    by the wheels ahead and by this wheel where that column falls back over snow it passed (climbing bump 1's
+    face): as each strip of the field, so as the rut (it read the ruts met there and gave up to 130 N more)."""
+    from snowcontact.runs import lane_field
+
+    scenario = obstacle_scenario(
+        vehicle("hmmwv"), "bump1", snow=SnowCover(0.145, memory="plastic"), run_up_m=0.5, run_out_m=0.5
+    )
+    on_ruts = simulate(scenario, model)
+    on_field = simulate(scenario, model, field=lane_field(scenario, model))
+    for wheel in on_ruts.wheels:
+        for name in ("normal_force_n", "sinkage_m", "motion_resistance_n", "drive_torque_nm"):
+            reference = on_ruts.wheels[wheel][name]
+            np.testing.assert_allclose(on_field.wheels[wheel][name], reference, rtol=0, atol=1e-9 * np.ptp(reference))
+        resistance = on_ruts.wheels[wheel]["motion_resistance_n"]
+        assert np.ptp(resistance) > 50.0  # the bump moves it

@@ -186,6 +186,15 @@ class TrackRuts:
                 keep = np.isfinite(sinkage)
                 self.press(wheel, lambda rut, x=x[keep], sinkage=sinkage[keep]: rut.press(x, sinkage))
 
+    def _lookahead_node(self, x_m, layout: RutMemory) -> np.ndarray:
+        node = np.floor((x_m - layout.start_m) / layout.spacing_m).astype(np.int64)
+        return np.clip(node + STRIP_LOOKAHEAD_NODES - layout.first_node, 0, layout.sinkage_nodes_m.size - 1)
+
+    def rut_ahead_m(self, x_m) -> np.ndarray:
+        """The track's rut as a snow field's strips are read (``strips_compaction_work_j_per_m2``): at the
+        second node ahead of x, pressed by the wheels ahead and by this wheel where it passed already, m."""
+        return self.rut.sinkage_nodes_m[self._lookahead_node(x_m, self.rut)]
+
     def strips_compaction_work_j_per_m2(self, x_m, sinkage_m, strength_pa) -> np.ndarray:
         """On a snow field: the work of compacting each strip under the footprint from its own rut to ``sinkage_m``
         (at most to its own z_w, as the strips are pressed), averaged over the strips, J/m^2 (a strip pressed deeper
@@ -194,9 +203,7 @@ class TrackRuts:
         loaded column): it presses the nodes it passed, and its run-in's rut ends at x = 0, where a pitched
         body's front wheel may stand a fraction of a millimetre behind. (A wheel rolling back by more than that,
         a stuck vehicle rocking, reads its own rut there and compacts nothing.)"""
-        layout = self.field_strips[0]
-        node = np.floor((x_m - layout.start_m) / layout.spacing_m).astype(np.int64)
-        node = np.clip(node + STRIP_LOOKAHEAD_NODES - layout.first_node, 0, layout.sinkage_nodes_m.size - 1)
+        node = self._lookahead_node(x_m, self.field_strips[0])
         total = np.zeros(np.shape(sinkage_m))
         for strip, caps in zip(self.field_strips, self.field_caps_m, strict=True):  # strip after strip, as the plugin
             cap = caps[node]
@@ -468,18 +475,25 @@ class WongContact:
                 self.trailing_coefficient, fz, met, max_sinkage, strength, self.scenario.snow_law.final_density_gcc
             )
             not_by_rays = not_by_rays + trailing
+            # Read ahead of where the tyre presses: its centre, or the radial tyre's leading loaded column (at a
+            # linearised stage, its centre).
+            read_x = wheel_x_m
+            if columns.get("column_x_m") is not None:
+                loaded = np.isfinite(columns["column_sinkage_m"])
+                leading = np.where(loaded, columns["column_x_m"], -np.inf).max(axis=-1)
+                read_x = np.where(np.isfinite(leading), leading, wheel_x_m)
             if self.ruts.field_strips and (setup.tire_model == "point" or self.tire.law == "square-root"):
-                # Each strip from its own level, read ahead of where the tyre presses it: its centre, or the
-                # radial tyre's leading loaded column (at a linearised stage, its centre).
-                read_x = wheel_x_m
-                if columns.get("column_x_m") is not None:
-                    loaded = np.isfinite(columns["column_sinkage_m"])
-                    leading = np.where(loaded, columns["column_x_m"], -np.inf).max(axis=-1)
-                    read_x = np.where(np.isfinite(leading), leading, wheel_x_m)
+                # Each strip from its own level.
                 work = self.ruts.strips_compaction_work_j_per_m2(read_x, sinkage, strength)
                 compaction = self.tire_width_m * work
             else:
-                compaction = compaction_resistance_n(self.tire_width_m, sinkage, met, max_sinkage, strength)
+                # From the rut met; the square-root rays, whose leading column may fall back over snow the wheel
+                # pressed already (climbing a bump's face), from the track's rut there, as the strips are read:
+                # a run on a lane field (what a recording shows) records the resistance its ruts would.
+                from_m = met
+                if columns.get("column_x_m") is not None and self.tire.law == "square-root":
+                    from_m = self.ruts.rut_ahead_m(read_x)
+                compaction = compaction_resistance_n(self.tire_width_m, sinkage, from_m, max_sinkage, strength)
             ahead_x = wheel_x_m + self.tire.radius_m
             met_ahead = self._met_m(ahead_x)
             ahead_max_sinkage = self.window.sample(ahead_x, self.window.track.max_sinkage_m)

@@ -964,10 +964,10 @@ static void law(const SwBinding* b, const mjData* d, const Poses* poses, mjtNum*
         // Bekker's compaction resistance of the snow this wheel presses anew: on a snow field under the point tyre
         // and the square-root rays each strip from its own level to at most its own z_w, read ahead of where the
         // tyre presses (WongContact._wheel_forces, TrackRuts.strips_compaction_work_j_per_m2).
+        int64_t node =  // the node the strips, and the square-root rays' rut, are read at (TrackRuts)
+            (int64_t)floor((read_x - b->rut_start) / b->rut_spacing) + SW_STRIP_LOOKAHEAD_NODES - b->rut_first;
+        node = node < 0 ? 0 : (node > b->rut_nodes - 1 ? b->rut_nodes - 1 : node);
         if (b->field_strips > 0 && (!b->radial || b->square_root_rays)) {
-          int64_t node =
-              (int64_t)floor((read_x - b->rut_start) / b->rut_spacing) + SW_STRIP_LOOKAHEAD_NODES - b->rut_first;
-          node = node < 0 ? 0 : (node > b->rut_nodes - 1 ? b->rut_nodes - 1 : node);
           double total = 0.0;
           for (int64_t row = 0; row < b->field_strips; row++) {
             double cap = b->field_caps[row * b->rut_nodes + node];
@@ -977,8 +977,11 @@ static void law(const SwBinding* b, const mjData* d, const Poses* poses, mjtNum*
           }
           resistance = not_by_rays + b->tire_width * (total / (double)b->field_strips);
         } else {
+          // The square-root rays' leading column (their stages excepted) from the track's rut there, as the
+          // strips are read (WongContact._wheel_forces, TrackRuts.rut_ahead_m).
+          double from = b->radial && b->square_root_rays && !linear ? b->rut[node] : met;
           double pressed = compaction_work(sinkage, max_sinkage, strength);
-          double already = compaction_work(met, max_sinkage, strength);
+          double already = compaction_work(from, max_sinkage, strength);
           resistance = not_by_rays + b->tire_width * larger(pressed - already, 0.0);
         }
       }
