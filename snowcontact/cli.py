@@ -21,7 +21,7 @@ import numpy as np
 
 from snowcontact.errors import ParameterError, SimulationDiverged, check_choice
 from snowcontact.models import MODELS
-from snowcontact.output import ColumnWriter, check_output, write_rows
+from snowcontact.output import ColumnWriter, check_output, interruptible, write_rows
 from snowcontact.planner import DEFAULT_MAX_SPEED_KMH, DEFAULT_MIN_SPEED_KMH
 from snowcontact.quarter_car import describe_corner
 from snowcontact.result import Result, nrmse
@@ -346,6 +346,16 @@ def _warn(line: str) -> None:
     print(f"snowcontact: warning: {line}", file=sys.stderr)
 
 
+def _spawn(runs: dict, scene_run: str | None = None) -> None:
+    """--spawn: the recording streamed to a viewer; one warning line where none comes up (the run stands)."""
+    from snowcontact.recording import ViewerUnavailable, spawn_recording
+
+    try:
+        spawn_recording(runs, scene_run)
+    except ViewerUnavailable as error:
+        _warn(f"the rerun viewer did not come up ({error}): the run's outputs stand; --rrd FILE.rrd keeps it")
+
+
 def _inputs(args: argparse.Namespace) -> dict[str, str | None]:
     """The files a command reads, which it never writes over."""
     return {name: getattr(args, name, None) for name in ("terrain_file", "config")}
@@ -400,12 +410,12 @@ def _run(args: argparse.Namespace) -> None:
         runs = {"mujoco" if run.model.multibody else "analytic": result}
         if args.compare_analytic:
             runs["analytic"] = simulate(result.scenario)
-        from snowcontact.recording import save_recording, spawn_recording
+        from snowcontact.recording import save_recording
 
         if args.rrd is not None:
             save_recording(args.rrd, runs)
         if args.spawn:
-            spawn_recording(runs)
+            _spawn(runs)
     print(run_summary(spec, tally, ride, warnings))
     if args.compare_analytic:
         analytic = runs["analytic"].front["normal_force_n"]
@@ -443,14 +453,14 @@ def _run_passes(args: argparse.Namespace, spec: RunSpec) -> None:
             progress=progress,
         )
     if recorded:
-        from snowcontact.recording import save_recording, spawn_recording
+        from snowcontact.recording import save_recording
 
         # The 3D scene is the last pass's: its snow field holds the ruts of every pass before it.
         runs = {f"pass_{number}": result for number, result in enumerate(results, start=1)}
         if args.rrd is not None:
             save_recording(args.rrd, runs, scene_run=f"pass_{args.passes}")
         if args.spawn:
-            spawn_recording(runs, scene_run=f"pass_{args.passes}")
+            _spawn(runs, scene_run=f"pass_{args.passes}")
     written = 0
     with ColumnWriter(args.out) if args.out is not None else contextlib.nullcontext() as writer:
         for number, result in enumerate(results, start=1):
@@ -692,7 +702,8 @@ def main(argv: list[str] | None = None) -> int:
         if getattr(args, "config", None) is not None:
             table[args.command].apply_config(args.config)
             args = parser.parse_args(argv)
-        COMMANDS[args.command](args)
+        with interruptible():
+            COMMANDS[args.command](args)
     except ParameterError as error:
         name = _flag(error.name) if error.name in options else error.name
         print(f"snowcontact: error: {error.message(name)}", file=sys.stderr)
@@ -706,6 +717,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("snowcontact: stopped", file=sys.stderr)
         return 130
+    except OSError as error:  # the machine's, not the input's (a full disk): the outputs are whole or absent
+        where = f": {error.filename}" if error.filename else ""
+        print(f"snowcontact: error: {error.strerror or error}{where}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -7,13 +7,39 @@ import csv
 import io
 import math
 import os
+import signal
 import tempfile
+import threading
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from snowcontact.errors import ParameterError
+
+
+@contextlib.contextmanager
+def interruptible() -> Iterator[None]:
+    """SIGTERM (a plain ``kill``, a batch scheduler's stop) stops the work as SIGINT does, a KeyboardInterrupt in
+    the main thread, also where the process was started with SIGINT ignored (a script's background job, a test
+    runner's worker): every output is then left whole or not at all, and a sweep keeps its journal."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    ignored = signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    if ignored:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        if ignored:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def check_output(
@@ -177,20 +203,21 @@ class ColumnWriter:
 
     def __exit__(self, kind, error, trace) -> None:
         try:
-            if kind is None:
-                if self.names is None:
-                    raise ValueError("no rows to write")
-                if self.pending_rows:
-                    self._flush(self.pending_rows)
-        finally:
-            if self._parquet_writer is not None:
-                self._parquet_writer.close()
-            if self._file is not None:
-                self._file.close()
-        if kind is None:
-            self._atomic.__exit__(None, None, None)
-        else:
-            self._atomic.__exit__(kind, error, trace)
+            try:
+                if kind is None:
+                    if self.names is None:
+                        raise ValueError("no rows to write")
+                    if self.pending_rows:
+                        self._flush(self.pending_rows)
+            finally:
+                if self._parquet_writer is not None:
+                    self._parquet_writer.close()
+                if self._file is not None:
+                    self._file.close()
+        except BaseException as failed:  # the last rows or the close failed (a full disk): nothing is kept
+            self._atomic.__exit__(type(failed), failed, failed.__traceback__)
+            raise
+        self._atomic.__exit__(kind, error, trace)
 
 
 def _check_finite_columns(columns: Mapping[str, np.ndarray]) -> None:

@@ -81,6 +81,9 @@ CRREL_EQ7_FINAL_DENSITY_GCC_PER_KPA = 0.0023
 173 kPa)."""
 ICE_DENSITY_GCC = 0.917
 """Density of ice, the bound no compacted snow exceeds."""
+MIN_SNOW_DENSITY_GCC = 0.01
+"""The lightest snow a cover may have, g/cm^3 (assumption: the lightest new snow measured, cold dry flakes, is
+about 0.01 g/cm^3; below it a cover is not snow)."""
 HMMWV_GROUND_CLEARANCE_M = 0.406
 """16 in, the M998 HMMWV's ground clearance as commonly published ([N] section 12). The
 low-ground-pressure preset keeps it (assumption: the report gives it the HMMWV's body and

@@ -552,12 +552,19 @@ def check_viewer(option: str) -> str:
     return viewer
 
 
+class ViewerUnavailable(RuntimeError):
+    """The rerun viewer ``--spawn`` started could not be reached (no display, say); the run's results stand."""
+
+
 def spawn_recording(runs: Mapping[str, Result], scene_run: str | None = None) -> None:
     """Stream runs to a rerun viewer started for them (rerun's ``--spawn`` convention): this environment's
-    (``viewer_path``)."""
+    (``viewer_path``); ``ViewerUnavailable`` where it does not come up."""
     main = runs[scene_run or next(iter(runs))]
     _check_finite(runs)
     recording = rr.RecordingStream(APPLICATION_ID)
-    rr.spawn(executable_path=check_viewer("spawn"), default_blueprint=_blueprint_of(main), recording=recording)
-    _log_runs(recording, runs, main)
-    recording.flush()
+    try:
+        rr.spawn(executable_path=check_viewer("spawn"), default_blueprint=_blueprint_of(main), recording=recording)
+        _log_runs(recording, runs, main)
+        recording.flush()
+    except RuntimeError as error:
+        raise ViewerUnavailable(str(error).strip().splitlines()[0]) from None

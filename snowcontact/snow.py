@@ -25,7 +25,14 @@ from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
 
-from snowcontact.errors import ParameterError, check_below, check_choice, check_non_negative, check_positive
+from snowcontact.errors import (
+    ParameterError,
+    check_below,
+    check_choice,
+    check_finite,
+    check_non_negative,
+    check_positive,
+)
 from snowcontact.params import (
     BULLDOZING_COHESION_SHARE,
     BULLDOZING_KPC,
@@ -37,6 +44,7 @@ from snowcontact.params import (
     FINAL_DENSITY_WIDTH_M,
     ICE_DENSITY_GCC,
     MAX_SNOW_DEPTH_M,
+    MIN_SNOW_DENSITY_GCC,
     SNOW_COHESION_PA,
     SNOW_STRENGTH_PA_PER_GCC,
     STANDARD_GRAVITY_MPS2,
@@ -91,7 +99,14 @@ class SnowCover:
         check_non_negative("snow_depth_m", self.depth_m)
         if self.depth_m > MAX_SNOW_DEPTH_M:
             raise ParameterError("snow_depth_m", self.depth_m, f"[0, {MAX_SNOW_DEPTH_M:g}] m (params.MAX_SNOW_DEPTH_M)")
-        check_positive("snow_density_gcc", self.density_gcc)
+        check_finite("snow_density_gcc", self.density_gcc)
+        if not MIN_SNOW_DENSITY_GCC <= self.density_gcc < ICE_DENSITY_GCC:
+            raise ParameterError(
+                "snow_density_gcc",
+                self.density_gcc,
+                f"[{MIN_SNOW_DENSITY_GCC:g}, {ICE_DENSITY_GCC:g}) g/cm^3: snow, no lighter than the lightest new snow "
+                "and lighter than ice",
+            )
         check_choice("final_density", self.final_density, FINAL_DENSITY_READINGS)
         check_choice("snow_memory", self.memory, SNOW_MEMORIES)
 

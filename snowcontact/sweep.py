@@ -11,7 +11,6 @@ of workers or the order they finish in. Work goes to local processes
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import itertools
 import json
@@ -24,7 +23,7 @@ import shutil
 import signal
 import threading
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import fields, replace
 from pathlib import Path
 
@@ -32,7 +31,7 @@ import numpy as np
 
 from snowcontact.errors import ParameterError
 from snowcontact.models import MODELS
-from snowcontact.output import atomic_path, output_lock, write_rows
+from snowcontact.output import atomic_path, interruptible, output_lock, write_rows
 from snowcontact.quarter_car import simulate_quarter_car_batch
 from snowcontact.ride import CrossingMetrics, RunTally
 from snowcontact.run_spec import SWEEP_FIELDS, RunSpec
@@ -233,33 +232,10 @@ def _worker_loop(tasks, results) -> None:
             results.put(("failed", os.getpid(), item[0], str(error)))
 
 
-@contextlib.contextmanager
-def _interruptible() -> Iterator[None]:
-    """SIGTERM stops the sweep as SIGINT does (a KeyboardInterrupt in the main thread), also where the process
-    was started with SIGINT ignored (a script's background job, a test runner's worker): a sweep keeps its
-    journal and is meant to be stopped."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, interrupt)
-    ignored = signal.getsignal(signal.SIGINT) is signal.SIG_IGN
-    if ignored:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-        if ignored:
-            signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def _journal_rows(parts: Sequence[Path], specs: Sequence[RunSpec]) -> tuple[dict[int, dict], int]:
     """The journalled rows by index, and how many entries were damaged (removed: they are recomputed): cut
-    short, or not this scenario's (another key, or settings other than the spec's: a copied entry)."""
+    short, not this scenario's (another key, or settings other than the spec's: a copied entry), or holding a
+    NaN or infinity, which no finished scenario writes."""
     expected = set(SPEC_FIELDS) | set(METRIC_COLUMNS)
     rows, damaged = {}, 0
     for index, path in enumerate(parts):
@@ -273,6 +249,8 @@ def _journal_rows(parts: Sequence[Path], specs: Sequence[RunSpec]) -> tuple[dict
             settings = json.loads(json.dumps(settings_of(specs[index])))  # as the entry holds them
             if any(row[name] != value for name, value in settings.items()):
                 raise ValueError("another scenario's row")
+            if any(isinstance(value, float) and not math.isfinite(value) for value in row.values()):
+                raise ValueError("a value no finished scenario writes")  # NaN or inf: edited, or decayed
         except (ValueError, OSError):
             path.unlink(missing_ok=True)
             damaged += 1
@@ -331,7 +309,7 @@ def _run_sweep(specs, out_path: Path, workers: int, scheduler, progress, notice)
     chunks = [todo[i : i + size] for i in range(0, len(todo), size)]
     work = [(chunk, [specs[i] for i in chunk]) for chunk in chunks]
     try:
-        with _interruptible():
+        with interruptible():
             if client is not None:
 
                 def lost() -> str:

@@ -265,6 +265,68 @@ def test_run_killed_at_a_random_moment_leaves_the_old_file_or_none(tmp_path):
     assert not out.exists() or np.loadtxt(out, delimiter=",", skiprows=1).shape[0] == 60001
 
 
+def test_a_run_stopped_by_sigterm_leaves_the_old_file_and_no_part(tmp_path):
+    """A plain ``kill`` (a batch scheduler's stop) is an interrupt as Ctrl-C is: exit 130, one line, the output
+    as it was and no half-written part beside it."""
+    import signal
+    import time
+
+    out = tmp_path / "road.csv"
+    out.write_text("old\n")
+    argv = [sys.executable, "-m", "snowcontact.cli", "run", "--model", "half-mujoco", "--iso-road", "C"]
+    argv += ["--road-length-m", "300", "--quiet", "--out", str(out)]
+    process = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not any(p.stat().st_size for p in tmp_path.glob(".road.csv.*")):
+        time.sleep(0.05)  # until it is writing rows
+    process.send_signal(signal.SIGTERM)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130 and stderr.strip() == "snowcontact: stopped", stderr
+    assert out.read_text() == "old\n" and sorted(p.name for p in tmp_path.iterdir()) == ["road.csv"]
+
+
+def test_a_machine_error_while_writing_is_one_line_and_leaves_no_part(tmp_path, capsys, monkeypatch):
+    """A full disk (ENOSPC) is the machine's, not the input's: exit 1, one line naming the error."""
+    import errno
+
+    from snowcontact import output
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(output.np, "savetxt", full)
+    out = tmp_path / "run.csv"
+    assert main(["run", "--obstacle", "bump2", "--run-up-m", "0.5", "--quiet", "--out", str(out)]) == 1
+    assert capsys.readouterr().err.strip() == "snowcontact: error: No space left on device"
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_viewer_that_does_not_come_up_is_one_warning_and_the_run_stands(tmp_path, capsys, monkeypatch):
+    import rerun as rr
+
+    from snowcontact import recording
+
+    def no_display(*args, **kwargs):
+        raise RuntimeError("gRPC has been unable to connect for 6s\nmore")
+
+    monkeypatch.setattr(recording, "check_viewer", lambda option: "rerun")
+    monkeypatch.setattr(rr, "spawn", no_display)
+    out = tmp_path / "run.csv"
+    assert main(["run", "--obstacle", "bump2", "--run-up-m", "0.5", "--quiet", "--spawn", "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    (line,) = [line for line in captured.err.splitlines() if "viewer" in line]
+    assert line.startswith("snowcontact: warning: the rerun viewer did not come up (gRPC has been unable")
+    assert out.exists() and "normal force variation" in captured.out
+
+
+@pytest.mark.parametrize("density", ["0.001", "0.917", "1.1"])
+def test_a_density_no_snow_has_is_refused(density, capsys):
+    argv = ["run", "--snow-depth-m", "0.145", "--snow-density-gcc", density, "--final-density", "literal"]
+    assert main(argv) == 2
+    assert capsys.readouterr().err.strip().endswith("[0.01, 0.917) g/cm^3: snow, no lighter than the lightest new "
+                                                    "snow and lighter than ice")  # fmt: skip
+
+
 def test_outputs_follow_their_extension_or_are_refused_before_work(tmp_path, capsys):
     import pyarrow.parquet as pq
 

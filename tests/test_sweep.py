@@ -331,6 +331,24 @@ def test_a_damaged_journal_entry_is_found_recomputed_and_reported(tmp_path, caps
     assert out.read_bytes() == reference.read_bytes()
 
 
+def test_a_journal_entry_holding_a_nan_is_damaged_and_recomputed(tmp_path):
+    """No finished scenario writes NaN or infinity (``write_rows`` refuses them): an entry holding one was edited
+    or decayed, and is recomputed as a damaged one is, not written into the table."""
+    import json
+
+    from snowcontact.sweep import _journal_rows, _write_part, part_paths, run_case
+
+    specs = _sweep_specs()
+    parts = part_paths(tmp_path, specs)
+    for index in (0, 1):
+        _write_part(parts[index], run_case(specs[index]))
+    entry = json.loads(parts[1].read_text())
+    entry["row"]["normal_force_variation_n"] = float("nan")
+    parts[1].write_text(json.dumps(entry))
+    rows, damaged = _journal_rows(parts, specs)
+    assert list(rows) == [0] and damaged == 1 and not parts[1].exists()
+
+
 def test_a_copied_entry_with_its_key_rewritten_is_still_found_by_its_settings(tmp_path):
     from snowcontact.sweep import _journal_rows, _write_part, part_paths, run_case
 
