@@ -502,7 +502,7 @@ def _sweep(args: argparse.Namespace) -> None:
 
     with _progress_bar(args.quiet, "scenarios", "scenario") as progress:
         rows = run_sweep(specs, out, workers=args.workers, scheduler=args.scheduler, progress=progress, notice=notice)
-    print(f"wrote {len(rows)} scenarios to {out}")
+    print(f"wrote {len(rows)} scenario{'' if len(rows) == 1 else 's'} to {out}")
 
 
 def _speed_limit(args: argparse.Namespace) -> None:
@@ -558,7 +558,7 @@ def _numbers(name: str, text: str) -> list[float]:
 
 def _mobility(args: argparse.Namespace) -> None:
     from snowcontact.mobility import MobilitySearch, mobility_limits, plot_mobility
-    from snowcontact.validity import TESTED_SNOW_DENSITY_GCC, TESTED_SNOW_DEPTH_M, footprint_pressure_warning, span
+    from snowcontact.validity import TESTED_SNOW_DENSITY_GCC, TESTED_SNOW_DEPTH_M, footprint_pressure_warning
     from snowcontact.vehicles import VEHICLES
 
     vehicles = [check_choice("vehicles", name.strip(), VEHICLES) for name in args.vehicles.split(",")]
@@ -609,16 +609,18 @@ def _mobility(args: argparse.Namespace) -> None:
         )
     low_m, high_m = TESTED_SNOW_DEPTH_M
     depths_m = [run.depth_m for limit in limits for run in limit.runs]
-    shallowest_m, deepest_m = min(depths_m), max(depths_m)
-    outside_depths = shallowest_m < low_m or deepest_m > high_m
-    if outside_depths or min(densities) < TESTED_SNOW_DENSITY_GCC[0] or max(densities) > TESTED_SNOW_DENSITY_GCC[1]:
-        print(
-            f"snowcontact: warning: depths {span((shallowest_m, deepest_m), 'm')} at "
-            f"{span((min(densities), max(densities)), 'g/cm^3')} "
-            f"leave the {low_m * 100:g}-{high_m * 100:g} cm and {TESTED_SNOW_DENSITY_GCC[0]:g}-"
-            f"{TESTED_SNOW_DENSITY_GCC[1]:g} g/cm^3 the CRREL snow laws were fitted to; the bulldozing is not "
-            "calibrated on snow",
-            file=sys.stderr,
+    low_gcc, high_gcc = TESTED_SNOW_DENSITY_GCC
+    outside = [  # only what leaves the fit, each end on its own
+        f"depths below {low_m * 100:g} cm (to {min(depths_m):g} m)" if min(depths_m) < low_m else "",
+        f"depths above {high_m * 100:g} cm (to {max(depths_m):g} m)" if max(depths_m) > high_m else "",
+        f"densities below {low_gcc:g} g/cm^3 (to {min(densities):g} g/cm^3)" if min(densities) < low_gcc else "",
+        f"densities above {high_gcc:g} g/cm^3 (to {max(densities):g} g/cm^3)" if max(densities) > high_gcc else "",
+    ]
+    if any(outside):
+        _warn(
+            f"the search tried {' and '.join(part for part in outside if part)}, outside the {low_m * 100:g}-"
+            f"{high_m * 100:g} cm and {low_gcc:g}-{high_gcc:g} g/cm^3 the CRREL snow laws were fitted to; the "
+            "bulldozing is not calibrated on snow"
         )
     if args.out is not None:
         write_rows(args.out, [row for limit in limits for row in limit.rows()])

@@ -98,6 +98,8 @@ def check_memory(
     track_only = BYTES_PER_TRACK_M * distance_m >= MEMORY_BUDGET_BYTES
     if name != "dt_s" and track_only:
         longest_track_m = MEMORY_BUDGET_BYTES / BYTES_PER_TRACK_M - other_m
+        if name == "chirp_duration_s":  # its track is the chirp's duration at the speed
+            raise ParameterError(name, value, f"<= {longest_track_m / (speed_kmh / 3.6):.4g} s within {budget}")
         raise ParameterError(name, value, f"a track of at most {longest_track_m:.4g} m within {budget}")
     if name == "dt_s" or longest_m - other_m < 1.0:  # no length would fit: the step is what is too small
         smallest_s = (

@@ -181,7 +181,7 @@ def test_installed_command_reports_bad_input_without_traceback(tmp_path):
     )
     assert completed.returncode == 2
     assert completed.stderr.count("\n") == 1 and "Traceback" not in completed.stderr
-    assert "--snow-density-gcc = 2.0 is invalid: valid range is > 0 and < " in completed.stderr
+    assert "--snow-density-gcc = 2.0 is invalid: valid range is [0.01, 0.917) g/cm^3" in completed.stderr
 
 
 def test_unwritable_output_is_rejected_before_work(tmp_path, capsys):
@@ -317,6 +317,13 @@ def test_a_viewer_that_does_not_come_up_is_one_warning_and_the_run_stands(tmp_pa
     (line,) = [line for line in captured.err.splitlines() if "viewer" in line]
     assert line.startswith("snowcontact: warning: the rerun viewer did not come up (gRPC has been unable")
     assert out.exists() and "normal force variation" in captured.out
+
+
+def test_a_chirp_too_long_for_memory_is_refused_in_seconds(capsys):
+    assert main(["run", "--chirp", "--chirp-duration-s", "1e9"]) == 2
+    message = capsys.readouterr().err.strip()
+    assert message.startswith("snowcontact: error: --chirp-duration-s = ") and "valid range is <= " in message
+    assert " s within the " in message and " m within" not in message
 
 
 @pytest.mark.parametrize("density", ["0.001", "0.917", "1.1"])

@@ -45,6 +45,18 @@ def test_a_vehicle_crossing_every_depth_scanned_has_no_limit():
     assert limit.stopped_by == "" and {row["limited_by"] for row in limit.rows()} == {"none"}
 
 
+def test_the_command_names_only_the_depths_and_densities_outside_the_laws_fit(capsys):
+    argv = ["mobility", "--vehicles", "hmmwv", "--model", "quarter-mujoco", "--max-depth-m", "0.45"]
+    argv += ["--scan-step-m", "0.15", "--resolution-m", "0.1", "--quiet", "--workers", "1"]
+    assert main([*argv, "--densities-gcc", "0.2"]) == 0
+    (line,) = [line for line in capsys.readouterr().err.splitlines() if "CRREL" in line]
+    assert "tried depths above 37 cm (to 0.45 m), outside the" in line
+    assert "0.15" not in line and "densities" not in line
+    assert main([*argv, "--densities-gcc", "0.2,0.3", "--max-depth-m", "0.3"]) == 0
+    (line,) = [line for line in capsys.readouterr().err.splitlines() if "CRREL" in line]
+    assert "tried densities above 0.25 g/cm^3 (to 0.3 g/cm^3), outside the" in line and "depths" not in line
+
+
 def test_the_command_says_once_that_the_radial_tyre_does_not_feel_the_lgps_ground_pressure(capsys):
     """With the radial tyre the lgp preset (the HMMWV at 13.8 kPa) gives the HMMWV's limits: said before the search,
     once, for the lgp alone; the point tyre applies its pressure and says nothing."""

@@ -11,7 +11,13 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 from snowcontact import ParameterError, RunSpec, RutMemory, SnowCover, WongSnowLaw, contact_law, vehicle
-from snowcontact.params import FINAL_DENSITY_GCC, FINAL_DENSITY_WIDTH_M, GROUND_PRESSURE_RANGE_KPA, ICE_DENSITY_GCC
+from snowcontact.params import (
+    FINAL_DENSITY_GCC,
+    FINAL_DENSITY_WIDTH_M,
+    GROUND_PRESSURE_RANGE_KPA,
+    ICE_DENSITY_GCC,
+    MIN_SNOW_DENSITY_GCC,
+)
 from snowcontact.snow import FINAL_DENSITY_READINGS
 from snowcontact.vehicles import VehicleCorner
 
@@ -26,9 +32,17 @@ laws = st.builds(
     lambda depth, density_fraction, width, stiffness, area, reading: WongSnowLaw.for_corner(
         SnowCover(
             depth,
-            density_fraction
-            * SnowCover(final_density=reading).effective_final_density_gcc(
-                width, _corner(stiffness, area, width).static_ground_pressure_pa
+            # Any snow (MIN_SNOW_DENSITY_GCC to ice) lighter than the reading's final density.
+            MIN_SNOW_DENSITY_GCC
+            + density_fraction
+            * (
+                min(
+                    SnowCover(final_density=reading).effective_final_density_gcc(
+                        width, _corner(stiffness, area, width).static_ground_pressure_pa
+                    ),
+                    ICE_DENSITY_GCC,
+                )
+                - MIN_SNOW_DENSITY_GCC
             ),
             reading,
         ),
