@@ -93,3 +93,25 @@ def test_a_point_tyre_quarter_car_gets_stuck_in_deep_level_snow():
     stuck = runs[1.2]
     assert not stuck.crossed and stuck.stopped_at_m is not None
     assert stuck.body["belly_load_n"][-1] > 0.3 * HMMWV.static_load_n
+
+
+@pytest.mark.parametrize("model", ["quarter-mujoco", "half-mujoco"])
+@pytest.mark.parametrize("depth_m", [1.0, 1.5])
+def test_a_run_in_snow_that_carries_the_belly_starts_at_rest_on_tyres_and_belly(model, depth_m):
+    """Where the tyres' statics alone leave the belly in the snow, the start rests on both: the tyres' vertical
+    forces and the belly's support sum to the weight (they summed to 1.33 and 2 times it at 1.0 and 1.5 m, and
+    at 1.5 m the jolt lifted the rear wheel), each tyre carrying less than its static load, and the body barely
+    moves over the first 0.1 s (its wheels 4 mm as they roll into the snow, 4.7 cm at 1.5 m before)."""
+    from snowcontact.models import model_named
+
+    result = simulate(_scenario(depth_m, run_out_m=1.0), model)
+    corners = model_named(model).corners(HMMWV)
+    weight_n = sum(corner.static_load_n for corner in corners)
+    tyres_n = [wheel["vertical_force_n"][0] for wheel in result.wheels.values()]
+    belly_n = result.body["belly_load_n"][0]
+    assert belly_n > 0.1 * weight_n
+    assert sum(tyres_n) + belly_n == pytest.approx(weight_n, rel=1e-9)
+    assert all(tyre_n < corner.static_load_n for tyre_n, corner in zip(tyres_n, corners, strict=True))
+    early = result.time_s < 0.1
+    for wheel in result.wheels.values():
+        assert np.ptp(wheel["wheel_z_m"][early]) < 5e-3 and np.min(wheel["normal_force_n"]) > 0.0

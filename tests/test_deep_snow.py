@@ -141,7 +141,7 @@ def test_the_plugin_bulldozes_as_the_reference(monkeypatch):
     assert contact.ruts.rut_m(np.array(ahead_m), contact.ruts.met_ruts[1]) > 0.02
     states = []
     with bound_contacts([contact], mj_model, data, commits=False) as (recorder,):
-        for lowered_m in (0.1, 0.45, 1.25):
+        for lowered_m in (0.1, 0.5, 1.25):
             data.qpos[:] = start
             data.qpos[heave] -= lowered_m
             recorded = dict(zip(OUTPUT_NAMES, recorder.record(mj_model, data), strict=False))

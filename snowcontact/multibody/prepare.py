@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
-from scipy.optimize import brentq, root_scalar
+from scipy.optimize import brentq, root, root_scalar
 
 from snowcontact.errors import ParameterError
 from snowcontact.models import Model
@@ -263,6 +263,13 @@ def _set_initial_state(mj_model, data, scenario, contacts, tracks, corners, whee
                 centre_z[wheel] = float(contact.window.surface_m(x)[0]) + corner.tire_radius_m - overlap
             else:
                 centre_z[wheel] = _static_height_m(contact, offsets, index, corner, digest)
+    _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, centre_z)
+    if setup.drive == "torque":
+        _rest_on_the_belly(mj_model, data, contacts, tracks, corners, wheel_offsets, front_x0, centre_z)
+
+
+def _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, centre_z) -> None:
+    """The body on wheels whose centres stand at ``centre_z``, every suspension at its static length."""
     ride_height = corners[0].ride_height_m
     body_z0 = mj_model.body("chassis").pos[2]
     if len(corners) == 1:
@@ -283,3 +290,29 @@ def _set_initial_state(mj_model, data, scenario, contacts, tracks, corners, whee
         track_width = float(np.ptp([mj_model.body(f"{p}carrier").pos[1] for p in mjcf.wheel_prefixes(mj_model)]))
         sin_roll = (float(np.mean(centre_z[left])) - float(np.mean(centre_z[right]))) / track_width
         data.qpos[mj_model.joint("roll").qposadr[0]] = math.asin(sin_roll)
+
+
+def _rest_on_the_belly(mj_model, data, contacts, tracks, corners, wheel_offsets, front_x0, centre_z) -> None:
+    """Where the belly meets the snow at the tyres' statics (deep snow), the statics with its support: the snow
+    carries part of the vehicle on its belly, through the wheel centres (``WheelForces.belly_load_n``), so each
+    tyre carries its static load less its share and the body stands higher, pressing the belly less. Solved for
+    every wheel's height at once (``scipy.optimize.root``); nothing changes where the belly stays clear."""
+
+    def placed_loads_n(z: np.ndarray) -> np.ndarray:
+        _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, z)
+        mujoco.mj_kinematics(mj_model, data)
+        loads = np.zeros(len(corners))
+        for contact, (_, wheels) in zip(contacts, tracks, strict=True):
+            x, _ = contact.wheel_positions(data)
+            forces = contact.evaluate(x, z[wheels], contact.belly_point(data))
+            loads[wheels] = forces.fz_n + forces.belly_load_n
+        return loads
+
+    weights_n = np.array([corner.static_load_n for corner in corners])
+    if not np.any(placed_loads_n(centre_z) > weights_n * (1.0 + 1e-9)):  # the belly carries nothing
+        _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, centre_z)
+        return
+    solution = root(lambda z: (placed_loads_n(z) - weights_n) / weights_n, centre_z, method="hybr", tol=1e-13)
+    if not solution.success:
+        raise ArithmeticError(f"no static rest on the belly from wheel heights {centre_z} m: {solution.message}")
+    _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, solution.x)
