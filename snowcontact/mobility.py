@@ -33,6 +33,12 @@ MOBILITY_RUN_M = 7.0
 """Length of a mobility run, m: the vehicle must get through it to have crossed (about three wheelbases)."""
 STEADY_FROM_M = 2.0
 """Where the steady part of a mobility run begins, m: its static start's settling is over by then."""
+HOLD_TOLERANCE = 0.005
+"""A run that gets through still loses its speed when it ends more than this share of the set speed below it and
+that shortfall grew by more than this share over its last metre: its drive is at a limit below the snow's
+resistance and it would stop further on (in 0.25 g/cm^3 snow the HMMWV ends 1.1 m at 0.70 of its 8 km/h, losing
+0.12 m/s^2). One that ends near its speed (the driver's overshoot after a dip) or regaining it holds it
+(assumption: the driver holds the set speed to a fraction of a per cent with drive in hand)."""
 
 
 @dataclass(frozen=True)
@@ -41,7 +47,7 @@ class MobilityRun:
 
     Attributes:
         depth_m: the snow's depth, m.
-        crossed: the vehicle got through ``MOBILITY_RUN_M``.
+        crossed: the vehicle got through ``MOBILITY_RUN_M`` not still losing its speed (``HOLD_TOLERANCE``).
         resistance_coefficient: the wheels' mean motion resistance over its weight on them (None if stuck).
         stopped_by: ``driveline``, ``belly`` or ``traction`` when stuck; ``""`` when it crossed.
         belly_share: the belly's share of the weight the snow and tyres carry, at the end of the run.
@@ -207,11 +213,20 @@ def mobility_run(
     tyres_n = sum(float(wheel["vertical_force_n"][-1]) for wheel in wheels)
     belly_n = float(result.body["belly_load_n"][-1])
     belly_share = belly_n / (belly_n + tyres_n) if belly_n + tyres_n > 0 else 0.0
-    if not result.crossed:
+    if not result.crossed or not holds_speed(result):
         return MobilityRun(depth_m, False, None, stop_cause(result), belly_share)
     weight_n = sum(c.static_load_n for c in model_named(search.model).corners(result.scenario.corner))
     resistance_n = sum(wheel["motion_resistance_n"][result.x_m > STEADY_FROM_M] for wheel in wheels)
     return MobilityRun(depth_m, True, float(np.mean(resistance_n)) / weight_n, "", belly_share)
+
+
+def holds_speed(result) -> bool:
+    """Whether a run that got through is not still losing its set speed at its end (``HOLD_TOLERANCE``)."""
+    speed_mps, set_mps = result.body["speed_mps"], result.scenario.speed_mps
+    metre_before = int(np.searchsorted(result.x_m, result.x_m[-1] - 1.0))
+    short_mps, short_before_mps = set_mps - speed_mps[-1], set_mps - speed_mps[metre_before]
+    tolerance_mps = HOLD_TOLERANCE * set_mps
+    return not (short_mps > tolerance_mps and short_mps - short_before_mps > tolerance_mps)
 
 
 def mobility_limit(

@@ -172,16 +172,19 @@ def test_the_default_hmmwv_gets_stuck_where_the_snow_carries_its_belly():
 
 def test_the_default_hmmwv_crosses_the_depth_the_readme_states_and_no_more():
     """The README's "Where the default HMMWV gets stuck": holding 8 km/h in level 0.25 g/cm^3 snow (``mobility``'s
-    runs) the default half-car crosses 1.1 m, with the snow above its front tyres' centres (bulldozing), and is
-    stuck by 1.15 m, by traction."""
-    from snowcontact.mobility import STEADY_FROM_M, mobility_result
+    runs) the default half-car crosses 1.05 m, with the snow above its front tyres' centres (bulldozing); in 1.1 m it
+    gets through the 7 m run at 0.70 of its speed and still slowing, by traction: it does not hold its speed, and
+    stops further on."""
+    from snowcontact.mobility import STEADY_FROM_M, holds_speed, mobility_result, mobility_run
     from snowcontact.ride import stop_cause
 
-    crossed = mobility_result("hmmwv", 0.25, 1.1)
-    assert crossed.crossed
-    assert np.min(1.1 - crossed.wheels["front"]["wheel_z_m"][crossed.x_m > STEADY_FROM_M]) > 0.03
-    stuck = mobility_result("hmmwv", 0.25, 1.15)
-    assert not stuck.crossed and stop_cause(stuck) == "traction"
+    crossed = mobility_result("hmmwv", 0.25, 1.05)
+    assert crossed.crossed and holds_speed(crossed)
+    assert np.min(1.05 - crossed.wheels["front"]["wheel_z_m"][crossed.x_m > STEADY_FROM_M]) > 0.03
+    slowing = mobility_result("hmmwv", 0.25, 1.1)
+    assert slowing.crossed and not holds_speed(slowing)
+    assert slowing.body["speed_mps"][-1] < 0.75 * slowing.scenario.speed_mps
+    assert stop_cause(slowing) == "traction" and not mobility_run("hmmwv", 0.25, 1.1).crossed
 
 
 def test_a_planner_is_told_what_stopped_the_vehicle():
