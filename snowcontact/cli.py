@@ -611,8 +611,8 @@ def _mobility(args: argparse.Namespace) -> None:
     depths_m = [run.depth_m for limit in limits for run in limit.runs]
     low_gcc, high_gcc = TESTED_SNOW_DENSITY_GCC
     outside = [  # only what leaves the fit, each end on its own
-        f"depths below {low_m * 100:g} cm (to {min(depths_m):g} m)" if min(depths_m) < low_m else "",
-        f"depths above {high_m * 100:g} cm (to {max(depths_m):g} m)" if max(depths_m) > high_m else "",
+        f"depths below {low_m:g} m (to {min(depths_m):g} m)" if min(depths_m) < low_m else "",
+        f"depths above {high_m:g} m (to {max(depths_m):g} m)" if max(depths_m) > high_m else "",
         f"densities below {low_gcc:g} g/cm^3 (to {min(densities):g} g/cm^3)" if min(densities) < low_gcc else "",
         f"densities above {high_gcc:g} g/cm^3 (to {max(densities):g} g/cm^3)" if max(densities) > high_gcc else "",
     ]
@@ -719,7 +719,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("snowcontact: stopped", file=sys.stderr)
         return 130
-    except OSError as error:  # the machine's, not the input's (a full disk): the outputs are whole or absent
+    except BrokenPipeError:  # the reader of its output left (`snowcontact ... | head`): nothing to say to it
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - the interpreter closes it at exit
+        return 1
+    except OSError as error:  # a machine's error, not the input's (a full disk): the outputs are whole or absent
         where = f": {error.filename}" if error.filename else ""
         print(f"snowcontact: error: {error.strerror or error}{where}", file=sys.stderr)
         return 1

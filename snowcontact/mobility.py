@@ -223,8 +223,8 @@ def mobility_run(
 def holds_speed(result) -> bool:
     """Whether a run that got through is not still losing its set speed at its end (``HOLD_TOLERANCE``)."""
     speed_mps, set_mps = result.body["speed_mps"], result.scenario.speed_mps
-    metre_before = int(np.searchsorted(result.x_m, result.x_m[-1] - 1.0))
-    short_mps, short_before_mps = set_mps - speed_mps[-1], set_mps - speed_mps[metre_before]
+    metre_before_index = int(np.flatnonzero(result.x_m >= result.x_m[-1] - 1.0)[0])  # it may have rolled back
+    short_mps, short_before_mps = set_mps - speed_mps[-1], set_mps - speed_mps[metre_before_index]
     tolerance_mps = HOLD_TOLERANCE * set_mps
     return not (short_mps > tolerance_mps and short_mps - short_before_mps > tolerance_mps)
 

@@ -36,8 +36,8 @@ def interruptible() -> Iterator[None]:
         signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    finally:  # a handler not set from Python (an embedding host's) reads as None: the default is what is left
+        signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
         if ignored:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
 

@@ -564,7 +564,14 @@ def spawn_recording(runs: Mapping[str, Result], scene_run: str | None = None) ->
     recording = rr.RecordingStream(APPLICATION_ID)
     try:
         rr.spawn(executable_path=check_viewer("spawn"), default_blueprint=_blueprint_of(main), recording=recording)
-        _log_runs(recording, runs, main)
-        recording.flush()
     except RuntimeError as error:
-        raise ViewerUnavailable(str(error).strip().splitlines()[0]) from None
+        raise ViewerUnavailable(_first_line(error)) from None
+    _log_runs(recording, runs, main)
+    try:
+        recording.flush()
+    except RuntimeError as error:  # rerun connects lazily: an absent viewer shows here
+        raise ViewerUnavailable(_first_line(error)) from None
+
+
+def _first_line(error: Exception) -> str:
+    return (str(error).strip().splitlines() or [type(error).__name__])[0]

@@ -50,7 +50,7 @@ def test_the_command_names_only_the_depths_and_densities_outside_the_laws_fit(ca
     argv += ["--scan-step-m", "0.15", "--resolution-m", "0.1", "--quiet", "--workers", "1"]
     assert main([*argv, "--densities-gcc", "0.2"]) == 0
     (line,) = [line for line in capsys.readouterr().err.splitlines() if "CRREL" in line]
-    assert "tried depths above 37 cm (to 0.45 m), outside the" in line
+    assert "tried depths above 0.37 m (to 0.45 m), outside the" in line
     assert "0.15" not in line and "densities" not in line
     assert main([*argv, "--densities-gcc", "0.2,0.3", "--max-depth-m", "0.3"]) == 0
     (line,) = [line for line in capsys.readouterr().err.splitlines() if "CRREL" in line]

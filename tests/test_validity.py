@@ -119,8 +119,8 @@ def test_the_radial_tyre_says_it_does_not_feel_the_low_ground_pressure_presets_p
     assert HMMWV.tire_radius_m == pytest.approx(0.47, abs=1e-3)
     chord_m = 2 * np.sqrt(deflection_m * (2 * HMMWV.tire_radius_m - deflection_m))
     assert HMMWV.static_load_n == pytest.approx(7119.1, abs=0.1) and HMMWV.tire_width_m == 0.33
-    expected_pa = HMMWV.static_load_n / (0.33 * chord_m)
-    assert radial_footprint_pressure_pa(HMMWV, VehicleSetup()) == pytest.approx(expected_pa, rel=1e-12)
+    assert chord_m == pytest.approx(0.2885, abs=1e-3)
+    assert radial_footprint_pressure_pa(HMMWV, VehicleSetup()) == pytest.approx(7119.1 / (0.33 * 0.2885), rel=5e-3)
     lgp = obstacle_scenario(vehicle("lgp"), "bump3", snow=SnowCover(0.145, 0.25), **SHORT)
     (line,) = [w for w in _warnings(lgp, "quarter-mujoco") if "does not feel" in w]
     assert "ground pressure 13.8 kPa" in line and "(74.8 kPa on rigid ground)" in line and "--tire-model point" in line

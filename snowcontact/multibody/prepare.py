@@ -298,21 +298,22 @@ def _rest_on_the_belly(mj_model, data, contacts, tracks, corners, wheel_offsets,
     tyre carries its static load less its share and the body stands higher, pressing the belly less. Solved for
     every wheel's height at once (``scipy.optimize.root``); nothing changes where the belly stays clear."""
 
-    def placed_loads_n(z: np.ndarray) -> np.ndarray:
+    def placed_loads_n(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each wheel's load on tyre and belly share, and its belly share, with the wheel centres at z."""
         _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, z)
         mujoco.mj_kinematics(mj_model, data)
-        loads = np.zeros(len(corners))
+        loads, belly = np.zeros(len(corners)), np.zeros(len(corners))
         for contact, (_, wheels) in zip(contacts, tracks, strict=True):
             x, _ = contact.wheel_positions(data)
             forces = contact.evaluate(x, z[wheels], contact.belly_point(data))
-            loads[wheels] = forces.fz_n + forces.belly_load_n
-        return loads
+            loads[wheels], belly[wheels] = forces.fz_n + forces.belly_load_n, forces.belly_load_n
+        return loads, belly
 
     weights_n = np.array([corner.static_load_n for corner in corners])
-    if not np.any(placed_loads_n(centre_z) > weights_n * (1.0 + 1e-9)):  # the belly carries nothing
+    if not np.any(placed_loads_n(centre_z)[1] > 0.0):  # the belly clears the snow
         _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, centre_z)
         return
-    solution = root(lambda z: (placed_loads_n(z) - weights_n) / weights_n, centre_z, method="hybr", tol=1e-13)
+    solution = root(lambda z: (placed_loads_n(z)[0] - weights_n) / weights_n, centre_z, method="hybr", tol=1e-13)
     if not solution.success:
         raise ArithmeticError(f"no static rest on the belly from wheel heights {centre_z} m: {solution.message}")
     _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, solution.x)

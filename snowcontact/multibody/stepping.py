@@ -90,9 +90,10 @@ STUCK_TIME_FACTOR = 4.0
 
 
 def drive_at_limit(commands_n: np.ndarray, traction_capped: bool, controller: SpeedController) -> bool:
-    """Whether the drive gave all it could over the last step: a wheel's traction fell short of its command (the
-    ground's grip), or the command was the driveline's largest. A vehicle brought to a stop short of that is not
-    stuck: the driver's integral keeps raising the command (at a crawl over a bump's face, say)."""
+    """Whether the drive gives all it can at the state a step reached, with the command applied over that step: a
+    wheel's traction falls short of its command (the ground's grip), or the command is the driveline's largest. A
+    vehicle brought to a stop short of that is not stuck: the driver's integral keeps raising the command (at a
+    crawl over a bump's face, say)."""
     return traction_capped or bool(np.any(np.abs(commands_n) >= controller.wheel_force_limit_n))
 
 

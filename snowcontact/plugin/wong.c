@@ -1352,7 +1352,7 @@ static void advance(const mjModel* m, mjData* d, int instance) {
     for (int64_t wheel = 0; wheel < track->wheels; wheel++) {
       double traction = s[SW_STATE_OUTPUT + SW_TRACTION * SW_MAX_WHEELS + wheel];
       if (fabs(traction) < fabs(s[SW_STATE_COMMAND + wheel]) - 1e-9) saturated = 1;
-      if (fabs(s[SW_STATE_COMMAND + wheel]) >= b->force_limit_n) at_limit = 1;
+      if (fabs(s[SW_STATE_COMMAND + wheel]) >= track->force_limit_n) at_limit = 1;
     }
   }
   // stepping.drive_at_limit of the step just taken: a vehicle stopped short of it is not stuck.
