@@ -296,14 +296,25 @@ def mobility_limits(
             if progress is not None:
                 progress(len(limits), len(cases))
         return limits
-    from concurrent.futures import ProcessPoolExecutor
+    import multiprocessing
 
-    with ProcessPoolExecutor(max_workers=min(workers, len(cases))) as pool:
-        limits = []
-        for limit in pool.map(_limit_of, cases):
+    from snowcontact.sweep import worker_start
+
+    # Interrupts are this process's to handle (Ctrl-C, SIGTERM): it stops the workers, which ignore them, at once,
+    # their searches unfinished.
+    pool = multiprocessing.Pool(min(workers, len(cases)), initializer=worker_start)
+    limits = []
+    try:
+        for limit in pool.imap(_limit_of, cases):
             limits.append(limit)
             if progress is not None:
                 progress(len(limits), len(cases))
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.close()
+        pool.join()
     return limits
 
 

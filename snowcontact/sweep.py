@@ -194,14 +194,14 @@ RESULTS_POLL_S = 0.5
 """How often the sweep looks at its workers while it waits for results."""
 
 
-def _worker_start() -> None:
+def worker_start() -> None:
     """Worker process set-up: interrupts are the parent's to handle, and a worker never outlives it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     parent = multiprocessing.parent_process()
 
     def exit_with_parent() -> None:
-        multiprocessing.connection.wait([parent.sentinel])  # ready once the sweep's process is gone
+        multiprocessing.connection.wait([parent.sentinel])  # ready once the parent process is gone
         os._exit(1)  # nobody will collect this worker's results
 
     if parent is not None:
@@ -223,7 +223,7 @@ def _failure_text(indices: Sequence[int], specs: Sequence[RunSpec], reason: str)
 
 def _worker_loop(tasks, results) -> None:
     """A worker process: take chunks until the None sentinel, say which one it starts, send its rows."""
-    _worker_start()
+    worker_start()
     for item in iter(tasks.get, None):
         results.put(("started", os.getpid(), item[0], None))
         try:

@@ -474,3 +474,25 @@ def test_a_dask_cluster_that_loses_all_its_workers_is_reported_and_the_rerun_res
         cluster.wait_for_workers(1, timeout=HANG_S)  # the sweep's 2 s without workers starts at once
         rows = sweep.run_sweep(specs, out, scheduler=cluster.scheduler_address)
     assert rows == sweep.run_sweep(specs, tmp_path / "reference.csv", workers=1)
+
+
+def test_sigterm_stops_a_two_worker_mobility_search_at_once_and_its_workers_with_it():
+    """``mobility --workers 2`` stopped by a plain ``kill``: exit 130 at once (not after the running depth
+    searches), and its workers, which ignore interrupts, go with it."""
+    argv = [sys.executable, "-m", "snowcontact.cli", "mobility", "--vehicles", "hmmwv,lgp", "--densities-gcc"]
+    argv += ["0.1,0.2", "--workers", "2", "--quiet"]
+    process = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + HANG_S
+    while time.monotonic() < deadline and len(_children(process.pid)) < 2:
+        time.sleep(0.1)
+    workers = _children(process.pid)
+    assert len(workers) >= 2, "the search should be running on worker processes"
+    time.sleep(1.0)  # into their first depth searches
+    process.send_signal(signal.SIGTERM)
+    stopping = time.monotonic()
+    _, stderr = process.communicate(timeout=HANG_S)
+    assert process.returncode == 130 and stderr.strip().splitlines()[-1] == "snowcontact: stopped"
+    assert time.monotonic() - stopping < 10.0
+    while time.monotonic() < deadline and any(_alive(pid) for pid in workers):
+        time.sleep(0.1)
+    assert not any(_alive(pid) for pid in workers)
