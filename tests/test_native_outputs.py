@@ -273,27 +273,15 @@ def test_compiled_plastic_run_records_and_ruts_as_the_python_run(model, setup_na
     assert mujoco.get_mjcb_passive() is None
 
 
-def test_a_full_car_stalling_stops_at_the_same_row_in_both_loops():
-    """The stop rule with two tracks (two plugin instances; the first keeps the drive's limit flag): the weak drive
-    stalls on bump 1's face, and both loops stop at the same row, at the same place."""
+@pytest.mark.parametrize(("model", "run_up_m"), [("quarter-mujoco", 2.0), ("full-mujoco", 1.0)])
+def test_compiled_loop_stops_where_the_python_loop_stops(model, run_up_m):
+    """A weak drive in deep snow stalls at bump 1's face: both loops stop at the same step and place, also with
+    two tracks (two plugin instances, the first keeping the drive's limit flag)."""
     scenario = obstacle_scenario(
-        HMMWV, "bump1", 3.0, run_up_m=1.0, run_out_m=1.0, snow=SnowCover(0.3, 0.25), profile="point"
+        HMMWV, "bump1", 3.0, run_up_m=run_up_m, run_out_m=run_up_m, snow=SnowCover(0.3, 0.25), profile="point"
     )
     setup = VehicleSetup("point", "normal", "torque", wheel_torque_limit_nm=350.0)
-    runs = {backend: simulate(scenario, "full-mujoco", backend=backend, setup=setup) for backend in BACKENDS}
-    python, compiled = runs["python"], runs["compiled"]
-    assert python.stopped_at_m is not None
-    assert compiled.stopped_at_m == pytest.approx(python.stopped_at_m, abs=1e-12)
-    np.testing.assert_array_equal(compiled.time_s, python.time_s)
-
-
-def test_compiled_loop_stops_where_the_python_loop_stops():
-    """A weak drive in deep snow stalls at bump 1's face: both loops stop at the same step and place."""
-    scenario = obstacle_scenario(
-        HMMWV, "bump1", 3.0, run_up_m=2.0, run_out_m=2.0, snow=SnowCover(0.3, 0.25), profile="point"
-    )
-    setup = VehicleSetup("point", "normal", "torque", wheel_torque_limit_nm=350.0)
-    runs = {backend: simulate(scenario, "quarter-mujoco", backend=backend, setup=setup) for backend in BACKENDS}
+    runs = {backend: simulate(scenario, model, backend=backend, setup=setup) for backend in BACKENDS}
     python, compiled = runs["python"], runs["compiled"]
     assert python.stopped_at_m is not None
     assert compiled.stopped_at_m == pytest.approx(python.stopped_at_m, abs=1e-12)
