@@ -720,7 +720,7 @@ def main(argv: list[str] | None = None) -> int:
         print("snowcontact: stopped", file=sys.stderr)
         return 130
     except BrokenPipeError:  # the reader of its output left (`snowcontact ... | head`): nothing to say to it
-        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - the interpreter closes it at exit
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # Python's recipe: no error at exit's flush
         return 1
     except OSError as error:  # a machine's error, not the input's (a full disk): the outputs are whole or absent
         where = f": {error.filename}" if error.filename else ""
