@@ -298,22 +298,23 @@ def _rest_on_the_belly(mj_model, data, contacts, tracks, corners, wheel_offsets,
     tyre carries its static load less its share and the body stands higher, pressing the belly less. Solved for
     every wheel's height at once (``scipy.optimize.root``); nothing changes where the belly stays clear."""
 
-    def placed_loads_n(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Each wheel's load on tyre and belly share, and its belly share, with the wheel centres at z."""
+    def placed_loads_n(z: np.ndarray) -> np.ndarray:
+        """Each wheel's load on its tyre and its share of the belly's, with the wheel centres at z."""
         _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, z)
         mujoco.mj_kinematics(mj_model, data)
-        loads, belly = np.zeros(len(corners)), np.zeros(len(corners))
+        loads = np.zeros(len(corners))
         for contact, (_, wheels) in zip(contacts, tracks, strict=True):
             x, _ = contact.wheel_positions(data)
             forces = contact.evaluate(x, z[wheels], contact.belly_point(data))
-            loads[wheels], belly[wheels] = forces.fz_n + forces.belly_load_n, forces.belly_load_n
-        return loads, belly
+            loads[wheels] = forces.fz_n + forces.belly_load_n
+        return loads
 
+    _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, centre_z)
+    mujoco.mj_kinematics(mj_model, data)
+    if not any(contact.belly_forces_n(*contact.belly_point(data))[0] > 0.0 for contact in contacts):
+        return  # the belly clears the snow (found without evaluating the tyres: every driven run's start asks)
     weights_n = np.array([corner.static_load_n for corner in corners])
-    if not np.any(placed_loads_n(centre_z)[1] > 0.0):  # the belly clears the snow
-        _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, centre_z)
-        return
-    solution = root(lambda z: (placed_loads_n(z)[0] - weights_n) / weights_n, centre_z, method="hybr", tol=1e-13)
+    solution = root(lambda z: (placed_loads_n(z) - weights_n) / weights_n, centre_z, method="hybr", tol=1e-13)
     if not solution.success:
         raise ArithmeticError(f"no static rest on the belly from wheel heights {centre_z} m: {solution.message}")
     _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, solution.x)
