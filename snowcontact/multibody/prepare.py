@@ -296,7 +296,8 @@ def _rest_on_the_belly(mj_model, data, contacts, tracks, corners, wheel_offsets,
     """Where the belly meets the snow at the tyres' statics (deep snow), the statics with its support: the snow
     carries part of the vehicle on its belly, through the wheel centres (``WheelForces.belly_load_n``), so each
     tyre carries its static load less its share and the body stands higher, pressing the belly less. Solved for
-    every wheel's height at once (``scipy.optimize.root``); nothing changes where the belly stays clear."""
+    every wheel's height at once (``scipy.optimize.root``), from the body placed at ``centre_z``; nothing changes
+    where the belly stays clear."""
 
     def placed_loads_n(z: np.ndarray) -> np.ndarray:
         """Each wheel's load on its tyre and its share of the belly's, with the wheel centres at z."""
@@ -309,8 +310,7 @@ def _rest_on_the_belly(mj_model, data, contacts, tracks, corners, wheel_offsets,
             loads[wheels] = forces.fz_n + forces.belly_load_n
         return loads
 
-    _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, centre_z)
-    mujoco.mj_kinematics(mj_model, data)
+    mujoco.mj_kinematics(mj_model, data)  # the body as the tyres' statics placed it (_set_initial_state)
     if not any(contact.belly_forces_n(*contact.belly_point(data))[0] > 0.0 for contact in contacts):
         return  # the belly clears the snow (found without evaluating the tyres: every driven run's start asks)
     weights_n = np.array([corner.static_load_n for corner in corners])
