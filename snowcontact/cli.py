@@ -39,7 +39,7 @@ from snowcontact.runs import (
 from snowcontact.snow import FINAL_DENSITY_READINGS, SnowCover
 from snowcontact.summary import run_summary
 from snowcontact.sweep import SweepInterrupted, SweepWorkerFailed
-from snowcontact.validity import validity_warnings
+from snowcontact.validity import cover_warnings, validity_warnings
 from snowcontact.vehicles import vehicle
 
 TABLE_OUTPUTS = (".csv", ".parquet")
@@ -126,7 +126,7 @@ class _Command:
             raise ParameterError("config", path, "a TOML file in UTF-8, TOML's encoding") from None
         except tomllib.TOMLDecodeError as error:
             raise ParameterError("config", path, f"a valid TOML file ({error})") from None
-        defaults = {}
+        defaults, keys = {}, {}
         for key, value in settings.items():
             name = key.replace("-", "_")
             settable = sorted(set(self.types) - {"config"})
@@ -134,6 +134,9 @@ class _Command:
                 raise ParameterError(
                     f"{path}: {key}", value, f"an option of `snowcontact {self.name}`: " + ", ".join(settable)
                 )
+            if name in keys:  # speed_kmh and speed-kmh: TOML sees two keys, the command one option
+                raise ParameterError(f"{path}: {key}", value, f"set once (also set as {keys[name]})")
+            keys[name] = key
             defaults[name] = _config_value(path, key, value, self.types[name], self.choices.get(name))
         self.parser.set_defaults(**defaults)
 
@@ -482,8 +485,12 @@ def _run_passes(args: argparse.Namespace, spec: RunSpec) -> None:
 
 def _describe(args: argparse.Namespace) -> None:
     corner = vehicle(args.vehicle, args.ground_pressure_kpa)
-    rows = describe_corner(corner, SnowCover(args.snow_depth_m, args.snow_density_gcc, args.final_density))
+    snow = SnowCover(args.snow_depth_m, args.snow_density_gcc, args.final_density)
+    rows = describe_corner(corner, snow)
     width = max(len(name) for name, _ in rows)
+    if not snow.is_bare:  # the corner alone: no wheel behind another
+        for warning in cover_warnings(corner, (snow.depth_m,) * 2, (snow.density_gcc,) * 2, trailing_wheels=False):
+            _warn(warning)
     print(f"{args.vehicle}:")
     for name, value in rows:
         print(f"  {name:<{width}}  {value}")
@@ -543,6 +550,8 @@ def _speed_limit(args: argparse.Namespace) -> None:
             f"{spec.snow_density_gcc:.3f} g/cm^3: {speed} (limited by {limit.limited_by}; "
             f"NRMM shock {limit.metrics.peak_shock_g:.2f} g)"
         )
+        for warning in limit.warnings:  # of the run at the limit, as the table's warnings column has them
+            _warn(f"{spec.vehicle} {spec.model} snow {spec.snow_depth_m:g} m at the limit: {warning}")
     if args.out is not None:
         write_rows(args.out, rows)
         print(f"wrote {args.out}")

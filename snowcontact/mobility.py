@@ -137,10 +137,11 @@ class MobilitySearch:
         check_positive("max_depth_m", self.max_depth_m)
         if self.max_depth_m > MAX_SNOW_DEPTH_M:
             raise ParameterError("max_depth_m", self.max_depth_m, f"a depth of at most {MAX_SNOW_DEPTH_M:g} m")
-        check_positive("scan_step_m", self.scan_step_m)
-        if self.scan_step_m > self.max_depth_m:
+        if not MIN_RESOLUTION_M <= check_finite("scan_step_m", self.scan_step_m) <= self.max_depth_m:
             raise ParameterError(
-                "scan_step_m", self.scan_step_m, f"a step of at most --max-depth-m ({self.max_depth_m:g} m)"
+                "scan_step_m",
+                self.scan_step_m,
+                f"a step from {MIN_RESOLUTION_M:g} m to --max-depth-m ({self.max_depth_m:g} m)",
             )
         if not MIN_RESOLUTION_M <= check_finite("resolution_m", self.resolution_m) <= self.scan_step_m:
             raise ParameterError(

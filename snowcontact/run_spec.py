@@ -64,6 +64,12 @@ from snowcontact.vehicles import VEHICLES, vehicle
 REPORT_TEST_DENSITY_GCC = 0.25
 """The test day's density is not in the report; its simulation density is used (0.25 g/cc, report section 5)."""
 
+GROUND_INPUT_OPTIONS = {
+    "chirp": ("chirp_f0_hz", "chirp_f1_hz", "chirp_duration_s", "chirp_amplitude_m"),
+    "iso_road": ("road_length_m", "road_seed"),
+}
+"""The options that shape one ground input, by the option that chooses it."""
+
 
 def parse_obstacle(name: str) -> CircularBump | str:
     """``flat``, a table-1 bump name, or ``height_m:chord_m`` (e.g. ``0.05:0.3``)."""
@@ -237,6 +243,12 @@ class RunSpec:
             raise ParameterError("terrain_file", self.terrain_file, "alone: not with --chirp, --obstacle or --iso-road")
         if self.obstacle_side != "both" and (self.chirp or self.iso_road is not None or self.terrain_file is not None):
             raise ParameterError("obstacle_side", self.obstacle_side, "both for the chirp, roads and terrain files")
+        for switch, names in GROUND_INPUT_OPTIONS.items():  # set without their ground input, they would do nothing
+            if getattr(self, switch) in (False, None):
+                for spec_field in dataclasses.fields(self):
+                    if spec_field.name in names and getattr(self, spec_field.name) != spec_field.default:
+                        flag = "--" + switch.replace("_", "-")
+                        raise ParameterError(spec_field.name, getattr(self, spec_field.name), f"unset unless {flag}")
 
     @property
     def ground_label(self) -> str:

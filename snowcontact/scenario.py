@@ -11,7 +11,7 @@ from typing import Literal, get_args
 
 import numpy as np
 
-from snowcontact.errors import ParameterError, check_choice, check_non_negative, check_positive
+from snowcontact.errors import ParameterError, check_choice, check_finite, check_non_negative, check_positive
 from snowcontact.params import (
     DEPOSITION_CUTOFF_PER_DEPTH,
     GAUSSIAN_SIGMA_PER_CUTOFF,
@@ -421,7 +421,7 @@ def obstacle_scenario(
     # The run must start and end on flat ground for every wheel-following profile,
     # which widens a bump by less than a tyre radius on each side.
     for name, length in (("run_up_m", run_up_m), ("run_out_m", run_out_m)):
-        if check_non_negative(name, length) < corner.tire_radius_m:
+        if check_finite(name, length) < corner.tire_radius_m:
             raise ParameterError(name, length, f">= the tyre radius {corner.tire_radius_m:g} m")
     if isinstance(obstacle, CircularBump):
         ground, chord_m = dataclasses.replace(obstacle, leading_edge_m=run_up_m), obstacle.chord_m

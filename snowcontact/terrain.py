@@ -21,6 +21,7 @@ from snowcontact.errors import (
     check_non_negative,
     check_positive,
 )
+from snowcontact.params import ICE_DENSITY_GCC, MAX_SNOW_DEPTH_M, MIN_SNOW_DENSITY_GCC
 
 if TYPE_CHECKING:
     import trimesh
@@ -640,13 +641,19 @@ def read_terrain_file(path) -> SurveyedTerrain | SurveyedField:
         column_values = values[:, column]
         if lateral and name == "snow_density_gcc":
             empty = np.array([row.get(name) == "" for row in rows])
-            column_values = np.where(empty, 1.0, column_values)  # an empty cell is checked below, by line
-        bad = ~np.isfinite(column_values)
-        if name in ("snow_depth_m", "snow_density_gcc"):
-            bad |= column_values < 0.0 if name == "snow_depth_m" else column_values <= 0.0
+            column_values = np.where(empty, MIN_SNOW_DENSITY_GCC, column_values)  # checked below, by line
+        with np.errstate(invalid="ignore"):
+            bad = ~np.isfinite(column_values)
+            if name == "snow_depth_m":
+                bad |= (column_values < 0.0) | (column_values > MAX_SNOW_DEPTH_M)
+            elif name == "snow_density_gcc":
+                bad |= (column_values < MIN_SNOW_DENSITY_GCC) | (column_values >= ICE_DENSITY_GCC)
         if np.any(bad):
             line = int(np.argmax(bad)) + 2
-            valid = {"snow_depth_m": "a finite depth >= 0", "snow_density_gcc": "a finite density > 0"}
+            valid = {  # the bounds of SnowCover's, here naming the file's line
+                "snow_depth_m": f"a depth in [0, {MAX_SNOW_DEPTH_M:g}] m",
+                "snow_density_gcc": f"a density in [{MIN_SNOW_DENSITY_GCC:g}, {ICE_DENSITY_GCC:g}) g/cm^3",
+            }
             raise ParameterError("terrain_file", f"{path}:{line}", f"{valid.get(name, 'a finite number')} in {name}")
     csv_lines = np.arange(2, len(rows) + 2)
     columns = {name: values[:, index] for index, name in enumerate(names)}

@@ -76,25 +76,9 @@ def validity_warnings(run: RunTally, metrics: CrossingMetrics) -> list[str]:
                 "the belly clears the snow between the tracks only while the tyres sink less than the clearance "
                 f"(it kept {metrics.min_belly_clearance_m:.3f} m here)"
             )
-        low, high = TESTED_SNOW_DEPTH_M
-        if depths[0] < low or depths[1] > high:
-            found.append(
-                f"snow depth {span(depths, 'm')} is outside the {low * 100:g}-{high * 100:g} cm the CRREL "
-                "shallow-snow law was tested on (Richmond, CRREL 95-7)"
-            )
-        low, high = TESTED_SNOW_DENSITY_GCC
-        if densities[0] < low or densities[1] > high:
-            found.append(
-                f"snow density {span(densities, 'g/cm^3')} is outside the {low:g}-{high:g} g/cm^3 the CRREL "
-                "shallow-snow law was tested on (Richmond, CRREL 95-7)"
-            )
-        low, high = REPORT_GROUND_PRESSURE_KPA
-        pressure_kpa = corner.static_ground_pressure_pa / 1e3
-        if not low <= round(pressure_kpa, 6) <= high:
-            found.append(
-                f"static ground pressure {pressure_kpa:.4g} kPa is outside the {low:g}-{high:g} kPa the report "
-                "applies its snow law at"
-            )
+        model = MODELS[run.model]  # its ruts' trailing resistance: plastic snow, wheels behind others on a track
+        trailing = snow.memory == "plastic" and len(model.corners(corner)) > len(model.tracks)
+        found += cover_warnings(corner, depths, densities, trailing)
     if run.duration_s < corner.bounce_period_s:
         found.append(
             f"the run lasts {run.duration_s:.2f} s, less than one period of the body's bounce "
@@ -105,6 +89,40 @@ def validity_warnings(run: RunTally, metrics: CrossingMetrics) -> list[str]:
         found.append(
             f"speed {scenario.speed_kmh:g} km/h is above the report's test speeds "
             f"({TESTED_SPEEDS_KMH[0]:g} and {TESTED_SPEEDS_KMH[1]:g} km/h)"
+        )
+    return found
+
+
+def cover_warnings(
+    corner, depths_m: tuple[float, float], densities_gcc: tuple[float, float], trailing_wheels: bool
+) -> list[str]:
+    """Where a snow cover of these (least, most) depths and densities leaves what the CRREL law was fitted on, and
+    the vehicle's ground pressure what the report applies it at (``trailing_wheels``: wheels run in the ruts of
+    wheels ahead on their track, whose [C] eq. 8 resistance grows with the depth)."""
+    found = []
+    low, high = TESTED_SNOW_DEPTH_M
+    if depths_m[0] < low or depths_m[1] > high:
+        trailing = (
+            "; the trailing wheels' resistance, [C] eq. 8 in proportion to the depth, is extrapolated with it"
+            if trailing_wheels and depths_m[1] > high
+            else ""
+        )
+        found.append(
+            f"snow depth {span(depths_m, 'm')} is outside the {low * 100:g}-{high * 100:g} cm the CRREL "
+            f"shallow-snow law was tested on (Richmond, CRREL 95-7){trailing}"
+        )
+    low, high = TESTED_SNOW_DENSITY_GCC
+    if densities_gcc[0] < low or densities_gcc[1] > high:
+        found.append(
+            f"snow density {span(densities_gcc, 'g/cm^3')} is outside the {low:g}-{high:g} g/cm^3 the CRREL "
+            "shallow-snow law was tested on (Richmond, CRREL 95-7)"
+        )
+    low, high = REPORT_GROUND_PRESSURE_KPA
+    pressure_kpa = corner.static_ground_pressure_pa / 1e3
+    if not low <= round(pressure_kpa, 6) <= high:
+        found.append(
+            f"static ground pressure {pressure_kpa:.4g} kPa is outside the {low:g}-{high:g} kPa the report "
+            "applies its snow law at"
         )
     return found
 

@@ -136,6 +136,8 @@ BAD_INPUTS = [
     (["--passes", "1000000", "--snow-depth-m", "0.1"], "--passes"),
     (["--passes", "2", "--convoy-offset-m", "1e308"], "--convoy-offset-m"),
     (["--obstacle", " "], "--obstacle"),
+    (["--chirp-f1-hz", "5"], "--chirp-f1-hz"),  # it would do nothing without --chirp
+    (["--road-seed", "3"], "--road-seed"),  # nor this without --iso-road
 ]
 NO_BAD_VALUE = {"--chirp", "--out", "--spawn", "--quiet"}  # flags, and --out, tested on its own below
 
@@ -520,3 +522,18 @@ def test_sizes_and_magnitudes_are_checked_before_work_naming_the_option_given(tm
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert option in _flags(line) and reason in line, line
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_option_a_config_file_sets_twice_is_refused_naming_both_spellings(tmp_path, capsys):
+    config = tmp_path / "run.toml"
+    config.write_text("speed_kmh = 10\nspeed-kmh = 20\n")
+    assert main(["run", "--config", str(config)]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "speed-kmh" in line and "speed_kmh" in line and "set once" in line, line
+
+
+@pytest.mark.parametrize("length", ["-1", "0", "0.1"])
+def test_a_run_up_shorter_than_the_tyre_radius_gets_one_range_whatever_its_sign(length, capsys):
+    assert main(["run", "--run-up-m", length, "--quiet"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.endswith("valid range is >= the tyre radius 0.4699 m"), line

@@ -74,6 +74,7 @@ def test_the_command_says_once_that_the_radial_tyre_does_not_feel_the_lgps_groun
     [
         ({"max_depth_m": 20.0}, "max_depth_m"),
         ({"scan_step_m": 3.0}, "scan_step_m"),
+        ({"scan_step_m": 1e-6}, "scan_step_m"),  # finer than any resolution: the step is at fault, not the latter
         ({"resolution_m": 0.5}, "resolution_m"),
         ({"final_density": "ice"}, "final_density"),
     ],

@@ -469,7 +469,8 @@ def test_a_terrain_file_is_the_ground_and_the_snow_the_scene_would_give(tmp_path
         ("x_m,ground_m\n0,0\n1,flat\n", "terrain.csv:3", "expected a number in column ground_m"),
         ("x_m,ground_m\n0,0\n1\n", "terrain.csv:3", "expected a row of as many cells as the header"),
         ("x_m,ground_m\n0,0\n2,0\n1,0\n", "terrain.csv:4", "expected x_m increasing from row to row"),
-        ("x_m,ground_m,snow_depth_m\n0,0,0.1\n1,0,-0.1\n", "terrain.csv:3", "expected a snow_depth_m of at least 0"),
+        ("x_m,ground_m,snow_depth_m\n0,0,0.1\n1,0,-0.1\n", "terrain.csv:3", "expected a snow_depth_m from 0 to 5 m"),
+        ("x_m,ground_m,snow_depth_m\n0,0,0.1\n1,0,20\n", "terrain.csv:3", "expected a snow_depth_m from 0 to 5 m"),
         # fgets' 4096 bytes: the rest of a longer line is not read as a row of its own
         ("x_m,ground_m\n-10,0" + " " * 4090 + "0.5,0.3\n10,0\n", "terrain.csv:2", "expected a line of at most 4095"),
         ("", "terrain.csv", "expected a CSV whose header names x_m, ground_m"),

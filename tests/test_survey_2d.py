@@ -88,7 +88,7 @@ BAD_2D = [
     (f"{HEADER}\n0,0,0,0.1\nnan,0.2,0,0.1\n", ":3", "finite number in y_m"),
     (f"{HEADER}\n0,0,0,0.1\n,0.2,0,0.1\n", ":3", "a number in column y_m"),
     (f"{HEADER}\n0,0,0,0.1\n0,0.2,0,0.1\n0.3,0,0,0.1\n0.3,0.7,0,0.1\n", ":5", "0.5 m apart"),
-    (f"{HEADER}\n0,0,0,0.1\n0,0.2,0,-0.1\n0.3,0,0,0.1\n0.3,0.2,0,0.1\n", ":3", "depth >= 0"),
+    (f"{HEADER}\n0,0,0,0.1\n0,0.2,0,-0.1\n0.3,0,0,0.1\n0.3,0.2,0,0.1\n", ":3", "a depth in [0, 10] m"),
     (
         f"{HEADER},snow_density_gcc\n0,0,0,0.1,0.2\n0,0.2,0,0.1,0.2\n0.3,0,0,0.1,\n0.3,0.2,0,0.1,\n",
         ":4",
@@ -102,7 +102,7 @@ BAD_2D = [
     (
         f"{HEADER},snow_density_gcc\n0,0,0,0.1,0.2\n0,0.2,0,0.1,nan\n0.3,0,0,0.1,0.2\n0.3,0.2,0,0.1,0.2\n",
         ":3",
-        "density > 0",
+        "a density in [0.01, 0.917) g/cm^3",
     ),
     (f"{HEADER}\n0,0,0,0.1\n0,0.2,0\n", ":3", "a number in column snow_depth_m"),  # a short row
 ]

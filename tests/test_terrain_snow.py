@@ -233,9 +233,11 @@ BAD_TERRAIN = [
     ("x_m,ground_m,snow_depth_m\n0,0,0.1\n0,0,0.1\n", "increasing"),
     ("x_m,ground_m,snow_depth_m\n0,0,0.1\n2,0,0.1\n", "0.5 m apart"),
     ("x_m,ground_m,snow_depth_m\n0,0,0.1\n0.1,nan,0.1\n", "ground_m"),
-    ("x_m,ground_m,snow_depth_m\n0,0,0.1\n0.1,0,-0.1\n", "depth >= 0"),
+    ("x_m,ground_m,snow_depth_m\n0,0,0.1\n0.1,0,-0.1\n", "depth in [0, 10] m"),
+    ("x_m,ground_m,snow_depth_m\n0,0,0.1\n0.1,0,20\n", "bad.csv:3' is invalid: valid range is a depth in [0, 10] m"),
     ("x_m,ground_m,snow_depth_m\n0,0,0.1\n0.1,0,abc\n", "a number"),
-    ("x_m,ground_m,snow_depth_m,snow_density_gcc\n0,0,0.1,0.25\n0.1,0,0.1,-1\n", "density > 0"),
+    ("x_m,ground_m,snow_depth_m,snow_density_gcc\n0,0,0.1,0.25\n0.1,0,0.1,-1\n", "[0.01, 0.917) g/cm^3"),
+    ("x_m,ground_m,snow_depth_m,snow_density_gcc\n0,0,0.1,0.25\n0.1,0,0.1,0.95\n", "bad.csv:3"),
 ]
 
 

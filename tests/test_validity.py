@@ -55,7 +55,10 @@ def test_speed_limit_of_a_high_centred_vehicle_is_none_with_the_reason(tmp_path,
     rows = list(csv.DictReader(out.open()))
     assert [row["limited_by"] for row in rows] == ["none", "high_centred"]
     assert rows[0]["warnings"] == "" and "high-centred" in rows[1]["warnings"]
-    assert "none (limited by high_centred" in capsys.readouterr().out
+    printed = capsys.readouterr()
+    assert "none (limited by high_centred" in printed.out
+    (line,) = [line for line in printed.err.splitlines() if "high-centred" in line]  # as its row's warnings say
+    assert line.startswith("snowcontact: warning: hmmwv quarter snow 1.2 m at the limit: high-centred")
 
 
 def test_absorbed_power_of_a_road_is_rated_over_the_road_and_not_the_run_up():
@@ -126,6 +129,28 @@ def test_the_radial_tyre_says_it_does_not_feel_the_low_ground_pressure_presets_p
     assert "ground pressure 13.8 kPa" in line and "(74.8 kPa on rigid ground)" in line and "--tire-model point" in line
     assert not any("does not feel" in w for w in _warnings(lgp))  # the point tyre applies it
     assert not any("does not feel" in w for w in _warnings(INSIDE, "quarter-mujoco"))
+
+
+def test_deep_plastic_snow_says_the_trailing_wheels_resistance_is_extrapolated():
+    """[C] eq. 8 grows the rear wheel's resistance with the depth past the 37 cm it was fitted to: said where a wheel
+    runs in the rut of one ahead (plastic snow, a half car), not for a quarter car or elastic snow (no rut)."""
+    deep = replace(INSIDE, snow=SnowCover(0.5, 0.25, memory="plastic"))
+
+    def depth_warning(scenario, model):
+        (line,) = [w for w in _warnings(scenario, model) if "outside the 10-37 cm" in w]
+        return line
+
+    assert "trailing wheels' resistance, [C] eq. 8" in depth_warning(deep, "half-mujoco")
+    assert "eq. 8" not in depth_warning(deep, "quarter")
+    assert "eq. 8" not in depth_warning(replace(deep, snow=SnowCover(0.5, 0.25, memory="elastic")), "half-mujoco")
+
+
+def test_describe_says_where_the_snow_leaves_the_laws_tests(capsys):
+    assert main(["describe", "--snow-depth-m", "1.0", "--snow-density-gcc", "0.3"]) == 0
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 2 and "snow depth 1 m is outside" in lines[0] and "density 0.3 g/cm^3" in lines[1], lines
+    assert main(["describe", "--snow-depth-m", "0.145"]) == 0
+    assert capsys.readouterr().err == ""
 
 
 def test_a_run_inside_the_model_has_no_warning():

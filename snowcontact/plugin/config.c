@@ -435,7 +435,7 @@ static int read_terrain(const Reader* r, SwInstance* self, const char* path) {
       }
     }
     if (!problem && count > 0 && !(value[0] > rows[3 * (count - 1)])) problem = "x_m increasing from row to row";
-    if (!problem && value[2] < 0.0) problem = "a snow_depth_m of at least 0";
+    if (!problem && !(value[2] >= 0.0 && value[2] <= 5.0)) problem = "a snow_depth_m from 0 to 5 m (the key's range)";
     if (problem) {
       fclose(file);
       free(rows);
