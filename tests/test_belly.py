@@ -115,3 +115,33 @@ def test_a_run_in_snow_that_carries_the_belly_starts_at_rest_on_tyres_and_belly(
     early = result.time_s < 0.1
     for wheel in result.wheels.values():
         assert np.ptp(wheel["wheel_z_m"][early]) < 5e-3 and np.min(wheel["normal_force_n"]) > 0.0
+
+
+def test_a_full_car_on_snow_deeper_on_one_side_starts_with_its_weight_and_moments_balanced(tmp_path):
+    """A 2-D survey 1.0 m deep under the right track and 1.4 m under the left: the tyres and the belly carry the
+    weight, and the left and right tracks' and the front and rear axles' loads each balance theirs, the body placed
+    by its heave, pitch and roll (four wheel heights solved apart placed the body off them: the rear right tyre
+    carried 25 kN of the 27.6 kN weight and the loads summed to 1.5 times it)."""
+    from snowcontact import resolve_run
+    from snowcontact.models import model_named
+    from snowcontact.multibody.prepare import prepare_run
+    from snowcontact.scenario import survey_scenario
+    from snowcontact.terrain import read_terrain_file
+
+    path = tmp_path / "drift.csv"
+    rows = [f"{y:g},{x:g},0,{1.2 + 0.2 * y:g},0.25" for y in (-1, -0.5, 0, 0.5, 1) for x in np.arange(-6, 6.01, 0.5)]
+    path.write_text("y_m,x_m,ground_m,snow_depth_m,snow_density_gcc\n" + "\n".join(rows) + "\n")
+    scenario = survey_scenario(HMMWV, read_terrain_file(path), speed_kmh=8.0)
+    run = prepare_run(resolve_run(scenario, "full-mujoco"))
+    weights_n = np.array([corner.static_load_n for corner in model_named("full-mujoco").corners(HMMWV)])
+    excess_n, belly_n = np.zeros(weights_n.size), 0.0
+    for contact, (_, wheels) in zip(run.contacts, run.tracks, strict=True):
+        x, z = contact.wheel_positions(run.data)
+        forces = contact.evaluate(x, z, contact.belly_point(run.data))
+        excess_n[wheels] = forces.fz_n + forces.belly_load_n - weights_n[wheels]
+        belly_n += float(np.sum(forces.belly_load_n))
+    assert belly_n > 0.3 * weights_n.sum()
+    (_, left), (_, right) = run.tracks
+    rear = [wheel for wheel in range(weights_n.size) if wheel not in (left[0], right[0])]
+    for wheels in (left, right, rear):
+        assert abs(excess_n[wheels].sum()) < 1e-9 * weights_n.sum(), excess_n

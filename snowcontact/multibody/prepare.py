@@ -265,7 +265,7 @@ def _set_initial_state(mj_model, data, scenario, contacts, tracks, corners, whee
                 centre_z[wheel] = _static_height_m(contact, offsets, index, corner, digest)
     _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, centre_z)
     if setup.drive == "torque":
-        _rest_on_the_belly(mj_model, data, contacts, tracks, corners, wheel_offsets, front_x0, centre_z)
+        _rest_on_the_belly(mj_model, data, contacts, tracks, corners, wheel_offsets)
 
 
 def _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, centre_z) -> None:
@@ -292,29 +292,46 @@ def _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, centre
         data.qpos[mj_model.joint("roll").qposadr[0]] = math.asin(sin_roll)
 
 
-def _rest_on_the_belly(mj_model, data, contacts, tracks, corners, wheel_offsets, front_x0, centre_z) -> None:
+def _rest_on_the_belly(mj_model, data, contacts, tracks, corners, wheel_offsets) -> None:
     """Where the belly meets the snow at the tyres' statics (deep snow), the statics with its support: the snow
     carries part of the vehicle on its belly, through the wheel centres (``WheelForces.belly_load_n``), so each
     tyre carries its static load less its share and the body stands higher, pressing the belly less. Solved for
-    every wheel's height at once (``scipy.optimize.root``), from the body placed at ``centre_z``; nothing changes
-    where the belly stays clear."""
-
-    def placed_loads_n(z: np.ndarray) -> np.ndarray:
-        """Each wheel's load on its tyre and its share of the belly's, with the wheel centres at z."""
-        _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, z)
-        mujoco.mj_kinematics(mj_model, data)
-        loads = np.zeros(len(corners))
-        for contact, (_, wheels) in zip(contacts, tracks, strict=True):
-            x, _ = contact.wheel_positions(data)
-            forces = contact.evaluate(x, z[wheels], contact.belly_point(data))
-            loads[wheels] = forces.fz_n + forces.belly_load_n
-        return loads
-
+    the body's heave, pitch and roll (those it has) with every suspension at its static length
+    (``scipy.optimize.root``): the wheels' loads balance the weight and its moments. A quarter or half car rests
+    so with every wheel at its own load; a full car on snow that differs from side to side keeps the part of its
+    wheels' excess that twists the body (one wheel pair's against the other's), which its suspension would take
+    up. Nothing changes where the belly stays clear."""
     mujoco.mj_kinematics(mj_model, data)  # the body as the tyres' statics placed it (_set_initial_state)
     if not any(contact.belly_forces_n(*contact.belly_point(data))[0] > 0.0 for contact in contacts):
         return  # the belly clears the snow (found without evaluating the tyres: every driven run's start asks)
+    names = [
+        name for name in ("heave", "pitch", "roll") if mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, name) >= 0
+    ]
+    body_qpos = np.array([mj_model.joint(name).qposadr[0] for name in names])
     weights_n = np.array([corner.static_load_n for corner in corners])
-    solution = root(lambda z: (placed_loads_n(z) - weights_n) / weights_n, centre_z, method="hybr", tol=1e-13)
+    arms = [np.ones(len(corners))]  # of the weight, and of its moments about the front axle and the centre line
+    if "pitch" in names:
+        arms.append(np.asarray(wheel_offsets, float) / -float(np.min(wheel_offsets)))
+    if "roll" in names:
+        (_, left), (_, right) = tracks
+        lateral = np.zeros(len(corners))
+        lateral[left], lateral[right] = 1.0, -1.0
+        arms.append(lateral)
+
+    def imbalance(body: np.ndarray) -> np.ndarray:
+        """The wheels' loads on tyres and belly less their weights, and their moments, with the body at ``body``."""
+        data.qpos[body_qpos] = body
+        mujoco.mj_kinematics(mj_model, data)
+        loads = np.zeros(len(corners))
+        for contact, (_, wheels) in zip(contacts, tracks, strict=True):
+            x, z = contact.wheel_positions(data)
+            forces = contact.evaluate(x, z, contact.belly_point(data))
+            loads[wheels] = forces.fz_n + forces.belly_load_n
+        excess = (loads - weights_n) / weights_n.sum()
+        return np.array([arm @ excess for arm in arms])
+
+    start = data.qpos[body_qpos].copy()
+    solution = root(imbalance, start, method="hybr", tol=1e-13)
     if not solution.success:
-        raise ArithmeticError(f"no static rest on the belly from wheel heights {centre_z} m: {solution.message}")
-    _place_body(mj_model, data, tracks, corners, wheel_offsets, front_x0, solution.x)
+        raise ArithmeticError(f"no static rest on the belly from the body's {names} = {start}: {solution.message}")
+    data.qpos[body_qpos] = solution.x
