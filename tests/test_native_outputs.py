@@ -273,7 +273,7 @@ def test_compiled_plastic_run_records_and_ruts_as_the_python_run(model, setup_na
     assert mujoco.get_mjcb_passive() is None
 
 
-@pytest.mark.parametrize(("model", "run_up_m"), [("quarter-mujoco", 2.0), ("full-mujoco", 1.0)])
+@pytest.mark.parametrize(("model", "run_up_m"), [("quarter-mujoco", 2.0), ("full-mujoco", 0.5)])
 def test_compiled_loop_stops_where_the_python_loop_stops(model, run_up_m):
     """A weak drive in deep snow stalls at bump 1's face: both loops stop at the same step and place, also with
     two tracks (two plugin instances, the first keeping the drive's limit flag)."""

@@ -55,8 +55,13 @@ def setup_id(setup: VehicleSetup) -> str:
     return f"{setup.tire_model}-{setup.contact_force}-{setup.drive}-{setup.ray_count}"
 
 
-def _scenario(snow: SnowCover):
-    return obstacle_scenario(HMMWV, "bump1", snow=snow, profile="point", run_up_m=1.0, run_out_m=1.0)
+def _scenario(snow: SnowCover, speed_kmh: float | None = None):
+    return obstacle_scenario(HMMWV, "bump1", speed_kmh, snow=snow, profile="point", run_up_m=1.0, run_out_m=1.0)
+
+
+HALF_CAR_RUN_SPEED_KMH = 16.0
+"""The half car's whole runs cross bump 1 at twice its test speed: half the steps of the Python reference (its radial
+tyre's run took 90 s at 8 km/h), and the rear wheel leaves the ground, a branch of its own."""
 
 
 def _close(python: np.ndarray, compiled: np.ndarray, floor: float) -> float:
@@ -125,7 +130,7 @@ RUN_CASES = [
 @pytest.mark.parametrize(("model", "setup_name", "snow_name"), RUN_CASES)
 def test_compiled_run_gives_the_python_run(model, setup_name, snow_name, monkeypatch):
     setup, snow = SETUPS[setup_name], SNOWS[snow_name]
-    scenario = _scenario(snow)
+    scenario = _scenario(snow, HALF_CAR_RUN_SPEED_KMH if model == "half-mujoco" else None)
     ruts = {backend: RutMemory(-5.0, 10.0) if snow.memory == "plastic" else None for backend in ("python", "compiled")}
     python = simulate(scenario, model, rut=ruts["python"], backend="python", setup=setup)
 

@@ -81,17 +81,24 @@ def test_one_ray_is_the_point_tyre():
 
 
 @pytest.mark.parametrize(
-    ("depth_m", "memory", "drive"),
-    [(0.0, "elastic", "constant-speed"), (0.145, "elastic", "constant-speed"), (0.145, "plastic", "torque")],
+    ("depth_m", "memory", "drive", "model", "backend"),
+    [
+        (0.0, "elastic", "constant-speed", "half-mujoco", "python"),
+        (0.145, "elastic", "constant-speed", "half-mujoco", "python"),
+        # The driven wheels on plastic snow: the reference on one wheel (a half car's run takes it a minute), the
+        # plugin with the rear wheel in the front's rut.
+        (0.145, "plastic", "torque", "quarter-mujoco", "python"),
+        (0.145, "plastic", "torque", "half-mujoco", "compiled"),
+    ],
 )
-def test_a_one_ray_radial_tyre_runs_as_the_point_tyre_bit_for_bit(depth_m, memory, drive):
+def test_a_one_ray_radial_tyre_runs_as_the_point_tyre_bit_for_bit(depth_m, memory, drive, model, backend):
     scenario = obstacle_scenario(
         HMMWV, "bump1", snow=SnowCover(depth_m, memory=memory), profile="point", run_up_m=1.0, run_out_m=1.0
     )
     one_ray = VehicleSetup("radial", "normal", drive, ray_count=1)
     point = VehicleSetup("point", "vertical", drive)
-    runs = [simulate(scenario, "half-mujoco", setup=s, backend="python") for s in (one_ray, point)]
-    for wheel in ("front", "rear"):
+    runs = [simulate(scenario, model, setup=s, backend=backend) for s in (one_ray, point)]
+    for wheel in runs[1].wheels:
         for name in ("normal_force_n", "sinkage_m", "wheel_z_m", "longitudinal_force_n", "motion_resistance_n"):
             assert np.array_equal(runs[0].wheels[wheel][name], runs[1].wheels[wheel][name]), (wheel, name)
 
