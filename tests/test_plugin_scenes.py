@@ -282,6 +282,16 @@ def test_a_good_config_compiles_and_its_wheel_sinks():
         ({"trailing_coefficients": "0 0.05"}, r"'trailing_coefficients' is '0 0.05': expected 1 number in \[0, 1\]"),
         ({"trailing_coefficients": "2"}, r"'trailing_coefficients' is '2': expected 1 number in \[0, 1\], one per"),
         ({"bulldozing_weight_per_m": None}, r"'bulldozing_weight_per_m' is missing: expected a number in \[0, 1000\]"),
+        ({"snow_depth_m": " "}, r"config key 'snow_depth_m' is ' ': expected a number in \[0, 5\]"),  # not 0
+        ({"track_y_m": " "}, r"config key 'track_y_m' is ' ': expected a number"),  # nor its default
+        ({**DRIVEN, "integral_n_per_m": "0"}, r"'integral_n_per_m' is '0': expected a number in \[1e-06, 1e\+09\]"),
+        ({"run_in_sinkage_m": "0.1"}, r"'run_in_sinkage_m' is '0.1': expected at most the snow's z_w at x = 0, 0.0725"),
+        # Keys the instance's tyre, drive or snow leaves unused are checked all the same.
+        ({"target_speed_mps": "-5"}, r"'target_speed_mps' is '-5': expected a number in \[0, 100\]"),
+        ({"travel_joint": "rail"}, "config key 'travel_joint' is 'rail': expected the name of a joint"),
+        ({"ray_law": "cubic"}, "config key 'ray_law' is 'cubic': expected one of: square-root linear"),
+        ({"ray_count": "2.5"}, "config key 'ray_count' is '2.5': expected a whole number"),
+        ({"snow_memory": "elastic", "trailing_coefficients": "7"}, r"'trailing_coefficients' is '7': expected 1 num"),
     ],
 )
 def test_a_bad_config_is_refused_at_compile_naming_the_key_its_value_and_the_valid_range(change, message):
@@ -408,6 +418,65 @@ def test_the_snow_can_be_a_height_field_of_the_scene():
     depth_m = np.clip(0.29 * (x + 11.0) / 10.0, 0.0, 0.29)
     np.testing.assert_allclose(max_sinkage, depth_m * (1 - 0.25 / 0.5), atol=1e-12)
     del mj_model
+
+
+def test_a_run_in_rut_deeper_than_a_snow_geoms_z_w_is_refused_at_compile():
+    """The height field's snow is 0.29 m deep at x = 0: z_w 0.145 m, and no run-in rut deeper."""
+    without_depth = {k: v for k, v in GOOD.items() if k != "snow_depth_m"}
+    geom = '<geom name="snow" type="hfield" hfield="drift" pos="-1 0 0" contype="0" conaffinity="0"/>'
+    config = {**without_depth, "snow_surface_geom": "snow"}
+    mujoco.MjModel.from_xml_string(_snow_scene(geom, {**config, "run_in_sinkage_m": "0.14"}))
+    with pytest.raises(ValueError, match=r"'run_in_sinkage_m' is '0.15': expected at most the snow's z_w at x = 0"):
+        mujoco.MjModel.from_xml_string(_snow_scene(geom, {**config, "run_in_sinkage_m": "0.15"}))
+
+
+def _bump_scene() -> mujoco.MjModel:
+    bump = '<geom name="bump" type="box" size="0.2 1 0.05" pos="0.5 0 0"/>'
+    return mujoco.MjModel.from_xml_string(
+        _quarter_scene(GOOD).replace('<geom name="ground"', bump + '<geom name="ground"')
+    )
+
+
+def _surface(data: mujoco.MjData) -> np.ndarray:
+    binding = SwBinding.from_address(int(data.plugin_data[0]))
+    return np.ctypeslib.as_array(binding.surface_z, (binding.samples,)).copy()
+
+
+def test_a_reset_samples_the_ground_the_model_has_then_and_a_rollout_each_models_own():
+    """Moving a geom of the model, then mj_resetData, gives the run on the moved ground; mujoco.rollout stepping
+    one mjData with a model with the bump and one without gives each its own ground, as a loop of its own does."""
+    from mujoco import rollout
+
+    bumped, flat = _bump_scene(), _bump_scene()
+    flat.geom("bump").pos[2] = -1.0  # under the plane: no bump
+    data = mujoco.MjData(bumped)
+    mujoco.mj_step(bumped, data)
+    assert _surface(data).max() == pytest.approx(0.05 + 0.145, abs=1e-6)  # the bump's top under the snow
+    bumped.geom("bump").pos[2] = -1.0
+    mujoco.mj_resetData(bumped, data)
+    mujoco.mj_step(bumped, data)
+    assert _surface(data).max() == pytest.approx(0.145, abs=1e-12)
+    bumped.geom("bump").pos[2] = 0.0
+
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    start = np.empty(mujoco.mj_stateSize(bumped, spec))
+    mujoco.mj_resetData(bumped, data)
+    data.joint("travel").qvel[0] = 2.0  # m/s: over the bump in the steps below
+    mujoco.mj_getState(bumped, data, start, spec)
+    steps, own = 1500, []
+    for model in (bumped, flat):
+        alone = mujoco.MjData(model)
+        mujoco.mj_setState(model, alone, start, spec)
+        states = np.empty((steps, start.size))
+        for step in range(steps):
+            mujoco.mj_step(model, alone)
+            mujoco.mj_getState(model, alone, states[step], spec)
+        own.append(states)
+    assert not np.array_equal(own[0], own[1])  # the bump moved the wheel
+    for models in ([bumped, flat], [flat, bumped]):
+        rolled, _ = rollout.rollout(models, mujoco.MjData(bumped), np.stack([start, start]), nstep=steps)
+        for index, model in enumerate(models):
+            np.testing.assert_array_equal(rolled[index], own[0 if model is bumped else 1])
 
 
 def test_a_snow_geom_nowhere_above_the_ground_and_two_snows_are_refused():

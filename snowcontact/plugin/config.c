@@ -77,7 +77,7 @@ static const Key g_keys[] = {
     {"travel_joint", 0, 0, NULL, "the slide joint along the track (torque drive)"},
     {"target_speed_mps", 0, 100, NULL, "the speed controller's target, m/s"},
     {"proportional_n_per_mps", 0, 1e9, NULL, "its proportional gain, N per m/s"},
-    {"integral_n_per_m", 0, 1e9, NULL, "its integral gain, N/m"},
+    {"integral_n_per_m", 1e-6, 1e9, NULL, "its integral gain, N/m (the holding force is its integral times it)"},
     {"wheel_force_limit_n", 0, 1e9, NULL, "the largest drive force per wheel, N"},
     {"holding_force_n", -1e9, 1e9, NULL, "the drive force that holds the speed at the start, all wheels, N"},
     {"belly_body", 0, 0, NULL, "the body whose underside drags in the snow (torque drive; none: no belly)"},
@@ -145,8 +145,9 @@ static int number(const Reader* r, const char* name, double fallback, double* ou
   char* end;
   errno = 0;
   double parsed = strtod(value, &end);
+  int converted = end != value;  // blanks alone convert nothing: not a number, nor the fallback
   while (*end == ' ') end++;
-  if (end == value || *end || errno || !(parsed >= key->low && parsed <= key->high)) {
+  if (!converted || *end || errno || !(parsed >= key->low && parsed <= key->high)) {
     return fail(r, name, value, expected);
   }
   *out = parsed;
@@ -235,6 +236,39 @@ static int wheel_names(const Reader* r, int* count, int* ids) {
     w += n;
   }
   return *count ? 0 : fail(r, "wheels", value, expected);
+}
+
+// Every key given is checked, also one the instance's tyre, drive or snow leaves unused (a typo among the torque
+// drive's keys is found under constant speed too): numbers against their ranges, words against their choices,
+// names against the model's bodies and joints, lists by their length.
+static int check_given(const Reader* r, int wheels) {
+  for (int i = 0; i < KEY_COUNT; i++) {
+    const Key* key = &g_keys[i];
+    const char* value = text(r, key->name);
+    double numbers_read[SW_MAX_WHEELS > 3 ? SW_MAX_WHEELS : 3];
+    int index;
+    if (!value[0] || !strcmp(key->name, "wheels")) continue;
+    if (key->words) {
+      if (word(r, key->name, 0, &index)) return -1;
+    } else if (!strcmp(key->name, "travel_joint")) {
+      if (object(r, key->name, value, mjOBJ_JOINT, 0, &index)) return -1;
+    } else if (!strcmp(key->name, "belly_body")) {
+      if (object(r, key->name, value, mjOBJ_BODY, 0, &index)) return -1;
+    } else if (!strcmp(key->name, "belly_offset_m")) {
+      if (numbers(r, key->name, 3, "3 numbers, m", numbers_read)) return -1;
+    } else if (!strcmp(key->name, "trailing_coefficients")) {
+      char expected[200];
+      snprintf(expected, sizeof(expected), "%d number%s in [0, 1], one per wheel, front to rear", wheels,
+               wheels == 1 ? "" : "s");
+      if (numbers(r, key->name, wheels, expected, numbers_read)) return -1;
+    } else if (key->low < key->high) {
+      if (number(r, key->name, 0.0, numbers_read)) return -1;
+      if (!strcmp(key->name, "ray_count") && numbers_read[0] != floor(numbers_read[0])) {
+        return fail(r, key->name, value, "a whole number of rays");
+      }
+    }
+  }
+  return 0;
 }
 
 static int configured(const mjModel* m, int instance) {
@@ -485,6 +519,20 @@ static double terrain_at(const SwInstance* self, int c, double x) {
   return slope * (x - a[0]) + a[c];
 }
 
+// The run-in rut the front wheel left behind x = 0 is no deeper than the snow there compacts: its z_w.
+static int run_in_fits(const Reader* r, const SwInstance* self, double max_sinkage) {
+  if (!(self->run_in_sinkage > max_sinkage * (1.0 + 1e-12))) return 0;
+  char expected[200];
+  snprintf(expected, sizeof(expected), "at most the snow's z_w at x = 0, %g m: a rut no deeper than it compacts",
+           max_sinkage);
+  return fail(r, "run_in_sinkage_m", text(r, "run_in_sinkage_m"), expected);
+}
+
+// The snow's z_w (snow.wong_max_sinkage_m) of a depth.
+static double max_sinkage_of(const SwInstance* self, double depth) {
+  return depth * (1.0 - self->density / (depth > 0 ? self->final_density : 1.0));
+}
+
 static double* take(double** cursor, int64_t count) {
   double* start = *cursor;
   *cursor += count;
@@ -498,7 +546,9 @@ int sw_configure(const mjModel* m, mjData* d, int instance, SwInstance* self, ch
   Shape s;
   int ids[SW_MAX_WHEELS], force, unilateral, drive, wheels;
   double depth, density, final_density, strength_per_gcc, friction_deg;
-  if (shape(&r, &s) || wheel_names(&r, &wheels, ids) || wheels_shared(&r, ids, wheels)) return -1;
+  if (shape(&r, &s) || wheel_names(&r, &wheels, ids) || wheels_shared(&r, ids, wheels) || check_given(&r, wheels)) {
+    return -1;
+  }
   if (word(&r, "contact_force", 0, &force) || word(&r, "unilateral", 0, &unilateral) ||
       word(&r, "drive", 0, &drive)) {
     return -1;
@@ -531,6 +581,12 @@ int sw_configure(const mjModel* m, mjData* d, int instance, SwInstance* self, ch
   }
   if ((depth > 0 || self->snow_geom >= 0 || self->terrain_depth) && !(final_density > density)) {
     return fail(&r, "final_density_gcc", text(&r, "final_density_gcc"), "a density above snow_density_gcc");
+  }
+  self->density = density;
+  self->final_density = final_density;
+  // The snow's depth along the track is known here unless a geom or the file gives it (then: at sampling).
+  if (s.plastic && !self->terrain_depth && self->snow_geom < 0 && run_in_fits(&r, self, max_sinkage_of(self, depth))) {
+    return -1;
   }
   double half_angle_deg = 90.0, ray_stiffness = b->tire_stiffness, onset = 0.0;
   int ray_law = 1;  // the point tyre's one ray is linear
@@ -623,8 +679,6 @@ int sw_configure(const mjModel* m, mjData* d, int instance, SwInstance* self, ch
 
   for (int64_t k = 0; k < n; k++) ((double*)b->surface_x)[k] = s.start + s.spacing * (double)k;
   self->snow_depth = depth;
-  self->density = density;
-  self->final_density = final_density;
   self->strength_per_gcc = strength_per_gcc;
   self->ground_top = SW_GROUND_RAY_HEIGHT_M;
 
@@ -651,6 +705,8 @@ int sw_configure(const mjModel* m, mjData* d, int instance, SwInstance* self, ch
   b->commits = 1;
   self->instance = instance;
   self->configured = 1;
+  self->model = m;
+  self->state_size = m->plugin_statenum[instance];
   return 0;
 }
 
@@ -727,7 +783,7 @@ int sw_sample_track(const mjModel* m, const mjData* d, SwInstance* self, char* e
     z[k] = ground + depth;  // the virgin snow surface
     top[k] = z[k];
     // The snow's constants (snow.wong_max_sinkage_m, params.snow_strength_pa, snow.wong_kappa_per_m).
-    double max_sinkage = depth * (1.0 - self->density / (depth > 0 ? self->final_density : 1.0));
+    double max_sinkage = max_sinkage_of(self, depth);
     double strength = self->strength_per_gcc * self->density;
     double kappa = max_sinkage > 0 ? b->tire_stiffness / (b->contact_area * strength) : 1.0;
     ((double*)b->strength)[k] = strength;
@@ -745,6 +801,13 @@ int sw_sample_track(const mjModel* m, const mjData* d, SwInstance* self, char* e
   }
   // np.gradient on a uniform grid: central differences inside, one-sided at the ends.
   double h = b->surface_x[1] - b->surface_x[0];
+  if (b->rut_nodes > 0 && b->surface_x[0] < 0.0) {  // the run-in rut lies behind x = 0 (sw_start)
+    int64_t k = (int64_t)floor((0.0 - b->surface_x[0]) / h);
+    k = k > n - 2 ? n - 2 : k;
+    double fraction = (0.0 - b->surface_x[k]) / h, low = b->max_sinkage[k], high = b->max_sinkage[k + 1];
+    Reader r = {m, self->instance, error, error_size};
+    if (run_in_fits(&r, self, low + (fraction > 1.0 ? 1.0 : fraction) * (high - low))) return -1;
+  }
   for (int64_t k = 1; k < n - 1; k++) slope[k] = (z[k + 1] - z[k - 1]) / (2.0 * h);
   slope[0] = (z[1] - z[0]) / h;
   slope[n - 1] = (z[n - 1] - z[n - 2]) / h;

@@ -1207,13 +1207,35 @@ static void reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, int
   memset(plugin_state, 0, sizeof(mjtNum) * m->plugin_statenum[instance]);
   int lead = 1;  // the speed controller's integral lives in the first instance
   for (int i = 0; i < instance; i++) lead = lead && m->plugin[i] != g_slot;
-  if (plugin_data) sw_start((const SwInstance*)plugin_data, plugin_state, lead);
+  if (!plugin_data) return;
+  SwInstance* self = (SwInstance*)plugin_data;
+  sw_start(self, plugin_state, lead);
+  self->sampled = 0;  // a configured instance samples the ground again: the model's geoms may have moved since
 }
 
-// A configured instance takes its track's samples at its first evaluation, when the geoms' poses are known.
-static int ready(const mjModel* m, const mjData* d, int instance) {
+// A configured instance stepped with another model than it was configured from (mujoco.rollout steps one mjData
+// with each of its models) configures itself again from that one: its keys, wheels and ground are that model's.
+static void rebind(const mjModel* m, mjData* d, int instance) {
+  SwInstance* self = (SwInstance*)d->plugin_data[instance];
+  if (m->plugin_statenum[instance] != self->state_size) {
+    mju_error("snowcontact.wong instance '%s': stepped with a model whose plugin state has %d numbers, not the %d "
+              "of the model its mjData was made for (a track or rut of another length)",
+              sw_instance_name(m, instance), m->plugin_statenum[instance], self->state_size);
+  }
+  free(self->owned);
+  free(self->terrain);
+  memset(self, 0, sizeof(*self));
+  self->binding.belly_body = -1;
+  char error[600];
+  if (sw_configure(m, d, instance, self, error, sizeof(error))) mju_error("%s", error);
+}
+
+// A configured instance takes its track's samples at its first evaluation, when the geoms' poses are known, and
+// again at the first after a reset.
+static int ready(const mjModel* m, mjData* d, int instance) {
   SwInstance* self = (SwInstance*)d->plugin_data[instance];
   if (!self || (!self->binding.bound && !self->configured)) return 0;
+  if (self->configured && self->model != m) rebind(m, d, instance);
   if (self->configured && !self->sampled) {
     char error[600];
     if (sw_sample_track(m, d, self, error, sizeof(error))) mju_error("%s", error);

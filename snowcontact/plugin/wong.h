@@ -161,6 +161,8 @@ typedef struct {
 typedef struct {
   SwBinding binding;
   int configured;    // its <config> names its wheels: it binds itself (config.c)
+  const mjModel* model;  // the model it was configured from, and its plugin state's size there
+  int state_size;
   int instance;      // its plugin instance
   int sampled;       // the track's samples are taken (at the first evaluation: they need the geoms' poses)
   double track_y;    // where the track runs across the ground, m
