@@ -1228,14 +1228,16 @@ static void rebind(const mjModel* m, mjData* d, int instance) {
   self->binding.belly_body = -1;
   char error[600];
   if (sw_configure(m, d, instance, self, error, sizeof(error))) mju_error("%s", error);
+  self->model = m;  // also where that model's instance names no wheels: it then adds no force
+  self->state_size = m->plugin_statenum[instance];
 }
 
 // A configured instance takes its track's samples at its first evaluation, when the geoms' poses are known, and
 // again at the first after a reset.
 static int ready(const mjModel* m, mjData* d, int instance) {
   SwInstance* self = (SwInstance*)d->plugin_data[instance];
+  if (self && self->model && self->model != m) rebind(m, d, instance);  // only a configured one knows its model
   if (!self || (!self->binding.bound && !self->configured)) return 0;
-  if (self->configured && self->model != m) rebind(m, d, instance);
   if (self->configured && !self->sampled) {
     char error[600];
     if (sw_sample_track(m, d, self, error, sizeof(error))) mju_error("%s", error);
