@@ -44,7 +44,7 @@ def simulate_study(quick: bool) -> dict:
     elastic = scenario("elastic")
     plastic = scenario("plastic")
     wheelbase = HalfCar.from_front_corner(vehicle("lgp")).wheelbase_m
-    rut = RutMemory(-wheelbase - 1.0, plastic.distance_m + 1.0)
+    rut = RutMemory(-wheelbase - 1.0, plastic.distance_m + wheelbase + 1.0)  # the rear wheel runs a wheelbase on
     runs = {
         "elastic": simulate(elastic, "half-mujoco", setup=REPORT_SETUP),
         "plastic": simulate(plastic, "half-mujoco", rut=rut, setup=REPORT_SETUP),

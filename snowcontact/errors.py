@@ -8,6 +8,7 @@ Python API raises it as a ``ValueError``.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Iterable
 
 
@@ -34,9 +35,18 @@ class ParameterError(ValueError):
         return type(self), (self.name, self.value, self.valid)
 
 
+def check_type(name: str, value: object, kind: type | tuple[type, ...], described: str) -> None:
+    """Refuse a value that is not a ``kind`` (``described`` says what is expected: ``a SnowCover``)."""
+    if not isinstance(value, kind):
+        raise ParameterError(name, value, described)
+
+
 def check_finite(name: str, value: float) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ParameterError(name, value, "a finite number")
+        # A numpy float32 or int64 is a number, but kept in a frozen parameter it would carry its own precision
+        # into the physics: refused, saying how to pass it.
+        hint = f" (a Python int or float: float({value!r}))" if isinstance(value, numbers.Real) else ""
+        raise ParameterError(name, value, f"a finite number{hint}")
     if not math.isfinite(value):
         raise ParameterError(name, value, "a finite number")
     return float(value)

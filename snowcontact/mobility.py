@@ -22,8 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from snowcontact.errors import ParameterError, check_choice, check_finite, check_positive
+from snowcontact.models import MODELS
 from snowcontact.params import MAX_SNOW_DEPTH_M
 from snowcontact.snow import FINAL_DENSITY_READINGS
+from snowcontact.tire import TIRE_MODELS
 
 MIN_RESOLUTION_M = 1e-3
 """Finest depth resolution a search takes, m: a millimetre, far below what the snow's depth is known to."""
@@ -132,6 +134,8 @@ class MobilitySearch:
     final_density: str = "crrel"
 
     def __post_init__(self) -> None:
+        check_choice("model", self.model, tuple(name for name, model in MODELS.items() if model.multibody))
+        check_choice("tire_model", self.tire_model, TIRE_MODELS)
         check_choice("final_density", self.final_density, FINAL_DENSITY_READINGS)
         check_positive("speed_kmh", self.speed_kmh)
         check_positive("max_depth_m", self.max_depth_m)
@@ -155,6 +159,10 @@ class MobilitySearch:
         searched (what ``resolve_run`` refuses names ``speed_kmh`` for a run too long for the memory budget)."""
         from snowcontact.runs import resolve_run
 
+        if isinstance(vehicles, str) or not isinstance(vehicles, Sequence):  # "hmmwv" would be five vehicles
+            raise ParameterError("vehicles", vehicles, "a sequence of vehicle names, e.g. ['hmmwv']")
+        if not isinstance(densities_gcc, Sequence):
+            raise ParameterError("densities_gcc", densities_gcc, "a sequence of densities, g/cm^3, e.g. [0.25]")
         for vehicle_name in vehicles:
             for density_gcc in densities_gcc:
                 scenario = mobility_scenario(
@@ -287,6 +295,8 @@ def mobility_limits(
     """``mobility_limit`` of every vehicle at every density, on ``workers`` processes; ``progress(done, total)``.
     Every case is checked first (``MobilitySearch.check``)."""
     search.check(vehicles, densities_gcc)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ParameterError("workers", workers, "an integer >= 1")
     cases = [(vehicle, density, search) for vehicle in vehicles for density in densities_gcc]
     if progress is not None:
         progress(0, len(cases))

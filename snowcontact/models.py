@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Literal, get_args
 
 from snowcontact.errors import ParameterError, check_choice
 from snowcontact.scenario import TRACK_Y_M, Scenario
+from snowcontact.snow import RutMemory
 from snowcontact.terrain import CircularBump, FlatGround
 from snowcontact.tire import VehicleSetup
 from snowcontact.vehicles import FullCar, HalfCar, VehicleCorner
@@ -133,6 +134,10 @@ class Model:
         from snowcontact.multibody.stepping import mujoco_blocks
 
         yield from mujoco_blocks(run, progress)
+        # The snow it pressed holds its wheels' ruts: a later run there meets them ahead (trailing_resistance_n).
+        memories = [run.field] if run.field is not None else [run.rut] if isinstance(run.rut, RutMemory) else run.rut
+        for memory in {id(memory): memory for memory in memories or ()}.values():
+            memory.wheels_through += len(self.corners(run.scenario.corner)) // len(self.tracks)
 
 
 def check_contact(scenario: Scenario, ground_contact: str, setup: VehicleSetup) -> None:

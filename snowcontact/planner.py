@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from snowcontact.errors import ParameterError, check_positive
+from snowcontact.errors import ParameterError, check_positive, check_type
 from snowcontact.ride import ABSORBED_POWER_LIMIT_W, SHOCK_LIMIT_G, CrossingMetrics
 from snowcontact.run_spec import RunSpec
 from snowcontact.validity import validity_warnings
@@ -111,6 +111,8 @@ def speed_limits(
     """The speed limit of each case (``speed_limit``), every case and both ends of the range checked before any
     run; ``progress(done, total)`` after each case."""
     check_search(accel_limit_g, min_speed_kmh, max_speed_kmh, resolution_kmh, absorbed_power_limit_w)
+    if not isinstance(specs, Sequence) or not all(isinstance(spec, RunSpec) for spec in specs):
+        raise ParameterError("specs", specs, "a sequence of RunSpec, one per case")
     for spec in specs:  # the fastest run searched must be a valid run too
         for speed_kmh in (min_speed_kmh, max_speed_kmh):
             try:
@@ -148,6 +150,7 @@ def speed_limit(
     absorbed_power_limit_w: float = ABSORBED_POWER_LIMIT_W,
 ) -> SpeedLimit:
     """Highest speed (within ``resolution_kmh``) keeping the run acceptable."""
+    check_type("spec", spec, RunSpec, "a RunSpec (its speed_kmh is searched)")
     check_search(accel_limit_g, min_speed_kmh, max_speed_kmh, resolution_kmh, absorbed_power_limit_w)
 
     cache: dict[float, tuple[CrossingMetrics, tuple[str, ...]]] = {}

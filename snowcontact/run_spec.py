@@ -231,6 +231,8 @@ class RunSpec:
     def __post_init__(self) -> None:
         for spec_field in dataclasses.fields(self):
             choices, value = spec_field.metadata["choices"], getattr(self, spec_field.name)
+            if isinstance(spec_field.default, bool) and not isinstance(value, bool):  # "no" would read as true
+                raise ParameterError(spec_field.name, value, "True or False")
             if isinstance(value, str) and not value.strip():
                 raise ParameterError(spec_field.name, value, "a non-empty value (leave the option out for its default)")
             if choices is not None and value is not None:

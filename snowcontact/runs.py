@@ -15,7 +15,7 @@ import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
-from snowcontact.errors import ParameterError, check_choice, check_finite, check_positive
+from snowcontact.errors import ParameterError, check_choice, check_finite, check_positive, check_type
 from snowcontact.models import BACKENDS, Backend, GroundContact, Model, ModelName, model_named
 from snowcontact.multibody.track import WINDOW_AHEAD_M
 from snowcontact.params import HMMWV_WHEELBASE_M
@@ -83,6 +83,7 @@ def resolve_run(
     Raises:
         ParameterError: an input the model, the contact or the run cannot have, naming it.
     """
+    check_type("scenario", scenario, Scenario, "a Scenario (obstacle_scenario, road_scenario, ...)")
     entry = model_named(model)
     check_choice("backend", backend, BACKENDS)
     setup = entry.default_setup(ground_contact) if setup is None else setup
@@ -96,11 +97,14 @@ def resolve_run(
     if not entry.multibody and lateral_offset_m != 0.0:
         raise ParameterError("lateral_offset_m", lateral_offset_m, f"0 for model {entry.name} (no snow field)")
     if rut is not None and not isinstance(rut, RutMemory):
+        if not isinstance(rut, Sequence) or not all(isinstance(track_rut, RutMemory) for track_rut in rut):
+            raise ParameterError("rut", rut, "a RutMemory, one per wheel track, or None")
         rut = tuple(rut)
         if not entry.multibody or len(rut) != len(entry.tracks):
             tracks = ", ".join(entry.tracks)
             raise ParameterError("rut", f"{len(rut)} ruts", f"one RutMemory, or one per wheel track ({tracks})")
     if field is not None:
+        check_type("field", field, SnowField, "a SnowField or None")
         if not entry.multibody:
             raise ParameterError("field", "a snow field", f"None for model {entry.name} (one rut, RutMemory)")
         if rut is not None:
@@ -251,7 +255,6 @@ def simulate_passes(
         if entry.multibody:  # presses the field step by step
             frames = {"field": field, "lateral_offset_m": y_m, "frame_interval_s": frame_interval_s}
             results.append(simulate(scenario, entry.name, ground_contact, None, backend, setup=setup, **frames))
-            field.wheels_through += len(entry.corners(scenario.corner)) // len(entry.tracks)
         else:  # one rut along its run: the field takes it after the pass
             rut = field.track(y_m, width_m)
             results.append(simulate(scenario, entry.name, ground_contact, rut, backend, setup=setup))

@@ -11,7 +11,14 @@ from typing import Literal, get_args
 
 import numpy as np
 
-from snowcontact.errors import ParameterError, check_choice, check_finite, check_non_negative, check_positive
+from snowcontact.errors import (
+    ParameterError,
+    check_choice,
+    check_finite,
+    check_non_negative,
+    check_positive,
+    check_type,
+)
 from snowcontact.params import (
     DEPOSITION_CUTOFF_PER_DEPTH,
     GAUSSIAN_SIGMA_PER_CUTOFF,
@@ -29,6 +36,7 @@ from snowcontact.terrain import (
     ProfileMode,
     SurveyedField,
     SurveyedTerrain,
+    check_seed,
     iso_8608_road,
     wheel_following,
 )
@@ -179,11 +187,17 @@ class Scenario:
     outputs: Outputs = "held"
 
     def __post_init__(self) -> None:
+        _check_corner(self.corner)
+        check_type("snow", self.snow, SnowCover, "a SnowCover (depth 0 for bare ground)")
         check_choice("obstacle_side", self.obstacle_side, OBSTACLE_SIDES)
         if self.obstacle_side != "both" and not isinstance(self.ground, CircularBump):
             raise ParameterError("obstacle_side", self.obstacle_side, "both for grounds other than a bump")
         check_positive("distance_m", self.distance_m)
         check_positive("speed_kmh", self.speed_kmh)
+        if self.steady_from_m is not None and not 0.0 <= check_finite("steady_from_m", self.steady_from_m) < (
+            self.distance_m
+        ):  # else no row is rated
+            raise ParameterError("steady_from_m", self.steady_from_m, f"in [0, distance_m = {self.distance_m:g}) m")
         check_choice("tire_contact", self.tire_contact, TIRE_CONTACTS)
         check_positive("dt_s", self.dt_s)
         check_choice("snow_surface", self.snow_surface, SNOW_SURFACES)
@@ -405,6 +419,10 @@ class TrackSamples:
         return cls(virgin_surface_m, max_sinkage_m, kappa, np.where(snowy, logs, 0.0))
 
 
+def _check_corner(corner) -> None:
+    check_type("corner", corner, VehicleCorner, "a VehicleCorner (snowcontact.vehicle(name))")
+
+
 def obstacle_scenario(
     corner: VehicleCorner,
     obstacle: str | CircularBump = "bump1",
@@ -418,6 +436,7 @@ def obstacle_scenario(
     ``speed_kmh`` defaults to the report's test speed of the bump (8 km/h for flat).
     Other keyword options go to ``Scenario``.
     """
+    _check_corner(corner)
     # The run must start and end on flat ground for every wheel-following profile,
     # which widens a bump by less than a tyre radius on each side.
     for name, length in (("run_up_m", run_up_m), ("run_out_m", run_out_m)):
@@ -451,6 +470,7 @@ def survey_scenario(
     density; its depth is the survey's deepest point, for what the run reports. A survey of the ground alone
     (``surveys_snow`` false) carries the cover as it is, lying on the ground as ``snow_surface`` says.
     """
+    _check_corner(corner)
     lines = terrain.lines if isinstance(terrain, SurveyedField) else (terrain,)
     start_m, end_m = max(float(line.x_m[0]) for line in lines), min(float(line.x_m[-1]) for line in lines)
     if start_m > 0.0 or end_m <= 0.0:
@@ -485,10 +505,10 @@ def road_scenario(
     measures are rated over the road alone (``steady_from_m``). The full car's right
     wheels run on a second track of the same class (``iso_8608_road(track=1)``).
     """
+    _check_corner(corner)
     check_positive("road_length_m", length_m)
     check_non_negative("run_up_m", run_up_m)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ParameterError("road_seed", seed, "an integer >= 0")
+    check_seed(seed)
     speed_kmh = DEFAULT_SPEED_KMH if speed_kmh is None else check_positive("speed_kmh", speed_kmh)
     distance_m = run_up_m + length_m
     dt_s, outputs = options.get("dt_s", DEFAULT_DT_S), options.get("outputs", "held")
@@ -519,6 +539,7 @@ def chirp_scenario(
 
     A ground input in time has no shape for a tyre to envelope: the profile is ``point``.
     """
+    _check_corner(corner)
     options.setdefault("profile", "point")
     speed_kmh = DEFAULT_SPEED_KMH if speed_kmh is None else check_positive("speed_kmh", speed_kmh)
     ground = ChirpGround(amplitude_m, f0_hz, f1_hz, duration_s, speed_kmh / 3.6)

@@ -124,6 +124,8 @@ class SnowCover:
         ``crrel``: [C]'s table for the pressure; ``crrel-eq7``: [C] eq. 7's fit of it, at most ice; ``literal``,
         ``alternative``: [R] eq. 6's rho_eff.
         """
+        check_positive("tire_width_m", tire_width_m)
+        check_positive("ground_pressure_pa", ground_pressure_pa)
         if self.final_density == "crrel":
             return next(rho for above_pa, rho in reversed(CRREL_FINAL_DENSITY_GCC) if ground_pressure_pa > above_pa)
         if self.final_density == "crrel-eq7":
@@ -177,6 +179,7 @@ class WongSnowLaw:
         )
 
     def __post_init__(self) -> None:
+        check_non_negative("max_sinkage_m", self.max_sinkage_m)
         check_positive("strength_pa", self.strength_pa)
         check_positive("tire_stiffness_n_per_m", self.tire_stiffness_n_per_m)
         check_positive("contact_area_m2", self.contact_area_m2)
@@ -385,12 +388,27 @@ class RutMemory:
     """
 
     def __init__(self, start_m: float, end_m: float, spacing_m: float = 0.002) -> None:
+        from snowcontact.scenario import MEMORY_BUDGET_BYTES
+
         check_positive("rut_spacing_m", spacing_m)
+        check_finite("start_m", start_m)
+        if not check_finite("end_m", end_m) > start_m:
+            raise ParameterError("end_m", end_m, f"a finite end beyond the start {start_m:g} m")
+        longest_m = MEMORY_BUDGET_BYTES / 8 * spacing_m
+        if end_m - start_m > longest_m:
+            raise ParameterError(
+                "end_m",
+                f"{end_m:g} (a rut {end_m - start_m:g} m long)",
+                f"a rut of at most {longest_m:.4g} m within the {MEMORY_BUDGET_BYTES / 1e9:g} GB memory budget",
+            )
         self.start_m = float(start_m)
         self.spacing_m = float(spacing_m)
         self.first_node = 0
         node_count = math.ceil((end_m - start_m) / spacing_m) + 1
         self.sinkage_nodes_m = np.zeros(max(node_count, 2))
+        self.wheels_through = 0
+        """Wheels that have run along the rut (each MuJoCo run in it counts its wheels on a track): a later run's
+        wheels are the next ones through (``trailing_resistance_n``)."""
 
     @property
     def x_m(self) -> np.ndarray:
@@ -433,6 +451,7 @@ class RutMemory:
         twin = RutMemory.__new__(RutMemory)
         twin.start_m, twin.spacing_m, twin.first_node = self.start_m, self.spacing_m, self.first_node
         twin.sinkage_nodes_m = self.sinkage_nodes_m.copy()
+        twin.wheels_through = self.wheels_through
         return twin
 
     def advance(self, x_m: float) -> None:
@@ -584,8 +603,8 @@ class SnowField:
             self.strips.append(strip)
         self.x_m = layout.x_m
         self.wheels_through = 0
-        """Wheels that have run along the lane, each of its tracks counted once (``simulate_passes`` counts them):
-        the wheels of a later pass in their ruts are the next ones through (``trailing_resistance_n``)."""
+        """Wheels that have run along the lane, each of its tracks counted once (each MuJoCo run on the field counts
+        its own): the wheels of a later pass in their ruts are the next ones through (``trailing_resistance_n``)."""
         shape = self.sinkage_m.shape
         self.ground_m, self.initial_level_m = np.empty(shape), np.empty(shape)
         self.max_sinkage_m, self.strength_pa = np.empty(shape), np.empty(shape)

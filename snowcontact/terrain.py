@@ -197,6 +197,12 @@ def iso_8608_reference_psd_m3(road_class: str) -> float:
     return 16e-6 * 4.0 ** ISO_8608_CLASSES.index(road_class)
 
 
+def check_seed(seed: int) -> None:
+    """Refuse a road seed that is not a whole number >= 0 (numpy's generators take no other)."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterError("road_seed", seed, "an integer >= 0")
+
+
 def iso_8608_road(
     road_class: str, length_m: float, seed: int, spacing_m: float = 0.01, start_m: float = 0.0, track: int = 0
 ) -> SampledGround:
@@ -213,6 +219,7 @@ def iso_8608_road(
     reference_psd = iso_8608_reference_psd_m3(road_class)
     check_positive("road_length_m", length_m)
     check_positive("road_spacing_m", spacing_m)
+    check_seed(seed)
     count = math.ceil(length_m / spacing_m) + 1
     # The road is the first ``count`` samples of a periodic one of a length the FFT factors well: a length with
     # large prime factors (a million samples, say) costs the FFT several times the road's memory.

@@ -136,6 +136,8 @@ class VehicleSetup:
         check_choice("contact_force", self.contact_force, CONTACT_FORCES)
         check_choice("drive", self.drive, DRIVES)
         check_positive("wheel_torque_limit_nm", self.wheel_torque_limit_nm)
+        if not isinstance(self.cab_mounts, bool):  # "off" would read as true
+            raise ParameterError("cab_mounts", self.cab_mounts, "True (the cab on its mounts) or False (rigid)")
         if (
             isinstance(self.ray_count, bool)
             or not isinstance(self.ray_count, int)

@@ -9,6 +9,8 @@ part of the way.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -50,6 +52,42 @@ def test_a_second_pass_in_the_ruts_compacts_nothing_more_and_one_aside_meets_vir
     assert _compaction_n(aside) == pytest.approx(_compaction_n(first), rel=1e-9)
     _, half = simulate_passes(FLAT_SNOW, model, 2, HMMWV.tire_width_m / 2, setup=setup)
     assert 0.0 < _compaction_n(half, rut_coefficient) < _compaction_n(first)
+
+
+def test_a_second_pass_in_a_rutmemory_or_on_a_field_by_hand_meets_the_ruts_as_simulate_passes_does():
+    """Each MuJoCo run counts its wheels through the snow it pressed (a RutMemory's or a SnowField's): the README's
+    second ``simulate(..., rut=rut)`` and a hand loop over a field charge the second pass's front wheel the third
+    wheel's 0.0246 of its load, as ``simulate_passes`` does (they charged it the rolling resistance alone, and its
+    rear wheel the second wheel's term again)."""
+    from snowcontact import RutMemory, SnowField, simulate
+
+    setup = VehicleSetup.as_in_report()
+    _, by_passes = simulate_passes(FLAT_SNOW, "half-mujoco", 2, 0.0, setup=setup)
+    rut = RutMemory(-5.0, 10.0)
+    field = SnowField(FLAT_SNOW, -6.0, 9.0, half_width_m=0.6)
+    for _ in range(2):
+        in_rut = simulate(FLAT_SNOW, "half-mujoco", rut=rut, setup=setup)
+        on_field = simulate(FLAT_SNOW, "half-mujoco", field=field, setup=setup)
+    assert rut.wheels_through == field.wheels_through == 4
+    assert abs(_compaction_n(by_passes, TRAILING_RESISTANCE_COEFFICIENTS[1])) < 1e-6  # the third wheel's term
+    inside = by_passes.x_m < by_passes.x_m[-1] - 0.01  # the last rows read the field ahead of the first's end
+    for again in (in_rut, on_field):
+        for wheel in ("front", "rear"):
+            np.testing.assert_allclose(  # a rut and a field's strips agree to 1e-7 of the force (test_recording)
+                again.wheels[wheel]["motion_resistance_n"][inside],
+                by_passes.wheels[wheel]["motion_resistance_n"][inside],
+                rtol=1e-6,
+            )
+
+
+def test_a_rut_that_does_not_cover_the_run_is_refused_naming_both_spans():
+    from snowcontact import ParameterError, RutMemory, simulate
+
+    with pytest.raises(ParameterError, match=r"rut = 'x in \[2, 4\] m' is invalid: valid range is covering the run's"):
+        simulate(FLAT_SNOW, "half-mujoco", rut=RutMemory(2.0, 4.0))
+    for start_m, end_m in ((math.nan, 1.0), (5.0, -5.0), (0.0, 1e9)):
+        with pytest.raises(ParameterError, match=r"start_m|end_m"):
+            RutMemory(start_m, end_m)
 
 
 def test_a_pass_half_over_old_ruts_compacts_only_the_strips_on_virgin_snow():
@@ -169,6 +207,9 @@ def test_a_run_on_a_field_keeps_frames_whose_ruts_only_deepen_up_to_the_final_fi
     assert np.all(np.diff(rut, axis=0) >= -1e-15)  # plastic snow: a rut never springs back
     assert rut[0][:, frames.x_m > 0.3].max() == 0.0  # before the run: virgin ahead of the wheels
     np.testing.assert_array_equal(frames.final_level_m, field.level_m[:, ::FRAME_NODE_STRIDE])
+    virgin = field.initial_level_m.copy()
+    frames.initial_level_m[:] += 1.0  # the frames are the result's own: the field the next pass meets is unchanged
+    np.testing.assert_array_equal(field.initial_level_m, virgin)
     with pytest.raises(ValueError, match="frame_interval_s"):
         simulate(short, "half-mujoco", setup=VehicleSetup.as_in_report(), frame_interval_s=0.1)  # no field
     brief = obstacle_scenario(HMMWV, "flat", 30.0, snow=SnowCover(0.145, memory="plastic"), run_up_m=0.5, run_out_m=0.5)

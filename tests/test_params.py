@@ -53,3 +53,40 @@ def test_unknown_vehicle_and_bad_pressure():
         vehicle("tank")
     with pytest.raises(ParameterError, match="ground_pressure_kpa"):
         vehicle("hmmwv", -5.0)
+
+
+def _api_calls():
+    """Calls of the Python API with an input of the wrong kind, and the parameter each must name."""
+    import numpy as np
+
+    from snowcontact import RunSpec, SnowCover, VehicleSetup, obstacle_scenario, simulate
+    from snowcontact.mobility import MobilitySearch, mobility_limits
+    from snowcontact.planner import speed_limit, speed_limits
+
+    hmmwv = vehicle("hmmwv")
+    flat = obstacle_scenario(hmmwv, "flat", run_up_m=1.0, run_out_m=1.0)
+    return [
+        (lambda: obstacle_scenario("hmmwv"), "corner"),
+        (lambda: obstacle_scenario(hmmwv, snow=0.145), "snow"),
+        (lambda: SnowCover(np.float32(0.145)), "snow_depth_m"),
+        (lambda: VehicleSetup(cab_mounts="off"), "cab_mounts"),  # a string reads as true
+        (lambda: RunSpec(chirp="no"), "chirp"),
+        (lambda: dataclasses.replace(flat, steady_from_m=math.nan), "steady_from_m"),
+        (lambda: dataclasses.replace(flat, steady_from_m=1e9), "steady_from_m"),
+        (lambda: simulate("bump1"), "scenario"),
+        (lambda: simulate(flat, "half-mujoco", rut=5), "rut"),
+        (lambda: speed_limit(None), "spec"),
+        (lambda: speed_limits(["bump1"]), "specs"),
+        (lambda: MobilitySearch(model="quarter"), "model"),
+        (lambda: MobilitySearch(tire_model="balloon"), "tire_model"),
+        (lambda: mobility_limits("hmmwv", [0.25]), "vehicles"),
+        (lambda: mobility_limits(["hmmwv"], 0.25), "densities_gcc"),
+    ]
+
+
+@pytest.mark.parametrize("index", range(15))
+def test_an_api_input_of_the_wrong_kind_is_a_parameter_error_naming_it(index):
+    call, name = _api_calls()[index]
+    with pytest.raises(ParameterError) as raised:
+        call()
+    assert raised.value.name == name, str(raised.value)

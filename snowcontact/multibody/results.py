@@ -45,8 +45,9 @@ def frame_level_m(field: SnowField) -> np.ndarray:
 
 
 def field_frames(field: SnowField, time_s: list[float], level_m: list[np.ndarray]) -> SnowFieldFrames:
+    # Copies: the frames are a result of their own, the field the snow that later passes press.
     grid = field.x_m[FRAME_NODES], field.y_m, field.ground_m[:, FRAME_NODES], field.initial_level_m[:, FRAME_NODES]
-    return SnowFieldFrames(*grid, time_s, np.stack(level_m))
+    return SnowFieldFrames(*(values.copy() for values in grid), time_s, np.stack(level_m))
 
 
 def result_block(
