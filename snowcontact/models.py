@@ -136,6 +136,8 @@ class Model:
         yield from mujoco_blocks(run, progress)
         # The snow it pressed holds its wheels' ruts: a later run there meets them ahead (trailing_resistance_n).
         memories = [run.field] if run.field is not None else [run.rut] if isinstance(run.rut, RutMemory) else run.rut
+        if run.scenario.snow.memory != "plastic":  # elastic snow pressed nothing
+            memories = None
         for memory in {id(memory): memory for memory in memories or ()}.values():
             memory.wheels_through += len(self.corners(run.scenario.corner)) // len(self.tracks)
 
