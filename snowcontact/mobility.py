@@ -161,7 +161,7 @@ class MobilitySearch:
 
         if isinstance(vehicles, str) or not isinstance(vehicles, Sequence):  # "hmmwv" would be five vehicles
             raise ParameterError("vehicles", vehicles, "a sequence of vehicle names, e.g. ['hmmwv']")
-        if not isinstance(densities_gcc, Sequence):
+        if not isinstance(densities_gcc, Sequence | np.ndarray):
             raise ParameterError("densities_gcc", densities_gcc, "a sequence of densities, g/cm^3, e.g. [0.25]")
         for vehicle_name in vehicles:
             for density_gcc in densities_gcc:
@@ -294,9 +294,9 @@ def mobility_limits(
 ) -> list[MobilityLimit]:
     """``mobility_limit`` of every vehicle at every density, on ``workers`` processes; ``progress(done, total)``.
     Every case is checked first (``MobilitySearch.check``)."""
-    search.check(vehicles, densities_gcc)
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ParameterError("workers", workers, "an integer >= 1")
+    search.check(vehicles, densities_gcc)
     cases = [(vehicle, density, search) for vehicle in vehicles for density in densities_gcc]
     if progress is not None:
         progress(0, len(cases))

@@ -407,8 +407,9 @@ class RutMemory:
         node_count = math.ceil((end_m - start_m) / spacing_m) + 1
         self.sinkage_nodes_m = np.zeros(max(node_count, 2))
         self.wheels_through = 0
-        """Wheels that have run along the rut (each MuJoCo run in it counts its wheels on a track): a later run's
-        wheels are the next ones through (``trailing_resistance_n``)."""
+        """Wheels that have run along the rut (each MuJoCo run in it counts its wheels on a track once it has run to
+        its end; the analytic quarter-car's runs are not counted): a later run's wheels are the next ones through
+        (``trailing_resistance_n``)."""
 
     @property
     def x_m(self) -> np.ndarray:

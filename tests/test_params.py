@@ -84,9 +84,8 @@ def _api_calls():
     ]
 
 
-@pytest.mark.parametrize("index", range(15))
-def test_an_api_input_of_the_wrong_kind_is_a_parameter_error_naming_it(index):
-    call, name = _api_calls()[index]
-    with pytest.raises(ParameterError) as raised:
-        call()
-    assert raised.value.name == name, str(raised.value)
+def test_an_api_input_of_the_wrong_kind_is_a_parameter_error_naming_it():
+    for call, name in _api_calls():
+        with pytest.raises(ParameterError) as raised:
+            call()
+        assert raised.value.name == name, str(raised.value)

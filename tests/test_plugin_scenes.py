@@ -265,9 +265,9 @@ def test_a_good_config_compiles_and_its_wheel_sinks():
     [
         ({"colour": "red"}, "unrecognized attribute 'plugin:colour'"),
         ({"tire": "square"}, "config key 'tire' is 'square': expected one of: radial point"),
-        ({"snow_depth_m": "-1"}, r"config key 'snow_depth_m' is '-1': expected a number in \[0, 5\]"),
-        ({"snow_depth_m": "deep"}, r"config key 'snow_depth_m' is 'deep': expected a number in \[0, 5\]"),
-        ({"snow_depth_m": None}, r"config key 'snow_depth_m' is missing: expected a number in \[0, 5\]"),
+        ({"snow_depth_m": "-1"}, r"config key 'snow_depth_m' is '-1': expected a number in \[0, 10\]"),
+        ({"snow_depth_m": "deep"}, r"config key 'snow_depth_m' is 'deep': expected a number in \[0, 10\]"),
+        ({"snow_depth_m": None}, r"config key 'snow_depth_m' is missing: expected a number in \[0, 10\]"),
         ({"wheels": "tyre"}, "config key 'wheels' is 'tyre': expected the name of a body in the model"),
         ({"wheels": "wheel wheel", "trailing_coefficients": "0 0"}, "'wheels' is 'wheel wheel': expected distinct"),
         ({"final_density_gcc": "0.2"}, "config key 'final_density_gcc' is '0.2': expected a density above"),
@@ -282,7 +282,7 @@ def test_a_good_config_compiles_and_its_wheel_sinks():
         ({"trailing_coefficients": "0 0.05"}, r"'trailing_coefficients' is '0 0.05': expected 1 number in \[0, 1\]"),
         ({"trailing_coefficients": "2"}, r"'trailing_coefficients' is '2': expected 1 number in \[0, 1\], one per"),
         ({"bulldozing_weight_per_m": None}, r"'bulldozing_weight_per_m' is missing: expected a number in \[0, 1000\]"),
-        ({"snow_depth_m": " "}, r"config key 'snow_depth_m' is ' ': expected a number in \[0, 5\]"),  # not 0
+        ({"snow_depth_m": " "}, r"config key 'snow_depth_m' is ' ': expected a number in \[0, 10\]"),  # not 0
         ({"track_y_m": " "}, r"config key 'track_y_m' is ' ': expected a number"),  # nor its default
         ({**DRIVEN, "integral_n_per_m": "0"}, r"'integral_n_per_m' is '0': expected a number in \[1e-06, 1e\+09\]"),
         ({"run_in_sinkage_m": "0.1"}, r"'run_in_sinkage_m' is '0.1': expected at most the snow's z_w at x = 0, 0.0725"),
@@ -430,6 +430,23 @@ def test_a_run_in_rut_deeper_than_a_snow_geoms_z_w_is_refused_at_compile():
         mujoco.MjModel.from_xml_string(_snow_scene(geom, {**config, "run_in_sinkage_m": "0.15"}))
 
 
+@pytest.mark.parametrize("final_density", ["crrel", "crrel-eq7"])
+def test_a_scene_of_light_snow_whose_run_in_is_its_z_w_compiles(final_density):
+    """In 0.02 g/cm^3 snow the front wheel's static sinkage is z_w itself; the scene writes both to 12 digits, and
+    its run-in rut may round a few 1e-12 above the z_w the plugin computes from the other keys (it was refused)."""
+    snow = SnowCover(0.145, 0.02, final_density, memory="plastic")
+    scenario = obstacle_scenario(vehicle("hmmwv"), "flat", snow=snow, run_up_m=1.0, run_out_m=1.0)
+    vehicle_xml, scene, meshes = scenes.configured_scene(
+        resolve_run(scenario, "quarter-mujoco", setup=VehicleSetup.as_in_report())
+    )
+    assert float(re.search(r'run_in_sinkage_m" value="([^"]+)', scene).group(1)) > 0.99 * snow.depth_m * (
+        1
+        - 0.02
+        / snow.effective_final_density_gcc(vehicle("hmmwv").tire_width_m, vehicle("hmmwv").static_ground_pressure_pa)
+    )
+    mjcf.compile_scene(vehicle_xml, scene, meshes)
+
+
 def _bump_scene() -> mujoco.MjModel:
     bump = '<geom name="bump" type="box" size="0.2 1 0.05" pos="0.5 0 0"/>'
     return mujoco.MjModel.from_xml_string(
@@ -457,6 +474,13 @@ def test_a_reset_samples_the_ground_the_model_has_then_and_a_rollout_each_models
     mujoco.mj_step(bumped, data)
     assert _surface(data).max() == pytest.approx(0.145, abs=1e-12)
     bumped.geom("bump").pos[2] = 0.0
+    # Reset with another model, whose run-in rut is none: its start, not the one of the model the data was made for.
+    unrutted = mujoco.MjModel.from_xml_string(_quarter_scene({**GOOD, "run_in_sinkage_m": "0"}))
+    rutted = mujoco.MjModel.from_xml_string(_quarter_scene({**GOOD, "run_in_sinkage_m": "0.05"}))
+    reused, fresh = mujoco.MjData(rutted), mujoco.MjData(unrutted)
+    assert reused.plugin_state.max() == pytest.approx(0.05)
+    mujoco.mj_resetData(unrutted, reused)
+    np.testing.assert_array_equal(reused.plugin_state, fresh.plugin_state)
 
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     start = np.empty(mujoco.mj_stateSize(bumped, spec))
@@ -538,8 +562,8 @@ def test_a_terrain_file_is_the_ground_and_the_snow_the_scene_would_give(tmp_path
         ("x_m,ground_m\n0,0\n1,flat\n", "terrain.csv:3", "expected a number in column ground_m"),
         ("x_m,ground_m\n0,0\n1\n", "terrain.csv:3", "expected a row of as many cells as the header"),
         ("x_m,ground_m\n0,0\n2,0\n1,0\n", "terrain.csv:4", "expected x_m increasing from row to row"),
-        ("x_m,ground_m,snow_depth_m\n0,0,0.1\n1,0,-0.1\n", "terrain.csv:3", "expected a snow_depth_m from 0 to 5 m"),
-        ("x_m,ground_m,snow_depth_m\n0,0,0.1\n1,0,20\n", "terrain.csv:3", "expected a snow_depth_m from 0 to 5 m"),
+        ("x_m,ground_m,snow_depth_m\n0,0,0.1\n1,0,-0.1\n", "terrain.csv:3", "expected a snow_depth_m from 0 to 10 m"),
+        ("x_m,ground_m,snow_depth_m\n0,0,0.1\n1,0,20\n", "terrain.csv:3", "expected a snow_depth_m from 0 to 10 m"),
         # fgets' 4096 bytes: the rest of a longer line is not read as a row of its own
         ("x_m,ground_m\n-10,0" + " " * 4090 + "0.5,0.3\n10,0\n", "terrain.csv:2", "expected a line of at most 4095"),
         ("", "terrain.csv", "expected a CSV whose header names x_m, ground_m"),

@@ -100,7 +100,8 @@ def prepare_run(run: ResolvedRun) -> PreparedRun:
         ruts, strips, caps = _field_tracks(field, scenario, ys, start_m, end_m)
     else:
         ruts = [run.rut] * len(tracks) if run.rut is None or isinstance(run.rut, RutMemory) else list(run.rut)
-        for rut in (rut for rut in ruts if rut is not None):  # beyond its nodes a wheel would press nothing
+        given = [rut for rut in ruts if rut is not None and scenario.snow.memory == "plastic"]  # elastic: unused
+        for rut in given:  # beyond its nodes a wheel would press nothing
             if rut.x_m[0] > start_m or rut.x_m[-1] < end_m:
                 raise ParameterError(
                     "rut", f"x in [{rut.x_m[0]:g}, {rut.x_m[-1]:g}] m", f"covering the run's [{start_m:g}, {end_m:g}] m"
@@ -115,7 +116,8 @@ def prepare_run(run: ResolvedRun) -> PreparedRun:
             track_rut = None
         wheel_ids = np.array([mj_model.body(f"{prefixes[w]}wheel").id for w in wheels])
         windowed = ruts[0] is None and window_m is not None
-        ahead = field.wheels_through if field is not None else 0 if track_rut is None else track_rut.wheels_through
+        memory = field if field is not None else track_rut  # what the wheels ahead of this run pressed
+        ahead = 0 if memory is None else memory.wheels_through
         contact = WongContact(track_scenario, setup, wheel_ids, track_rut, start_m, end_m, window_m, windowed, ahead)
         contact.ruts.field_strips, contact.ruts.field_caps_m = track_strips, track_caps
         if track_rut is not None:

@@ -47,7 +47,7 @@ static const Key g_keys[] = {
     {"tire_stiffness_n_per_m", 1e3, 1e9, NULL, "the tyre's vertical stiffness k_u, N/m"},
     {"contact_area_m2", 1e-4, 10, NULL, "the point tyre's contact area A_c, m^2"},
     {"tire_width_m", 0.01, 3, NULL, "tyre width, m"},
-    {"snow_depth_m", 0, 5, NULL, "snow depth over the ground, m (or snow_surface_geom, or terrain_file's column)"},
+    {"snow_depth_m", 0, 10, NULL, "snow depth over the ground, m (or snow_surface_geom, or terrain_file's column)"},
     {"snow_surface_geom", 0, 0, NULL, "a world geom that does not collide whose top is the virgin snow surface"},
     {"terrain_file", 0, 0, NULL,
      "a CSV of the ground along the track, columns x_m, ground_m [, snow_depth_m] (a path, absolute or from the "
@@ -238,6 +238,10 @@ static int wheel_names(const Reader* r, int* count, int* ids) {
   return *count ? 0 : fail(r, "wheels", value, expected);
 }
 
+static void trailing_expected(char* expected, size_t size, int wheels) {
+  snprintf(expected, size, "%d number%s in [0, 1], one per wheel, front to rear", wheels, wheels == 1 ? "" : "s");
+}
+
 // Every key given is checked, also one the instance's tyre, drive or snow leaves unused (a typo among the torque
 // drive's keys is found under constant speed too): numbers against their ranges, words against their choices,
 // names against the model's bodies and joints, lists by their length.
@@ -258,8 +262,7 @@ static int check_given(const Reader* r, int wheels) {
       if (numbers(r, key->name, 3, "3 numbers, m", numbers_read)) return -1;
     } else if (!strcmp(key->name, "trailing_coefficients")) {
       char expected[200];
-      snprintf(expected, sizeof(expected), "%d number%s in [0, 1], one per wheel, front to rear", wheels,
-               wheels == 1 ? "" : "s");
+      trailing_expected(expected, sizeof(expected), wheels);
       if (numbers(r, key->name, wheels, expected, numbers_read)) return -1;
     } else if (key->low < key->high) {
       if (number(r, key->name, 0.0, numbers_read)) return -1;
@@ -469,7 +472,9 @@ static int read_terrain(const Reader* r, SwInstance* self, const char* path) {
       }
     }
     if (!problem && count > 0 && !(value[0] > rows[3 * (count - 1)])) problem = "x_m increasing from row to row";
-    if (!problem && !(value[2] >= 0.0 && value[2] <= 5.0)) problem = "a snow_depth_m from 0 to 5 m (the key's range)";
+    if (!problem && !(value[2] >= 0.0 && value[2] <= 10.0)) {
+      problem = "a snow_depth_m from 0 to 10 m (the key's range)";
+    }
     if (problem) {
       fclose(file);
       free(rows);
@@ -521,9 +526,10 @@ static double terrain_at(const SwInstance* self, int c, double x) {
 
 // The run-in rut the front wheel left behind x = 0 is no deeper than the snow there compacts: its z_w.
 static int run_in_fits(const Reader* r, const SwInstance* self, double max_sinkage) {
-  if (!(self->run_in_sinkage > max_sinkage * (1.0 + 1e-12))) return 0;
+  // With slack for the 12 digits a scene writes its numbers with: a light snow's static sinkage is its z_w.
+  if (!(self->run_in_sinkage > max_sinkage * (1.0 + 1e-9))) return 0;
   char expected[200];
-  snprintf(expected, sizeof(expected), "at most the snow's z_w at x = 0, %g m: a rut no deeper than it compacts",
+  snprintf(expected, sizeof(expected), "at most the snow's z_w at x = 0, %.12g m: a rut no deeper than it compacts",
            max_sinkage);
   return fail(r, "run_in_sinkage_m", text(r, "run_in_sinkage_m"), expected);
 }
@@ -539,7 +545,7 @@ static double* take(double** cursor, int64_t count) {
   return start;
 }
 
-int sw_configure(const mjModel* m, mjData* d, int instance, SwInstance* self, char* error, int error_size) {
+int sw_configure(const mjModel* m, mjtNum* state, int instance, SwInstance* self, char* error, int error_size) {
   if (!configured(m, instance)) return 0;
   Reader r = {m, instance, error, error_size};
   SwBinding* b = &self->binding;
@@ -685,7 +691,7 @@ int sw_configure(const mjModel* m, mjData* d, int instance, SwInstance* self, ch
   // The ruts, in plugin state: the track's, then what each wheel behind the first meets (the first meets the
   // virgin snow: its met rut is never pressed).
   if (s.plastic) {
-    mjtNum* ruts = d->plugin_state + m->plugin_stateadr[instance] + SW_STATE_SIZE;
+    mjtNum* ruts = state + SW_STATE_SIZE;
     b->rut_nodes = s.rut_nodes;
     b->rut_first = 0;
     b->rut_start = s.start;
@@ -694,8 +700,7 @@ int sw_configure(const mjModel* m, mjData* d, int instance, SwInstance* self, ch
     b->met_rut[0] = take(&cursor, s.rut_nodes);  // zeros, never pressed
     for (int w = 1; w < wheels; w++) b->met_rut[w] = ruts + w * s.rut_nodes;
     char expected[200];
-    snprintf(expected, sizeof(expected), "%d number%s in [0, 1], one per wheel, front to rear", wheels,
-             wheels == 1 ? "" : "s");
+    trailing_expected(expected, sizeof(expected), wheels);
     if (numbers(&r, "trailing_coefficients", wheels, expected, b->trailing_coefficient) ||
         number(&r, "trailing_depth_scale_m", NAN, &b->trailing_depth_scale)) {
       return -1;

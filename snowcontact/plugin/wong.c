@@ -1182,7 +1182,7 @@ static int init(const mjModel* m, mjData* d, int instance) {
   self->binding.belly_body = -1;
   d->plugin_data[instance] = (uintptr_t)self;
   char error[600];
-  if (sw_configure(m, d, instance, self, error, sizeof(error))) {
+  if (sw_configure(m, state_of(m, d, instance), instance, self, error, sizeof(error))) {
     free(self->owned);
     free(self->terrain);
     free(self);
@@ -1203,40 +1203,48 @@ static void destroy(mjData* d, int instance) {
   d->plugin_data[instance] = 0;
 }
 
-static void reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, int instance) {
-  memset(plugin_state, 0, sizeof(mjtNum) * m->plugin_statenum[instance]);
-  int lead = 1;  // the speed controller's integral lives in the first instance
-  for (int i = 0; i < instance; i++) lead = lead && m->plugin[i] != g_slot;
-  if (!plugin_data) return;
-  SwInstance* self = (SwInstance*)plugin_data;
-  sw_start(self, plugin_state, lead);
-  self->sampled = 0;  // a configured instance samples the ground again: the model's geoms may have moved since
+// A configured instance used with another model than it was configured from (mujoco.rollout steps one mjData with
+// each of its models; mj_resetData may be given another) configures itself again from that one: its keys, wheels
+// and ground are that model's. One that failed to (mju_error) tries again at each use, so that it never runs on.
+static int stale(const SwInstance* self, const mjModel* m) {
+  return self && (self->reconfigure || (self->model && self->model != m));
 }
 
-// A configured instance stepped with another model than it was configured from (mujoco.rollout steps one mjData
-// with each of its models) configures itself again from that one: its keys, wheels and ground are that model's.
-static void rebind(const mjModel* m, mjData* d, int instance) {
-  SwInstance* self = (SwInstance*)d->plugin_data[instance];
-  if (m->plugin_statenum[instance] != self->state_size) {
-    mju_error("snowcontact.wong instance '%s': stepped with a model whose plugin state has %d numbers, not the %d "
+static void rebind(const mjModel* m, mjtNum* state, SwInstance* self, int instance) {
+  int size = self->state_size;
+  if (m->plugin_statenum[instance] != size) {
+    mju_error("snowcontact.wong instance '%s': used with a model whose plugin state has %d numbers, not the %d "
               "of the model its mjData was made for (a track or rut of another length)",
-              sw_instance_name(m, instance), m->plugin_statenum[instance], self->state_size);
+              sw_instance_name(m, instance), m->plugin_statenum[instance], size);
   }
   free(self->owned);
   free(self->terrain);
   memset(self, 0, sizeof(*self));
   self->binding.belly_body = -1;
+  self->state_size = size;
+  self->reconfigure = 1;
   char error[600];
-  if (sw_configure(m, d, instance, self, error, sizeof(error))) mju_error("%s", error);
+  if (sw_configure(m, state, instance, self, error, sizeof(error))) mju_error("%s", error);
   self->model = m;  // also where that model's instance names no wheels: it then adds no force
-  self->state_size = m->plugin_statenum[instance];
+  self->reconfigure = 0;
+}
+
+static void reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, int instance) {
+  SwInstance* self = (SwInstance*)plugin_data;
+  if (stale(self, m)) rebind(m, plugin_state, self, instance);  // first: its state's size, then that model's start
+  memset(plugin_state, 0, sizeof(mjtNum) * m->plugin_statenum[instance]);
+  int lead = 1;  // the speed controller's integral lives in the first instance
+  for (int i = 0; i < instance; i++) lead = lead && m->plugin[i] != g_slot;
+  if (!self) return;
+  sw_start(self, plugin_state, lead);
+  self->sampled = 0;  // a configured instance samples the ground again: the model's geoms may have moved since
 }
 
 // A configured instance takes its track's samples at its first evaluation, when the geoms' poses are known, and
 // again at the first after a reset.
 static int ready(const mjModel* m, mjData* d, int instance) {
   SwInstance* self = (SwInstance*)d->plugin_data[instance];
-  if (self && self->model && self->model != m) rebind(m, d, instance);  // only a configured one knows its model
+  if (stale(self, m)) rebind(m, state_of(m, d, instance), self, instance);  // only a configured one knows its model
   if (!self || (!self->binding.bound && !self->configured)) return 0;
   if (self->configured && !self->sampled) {
     char error[600];

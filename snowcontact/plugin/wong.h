@@ -163,6 +163,7 @@ typedef struct {
   int configured;    // its <config> names its wheels: it binds itself (config.c)
   const mjModel* model;  // the model it was configured from, and its plugin state's size there
   int state_size;
+  int reconfigure;       // its configuration from the model it was stepped with failed: tried again at each use
   int instance;      // its plugin instance
   int sampled;       // the track's samples are taken (at the first evaluation: they need the geoms' poses)
   double track_y;    // where the track runs across the ground, m
@@ -191,9 +192,9 @@ int sw_config_names(const char** names, int room);
 // On a config error: -1 and a one-line message in `error`.
 int sw_state_size(const mjModel* m, int instance, char* error, int error_size);
 
-// Configure an instance from its <config> into `self` (allocated, zeroed by the caller), its ruts in the
-// instance's plugin state of d. 0, or -1 with a one-line message in `error`.
-int sw_configure(const mjModel* m, mjData* d, int instance, SwInstance* self, char* error, int error_size);
+// Configure an instance from its <config> into `self` (allocated, zeroed by the caller), its ruts in `state`, the
+// instance's plugin state. 0, or -1 with a one-line message in `error`.
+int sw_configure(const mjModel* m, mjtNum* state, int instance, SwInstance* self, char* error, int error_size);
 
 // Take the track's samples of a configured instance: the scene's ground under the track (its world geoms
 // that collide), with the snow on it. 0, or -1 with a message in `error`.
