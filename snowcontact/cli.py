@@ -21,7 +21,7 @@ import numpy as np
 
 from snowcontact.errors import ParameterError, SimulationDiverged, check_choice
 from snowcontact.models import MODELS
-from snowcontact.output import ColumnWriter, check_output, interruptible, write_rows
+from snowcontact.output import ColumnWriter, check_output, check_output_folder, interruptible, write_rows
 from snowcontact.planner import DEFAULT_MAX_SPEED_KMH, DEFAULT_MIN_SPEED_KMH
 from snowcontact.quarter_car import describe_corner
 from snowcontact.result import Result, nrmse
@@ -642,12 +642,7 @@ def _mobility(args: argparse.Namespace) -> None:
 def _reproduce(args: argparse.Namespace) -> None:
     from snowcontact import studies
 
-    if not args.out.strip():
-        raise ParameterError("out", args.out, "a non-empty directory path")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ParameterError("out", args.out, "a directory (existing or new)")
-    check_output("out", out / "summary.csv", (".csv",)) if out.is_dir() else check_output("out", out)
+    out = check_output_folder("out", args.out)
     with _progress_bar(args.quiet, "studies", "study") as progress:
         rows = studies.reproduce(out, args.quick, progress=progress)
     print(f"{len(rows)} results from {len({r.measure.study for r in rows})} studies: {out / 'summary.md'}")
@@ -707,14 +702,24 @@ COMMANDS = {
 def main(argv: list[str] | None = None) -> int:
     parser, table = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
-    options = {name for command in table.values() for name in command.types}
-    try:
+
+    def command() -> None:
         args = parser.parse_args(argv)
         if getattr(args, "config", None) is not None:
             table[args.command].apply_config(args.config)
             args = parser.parse_args(argv)
+        COMMANDS[args.command](args)
+
+    return reporting(command, {name for command in table.values() for name in command.types})
+
+
+def reporting(work: typing.Callable[[], None], options: typing.Collection[str] = ()) -> int:
+    """Run ``work`` as every command runs, and its exit status: bad input is one line naming the option (among
+    ``options``, spelled as a flag) and 2, a machine's error or a failed simulation one line and 1, an interrupt
+    (Ctrl-C, SIGTERM) 130, with every output whole or absent."""
+    try:
         with interruptible():
-            COMMANDS[args.command](args)
+            work()
     except ParameterError as error:
         name = _flag(error.name) if error.name in options else error.name
         print(f"snowcontact: error: {error.message(name)}", file=sys.stderr)

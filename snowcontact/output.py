@@ -42,6 +42,32 @@ def interruptible() -> Iterator[None]:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+@contextlib.contextmanager
+def ignoring_interrupts() -> Iterator[None]:
+    """SIGINT and SIGTERM ignored by Python in the main thread while clean-up runs (a mask would not do: a signal
+    the other threads take still raises in the main one), then their handlers back."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {number: signal.signal(number, signal.SIG_IGN) for number in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:  # a handler not set from Python reads as None: the default is what is left
+        for number, handler in previous.items():
+            signal.signal(number, signal.SIG_DFL if handler is None else handler)
+
+
+def check_output_folder(name: str, path: str | os.PathLike) -> Path:
+    """``check_output`` for a folder outputs are written into, existing or new."""
+    if not str(path).strip():
+        raise ParameterError(name, str(path), "a non-empty directory path")
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ParameterError(name, str(path), "a directory (existing or new)")
+    check_output(name, path / "summary.csv", (".csv",)) if path.is_dir() else check_output(name, path)
+    return path
+
+
 def check_output(
     name: str,
     path: str | os.PathLike,

@@ -23,7 +23,8 @@ Whole arrays go in with ``send_columns``; a default blueprint lays them out and
 opens on ``distance_mm``, so the rut profile reads along the track at once (the
 time series too; switch the timeline to ``time`` for time plots) and playback
 runs at the vehicle's speed. A file's recording id comes from its path: the same
-run saved twice gives the same bytes, two files never merge in one viewer.
+run saved twice is the same recording (the same values and id; rerun's chunk ids and
+start time differ, so not the same bytes), two files never merge in one viewer.
 """
 
 from __future__ import annotations

@@ -13,6 +13,7 @@ import functools
 import importlib.util
 import math
 import re
+import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -308,7 +309,14 @@ def experiment_main(module, description: str) -> None:
     parser.add_argument("--out", type=Path, default=Path("out"), help="output folder (default out/)")
     parser.add_argument("--quick", action="store_true", help="shorter runs and fewer cases, for CI")
     args = parser.parse_args()
-    for row in run_experiment(module, args.out, args.quick):
-        report = "" if row.measure.report_value is None else f" (report {row.measure.report_value:g})"
-        print(f"{row.measure.study} {row.measure.quantity}: {row.value:.4g} {row.measure.unit}{report}")
-    print(f"outputs in {args.out / module.STUDY_DIR}")
+    from snowcontact.cli import reporting
+    from snowcontact.output import check_output_folder
+
+    def experiment() -> None:
+        out = check_output_folder("out", args.out)
+        for row in run_experiment(module, out, args.quick):
+            report = "" if row.measure.report_value is None else f" (report {row.measure.report_value:g})"
+            print(f"{row.measure.study} {row.measure.quantity}: {row.value:.4g} {row.measure.unit}{report}")
+        print(f"outputs in {out / module.STUDY_DIR}")
+
+    sys.exit(reporting(experiment, {"out", "quick"}))

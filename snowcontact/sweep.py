@@ -31,7 +31,7 @@ import numpy as np
 
 from snowcontact.errors import ParameterError
 from snowcontact.models import MODELS
-from snowcontact.output import atomic_path, interruptible, output_lock, write_rows
+from snowcontact.output import atomic_path, ignoring_interrupts, interruptible, output_lock, write_rows
 from snowcontact.quarter_car import simulate_quarter_car_batch
 from snowcontact.ride import CrossingMetrics, RunTally
 from snowcontact.run_spec import SWEEP_FIELDS, RunSpec
@@ -356,6 +356,9 @@ def _run_processes(work, workers: int, finished) -> None:
     if multiprocessing.get_start_method() == "fork":
         _warm_up([spec for _, chunk_specs in work for spec in chunk_specs])
     tasks, results = multiprocessing.Queue(), multiprocessing.Queue()
+    # At exit nothing waits for the tasks' feeder thread: stopped workers leave it blocked on a full pipe forever
+    # (a sweep interrupted twice, as timeout(1) signals the process and its group, hung so at exit).
+    tasks.cancel_join_thread()
     count = min(workers, len(work))
     for item in [*work, *[None] * count]:
         tasks.put(item)
@@ -389,8 +392,7 @@ def _run_processes(work, workers: int, finished) -> None:
                     finished(index, row)
     finally:
         # A second Ctrl-C or SIGTERM must not break the clean-up; chunks left in the queues are dropped.
-        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
-        try:
+        with ignoring_interrupts():
             for process in processes:
                 process.terminate()
             for process in processes:
@@ -398,8 +400,6 @@ def _run_processes(work, workers: int, finished) -> None:
             for channel in (tasks, results):
                 channel.cancel_join_thread()
                 channel.close()
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
 
 
 DASK_CONNECT_TIMEOUT_S = 5

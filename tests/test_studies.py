@@ -87,3 +87,24 @@ def test_welch_psd_of_a_sine_peaks_at_its_frequency():
     assert frequency[np.argmax(psd)] == pytest.approx(7.0, abs=0.25)
     # Parseval: the PSD integrates to the signal's variance.
     assert np.trapezoid(psd, frequency) == pytest.approx(0.5, rel=0.02)
+
+
+def test_an_experiment_script_refuses_a_bad_folder_in_one_line_and_a_stopped_one_leaves_no_part(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = next(path for path in EXPERIMENTS if path.stem == "s2_s4_bumps")
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    refused = subprocess.run([sys.executable, str(script), "--out", str(a_file)], capture_output=True, text=True)
+    assert refused.returncode == 2 and refused.stderr.count("\n") == 1, refused.stderr
+    assert refused.stderr.startswith("snowcontact: error: --out = ") and "a directory" in refused.stderr
+    out = tmp_path / "out"
+    running = subprocess.Popen([sys.executable, str(script), "--out", str(out), "--quick"], stderr=subprocess.PIPE)
+    time.sleep(4.0)  # past the imports, into the runs and their files
+    running.send_signal(signal.SIGTERM)
+    _, stderr = running.communicate(timeout=60)
+    assert running.returncode in (0, 130), stderr  # 0: it had finished
+    assert not list(out.rglob("*.part")) and b"Traceback" not in stderr

@@ -496,3 +496,37 @@ def test_sigterm_stops_a_two_worker_mobility_search_at_once_and_its_workers_with
     while time.monotonic() < deadline and any(_alive(pid) for pid in workers):
         time.sleep(0.1)
     assert not any(_alive(pid) for pid in workers)
+
+
+CLEAN_UP_INTERRUPTED = """
+import signal, sys, time
+import multiprocessing
+from snowcontact import sweep
+
+multiprocessing.set_start_method("fork", force=True)
+sweep._run_chunk = lambda item: time.sleep(60)  # busy workers: the chunks queued stay in the tasks' pipe
+sweep._warm_up = lambda specs: None
+calls = []
+def terminate(self):  # the second interrupt (timeout(1) signals the process and its group) lands in the clean-up
+    if not calls:
+        calls.append(1)
+        raise KeyboardInterrupt
+    return multiprocessing.Process.kill(self)
+multiprocessing.Process.terminate = terminate
+def interrupt(signum, frame):
+    raise KeyboardInterrupt
+signal.signal(signal.SIGALRM, interrupt)
+signal.alarm(2)
+work = [([index], ["x" * 4000] * 8) for index in range(100)]  # 3 MB of chunks: more than a pipe holds
+try:
+    sweep._run_processes(work, 2, lambda index, row: None)
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+"""
+
+
+def test_a_sweep_whose_clean_up_is_interrupted_still_exits():
+    """The tasks' feeder thread, blocked on a full pipe once the workers stop, is never waited for at exit: a
+    second interrupt during the clean-up left the sweep hung there (2 runs in 20 under timeout -s INT)."""
+    completed = subprocess.run([sys.executable, "-c", CLEAN_UP_INTERRUPTED], capture_output=True, text=True, timeout=30)
+    assert completed.stdout.strip() == "interrupted", completed.stderr
