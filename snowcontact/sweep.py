@@ -398,7 +398,6 @@ def _run_processes(work, workers: int, finished) -> None:
             for process in processes:
                 process.join()
             for channel in (tasks, results):
-                channel.cancel_join_thread()
                 channel.close()
 
 

@@ -141,7 +141,8 @@ def test_a_sweep_row_equals_the_run_of_the_same_case(tmp_path, capsys, model):
     assert main(["sweep", *argv, "--speed-kmh", "6,9", "--out", str(out), "--workers", "1"]) == 0
     import csv
 
-    rows = list(csv.DictReader(out.open()))
+    with out.open() as handle:
+        rows = list(csv.DictReader(handle))
     assert len(rows) == 2 and rows[1]["run_up_m"] == "1.0" and rows[1]["snow_memory"] == "plastic"
     run_csv = tmp_path / "run.csv"
     assert main(["run", *argv, "--speed-kmh", "9", "--out", str(run_csv)]) == 0
