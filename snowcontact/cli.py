@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from snowcontact.errors import ParameterError, SimulationDiverged, check_choice
+from snowcontact.errors import ParameterError, SimulationDiverged, check_choice, check_workers
 from snowcontact.models import MODELS
 from snowcontact.output import ColumnWriter, check_output, check_output_folder, interruptible, write_rows
 from snowcontact.planner import DEFAULT_MAX_SPEED_KMH, DEFAULT_MIN_SPEED_KMH
@@ -575,8 +575,7 @@ def _mobility(args: argparse.Namespace) -> None:
     for density in densities:
         if not 0.0 < density < 0.5:
             raise ParameterError("densities_gcc", density, "a density in (0, 0.5) g/cm^3, below the compacted 0.5")
-    if args.workers < 1:
-        raise ParameterError("workers", args.workers, "a whole number of processes, at least 1")
+    check_workers(args.workers)  # before the search's warnings
     search = MobilitySearch(
         args.speed_kmh,
         args.max_depth_m,

@@ -41,6 +41,13 @@ def check_type(name: str, value: object, kind: type | tuple[type, ...], describe
         raise ParameterError(name, value, described)
 
 
+def check_workers(workers: int) -> int:
+    """Refuse a number of worker processes that is not a whole number >= 1."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ParameterError("workers", workers, "a whole number of processes, at least 1")
+    return workers
+
+
 def check_finite(name: str, value: float) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         # A numpy float32 or int64 is a number, but kept in a frozen parameter it would carry its own precision

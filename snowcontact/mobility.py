@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from snowcontact.errors import ParameterError, check_choice, check_finite, check_positive
+from snowcontact.errors import ParameterError, check_choice, check_finite, check_positive, check_workers
 from snowcontact.models import MODELS
 from snowcontact.params import MAX_SNOW_DEPTH_M
 from snowcontact.snow import FINAL_DENSITY_READINGS
@@ -294,8 +294,7 @@ def mobility_limits(
 ) -> list[MobilityLimit]:
     """``mobility_limit`` of every vehicle at every density, on ``workers`` processes; ``progress(done, total)``.
     Every case is checked first (``MobilitySearch.check``)."""
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ParameterError("workers", workers, "an integer >= 1")
+    check_workers(workers)
     search.check(vehicles, densities_gcc)
     cases = [(vehicle, density, search) for vehicle in vehicles for density in densities_gcc]
     if progress is not None:

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from snowcontact.errors import ParameterError
+from snowcontact.errors import ParameterError, check_workers
 from snowcontact.models import MODELS
 from snowcontact.output import atomic_path, ignoring_interrupts, interruptible, output_lock, write_rows
 from snowcontact.quarter_car import simulate_quarter_car_batch
@@ -280,8 +280,7 @@ def run_sweep(
             journal keeps what finished.
         SweepWorkerFailed: a worker died or raised, naming its scenarios.
     """
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ParameterError("workers", workers, ">= 1")
+    check_workers(workers)
     out_path = Path(out_path)
     with output_lock("out", out_path):  # the journal is this sweep's alone while it runs
         return _run_sweep(specs, out_path, workers, scheduler, progress, notice)
