@@ -171,6 +171,24 @@ def test_wright_omega_is_scipys():
     assert np.all(np.abs(residual) <= 4e-15 * np.maximum(np.abs(x[normal]), 1.0))
 
 
+def test_sum_of_the_rays_in_range_is_numpys_to_the_bit():
+    """The radial tyre sums its rays' forces over the rays it evaluated, the others zeros: np.sum of the whole
+    fan (pairwise, eight lanes a block), bit for bit, for fans of every size and any range."""
+    sum_within = load_plugin().snowcontact_wong_sum_within
+    rng = np.random.default_rng(11)
+    for _ in range(2000):
+        count = int(rng.choice([int(rng.integers(0, 20)), int(rng.integers(100, 400)), 180]))
+        first = int(rng.integers(-3, count + 3)) if count else 0
+        end = int(rng.integers(first, count + 4)) if count else 0
+        values = np.where(rng.uniform(size=count) < 0.5, -0.0, 0.0)  # zeros of either sign, as slack rays' fx
+        inside = slice(max(first, 0), max(min(end, count), 0))
+        loaded = rng.normal(size=values[inside].size) * 10.0 ** rng.integers(-6, 6)
+        values[inside] = np.where(rng.uniform(size=loaded.size) < 0.2, values[inside], loaded)
+        pointer = values.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        total = sum_within(pointer, count, first, end)
+        assert total == np.sum(values) and np.signbit(total) == np.signbit(np.sum(values))
+
+
 def test_compiled_commit_is_rut_memorys():
     commit_nodes = load_plugin().snowcontact_wong_commit_nodes
     rng = np.random.default_rng(3)

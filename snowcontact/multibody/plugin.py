@@ -139,6 +139,8 @@ class SwBinding(ctypes.Structure):
         ("bulldozing_cohesive_pa", ctypes.c_double),
         ("bulldozing_weight_per_m", ctypes.c_double),
         ("full_outputs", ctypes.c_int64),
+        ("rays_first", _wheels_ints),
+        ("rays_end", _wheels_ints),
     ]
 
 
@@ -189,6 +191,8 @@ def _registered(mujoco) -> ctypes.CDLL:
     library.snowcontact_wong_config_key.argtypes = [ctypes.c_int]
     library.snowcontact_wong_wright_omega.restype = ctypes.c_double
     library.snowcontact_wong_wright_omega.argtypes = [ctypes.c_double]
+    library.snowcontact_wong_sum_within.restype = ctypes.c_double
+    library.snowcontact_wong_sum_within.argtypes = [_double_p, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64]
     return library
 
 

@@ -65,33 +65,46 @@ static double interpolate(const double* x, const double* y, int64_t n, double va
   return interpolate_gradient(x, y, n, value, j, &gradient);
 }
 
-// numpy's sum of one block: eight running sums combined as a tree, then the tail.
-static double block_sum(const double* v, int64_t count) {
+static inline int64_t smaller_index(int64_t a, int64_t b) { return b < a ? b : a; }
+static inline int64_t larger_index(int64_t a, int64_t b) { return b > a ? b : a; }
+
+// numpy's sum of one block (eight running sums combined as a tree, then the tail) of v[0, count) where only
+// v[first, end) may differ from zero: each lane's sum in its order without adding the zeros (x + 0 is x; a zero's
+// sign is lost, which sum_within's 0.0 + loses too).
+static double block_sum_within(const double* v, int64_t count, int64_t first, int64_t end) {
+  if (first < 0) first = 0;
+  if (end > count) end = count;
+  double total = 0.0;
   if (count < 8) {
-    double total = 0.0;
-    for (int64_t i = 0; i < count; i++) total += v[i];
+    for (int64_t i = first; i < end; i++) total += v[i];
     return total;
   }
-  double r[8];
-  for (int k = 0; k < 8; k++) r[k] = v[k];
+  double r[8] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   int64_t blocked = count - count % 8;
-  for (int64_t i = 8; i < blocked; i += 8) {
+  int64_t i = first, stop = smaller_index(end, blocked);  // i >= 0: its lane is i & 7
+  for (; i < stop && (i & 7) != 0; i++) r[i & 7] += v[i];
+  for (; i + 8 <= stop; i += 8) {
     for (int k = 0; k < 8; k++) r[k] += v[i + k];
   }
-  double total = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
-  for (int64_t i = blocked; i < count; i++) total += v[i];
+  for (; i < stop; i++) r[i & 7] += v[i];
+  total = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+  for (int64_t i = larger_index(first, blocked); i < end; i++) total += v[i];
   return total;
 }
 
-// numpy's pairwise sum: blocks, halves rounded down to eight; plus add's identity, as np.sum.
-static double pairwise(const double* v, int64_t count) {
-  if (count <= SW_PAIRWISE_BLOCK) return block_sum(v, count);
+// numpy's pairwise sum (blocks, halves rounded down to eight) of such a v.
+static double pairwise_within(const double* v, int64_t count, int64_t first, int64_t end) {
+  if (end <= 0 || first >= count || first >= end) return 0.0;
+  if (count <= SW_PAIRWISE_BLOCK) return block_sum_within(v, count, first, end);
   int64_t half = count / 2;
   half -= half % 8;
-  return pairwise(v, half) + pairwise(v + half, count - half);
+  return pairwise_within(v, half, first, end) + pairwise_within(v + half, count - half, first - half, end - half);
 }
 
-static double sum(const double* v, int64_t count) { return 0.0 + pairwise(v, count); }
+// np.sum of v[0, count), only v[first, end) of which may differ from zero: pairwise plus add's identity.
+static double sum_within(const double* v, int64_t count, int64_t first, int64_t end) {
+  return 0.0 + pairwise_within(v, count, first, end);
+}
 
 // max and min of Python's builtins (and of numpy's for numbers): inline, unlike libm's fmax and fmin.
 static inline double larger(double a, double b) { return b > a ? b : a; }
@@ -718,7 +731,7 @@ static int at_kept_forces(const SwBinding* b, const mjData* d, const mjtNum* sta
 // with `rebase` a full evaluation becomes the base, used `uses` times already. With `forces_only` (no torque drive)
 // the resistance, an output no stage's force depends on, is left out (written as 0), and the point tyre's wheels
 // at the state advance kept take its fx and fz and write nothing else.
-static void law(const SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state, int linear, int rebase,
+static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state, int linear, int rebase,
                 int uses, int forces_only, mjtNum* qfrc) {
   const mjtNum* command = state + SW_STATE_COMMAND;
   mjtNum* base = state + SW_STATE_BASE;
@@ -796,7 +809,20 @@ static void law(const SwBinding* b, const mjData* d, const Poses* poses, mjtNum*
       int64_t last_block = (bracket(sx, n, x + b->radius) + 1) / SW_SURFACE_BLOCK;
       double reach_top = -INFINITY;
       for (int64_t k = first_block; k <= last_block; k++) reach_top = larger(reach_top, b->block_top[k]);
-      for (int64_t i = 0; i < rays; i++) {
+      // The rays at either end of the fan clear of it are left out (their columns as they were, their forces
+      // zeros in the sums) but where every output is written.
+      int64_t first_ray = 0, end_ray = rays;
+      while (!b->full_outputs && first_ray < rays &&
+             z - b->radius * b->ray_cos[first_ray] > reach_top + SW_RAY_CLEARANCE_M) {
+        first_ray++;
+      }
+      while (!b->full_outputs && end_ray > first_ray &&
+             z - b->radius * b->ray_cos[end_ray - 1] > reach_top + SW_RAY_CLEARANCE_M) {
+        end_ray--;
+      }
+      b->rays_first[wheel] = first_ray;
+      b->rays_end[wheel] = end_ray;
+      for (int64_t i = first_ray; i < end_ray; i++) {
         double sin_angle = b->ray_sin[i], cos_angle = b->ray_cos[i];
         double tip_x = x + b->radius * sin_angle;
         double tip_z = z - b->radius * cos_angle;
@@ -898,10 +924,10 @@ static void law(const SwBinding* b, const mjData* d, const Poses* poses, mjtNum*
         out_x[i] = column_x;
         out_sinkage[i] = r.fz > 0.0 ? r.sinkage : NAN;
       }
-      ray_fx = sum(scratch, rays);
-      fz = sum(scratch + rays, rays);
+      ray_fx = sum_within(scratch, rays, first_ray, end_ray);
+      fz = sum_within(scratch + rays, rays, first_ray, end_ray);
       normal = hypot(ray_fx, fz);
-      area = sum(scratch + 2 * rays, rays);
+      area = sum_within(scratch + 2 * rays, rays, first_ray, end_ray);
       // The deepest loaded column; a wheel in the air stands over the rut under its centre.
       sinkage = isfinite(deepest) ? deepest : rut_at(b, b->rut, x);
       if (isfinite(leading)) read_x = leading;
@@ -1050,9 +1076,10 @@ static int commit_nodes(const SwBinding* b, double* const* targets, int64_t targ
 
 // RutMemory.press: the loaded (finite-sinkage) columns in order of x (a stable sort), linear between them.
 static int press_nodes(const SwBinding* b, double* const* targets, int64_t target_count, const double* column_x,
-                       const double* column_sinkage, double* xp, double* fp, int64_t* first_out, int64_t* last_out) {
+                       const double* column_sinkage, int64_t rays_first, int64_t rays_end, double* xp, double* fp,
+                       int64_t* first_out, int64_t* last_out) {
   int64_t count = 0;
-  for (int64_t i = 0; i < b->rays; i++) {
+  for (int64_t i = rays_first; i < rays_end; i++) {
     if (isfinite(column_sinkage[i])) {
       xp[count] = column_x[i];
       fp[count] = column_sinkage[i];
@@ -1075,32 +1102,30 @@ static int press_nodes(const SwBinding* b, double* const* targets, int64_t targe
   int64_t last = (int64_t)floor((xp[count - 1] - b->rut_start) / b->rut_spacing);
   if (first < b->rut_first) first = b->rut_first;
   if (last > b->rut_first + b->rut_nodes - 1) last = b->rut_first + b->rut_nodes - 1;
-  int64_t j = 0, sloped = -1;  // the nodes between two columns share their slope, as np.interp's precomputed ones
-  double slope = 0.0;
-  for (int64_t k = first; k <= last; k++) {
-    double x = b->rut_start + b->rut_spacing * (double)k, value;
-    if (x < xp[0]) {
-      value = fp[0];
-    } else if (x >= xp[count - 1]) {
-      value = fp[count - 1];
-    } else {
-      while (xp[j + 1] <= x) j++;  // np.interp's bracket: the last column at or before x
-      if (xp[j] == x) {
-        value = fp[j];
-      } else {
-        if (sloped != j) {
-          slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]);
-          sloped = j;
-        }
-        value = slope * (x - xp[j]) + fp[j];
+  // np.interp of the columns at the nodes: those before the first column and from the last on take their ends'
+  // sinkage; those between, from the last column at or before them, the slope to the next (duplicate columns
+  // leave no nodes between them), as np.interp's precomputed slopes.
+  int64_t k = first;
+  double node_x = b->rut_start + b->rut_spacing * (double)k;
+  for (; k <= last && node_x < xp[0]; node_x = b->rut_start + b->rut_spacing * (double)++k) {
+    deepen(targets, target_count, k - b->rut_first, fp[0]);
+  }
+  for (int64_t j = 0; j + 1 < count && k <= last; j++) {
+    if (!(node_x < xp[j + 1])) continue;
+    double slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]);
+    for (; k <= last && node_x < xp[j + 1]; node_x = b->rut_start + b->rut_spacing * (double)++k) {
+      double value = fp[j];
+      if (xp[j] != node_x) {
+        value = slope * (node_x - xp[j]) + fp[j];
         if (value != value) {
-          value = slope * (x - xp[j + 1]) + fp[j + 1];
+          value = slope * (node_x - xp[j + 1]) + fp[j + 1];
           if (value != value && fp[j] == fp[j + 1]) value = fp[j];
         }
       }
+      deepen(targets, target_count, k - b->rut_first, value);
     }
-    deepen(targets, target_count, k - b->rut_first, value);
   }
+  for (; k <= last; k++) deepen(targets, target_count, k - b->rut_first, fp[count - 1]);
   *first_out = first;
   *last_out = last;
   return last >= first;
@@ -1115,7 +1140,8 @@ static int press(const SwBinding* b, int64_t wheel, const mjtNum* state, double 
     const double* column_x = out + SW_OUTPUTS * wheels + wheel * rays;
     const double* column_sinkage = out + SW_OUTPUTS * wheels + (wheels + wheel) * rays;
     // The sort's room: the scratch array, whose ray forces are summed already.
-    return press_nodes(b, targets, count, column_x, column_sinkage, b->scratch, b->scratch + rays, first, last);
+    return press_nodes(b, targets, count, column_x, column_sinkage, b->rays_first[wheel], b->rays_end[wheel],
+                       b->scratch, b->scratch + rays, first, last);
   }
   return commit_nodes(b, targets, count, state[SW_STATE_PREVIOUS_X + wheel], x,
                       state[SW_STATE_PREVIOUS_SINKAGE + wheel], out[SW_SINKAGE * wheels + wheel], first, last);
@@ -1292,7 +1318,7 @@ static void warn_if_crushed(const mjModel* m, int instance, const SwBinding* b) 
 static void compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
   if (!(capability_bit & mjPLUGIN_PASSIVE) || !ready(m, d, instance)) return;
   mjtNum* state = state_of(m, d, instance);
-  const SwBinding* b = binding(d, instance);
+  SwBinding* b = binding(d, instance);
   // A configured instance's first evaluation after a reset is at the state the run starts from: its outputs
   // are the first row's, as BoundContact.start makes them for a bound one. Until a state is kept every output
   // is written: they are the first row's.
@@ -1421,6 +1447,10 @@ mjPLUGIN_LIB_INIT(snowcontact_wong) {
 
 double snowcontact_wong_wright_omega(double x) { return wright_omega(x); }
 
+double snowcontact_wong_sum_within(const double* v, int64_t count, int64_t first, int64_t end) {
+  return sum_within(v, count, first, end);
+}
+
 static SwBinding rut_layout(int64_t count, int64_t first_node, double start, double spacing) {
   SwBinding b;
   memset(&b, 0, sizeof b);
@@ -1441,10 +1471,10 @@ int snowcontact_wong_commit_nodes(double* nodes, int64_t count, int64_t first_no
 int snowcontact_wong_press_nodes(double* nodes, int64_t count, int64_t first_node, double start, double spacing,
                                  const double* column_x, const double* column_sinkage, int64_t columns) {
   SwBinding b = rut_layout(count, first_node, start, spacing);
-  b.rays = columns;
   double* room = (double*)malloc(sizeof(double) * 2 * (size_t)(columns > 0 ? columns : 1));
   int64_t first, last;
-  int pressed = room ? press_nodes(&b, &nodes, 1, column_x, column_sinkage, room, room + columns, &first, &last) : -1;
+  int pressed =
+      room ? press_nodes(&b, &nodes, 1, column_x, column_sinkage, 0, columns, room, room + columns, &first, &last) : -1;
   free(room);
   return pressed;
 }

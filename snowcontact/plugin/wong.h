@@ -143,6 +143,10 @@ typedef struct {
   // is kept, a step's stages without torque drive, whose forces the resistance does not push, leave it out
   // (written as 0, with the traction and the belly's shares).
   int64_t full_outputs;
+  // The radial tyre's rays the last full evaluation of each wheel wrote, [first, end): those at either end of the
+  // fan clear of the highest surface within reach are left out, their columns as they were (wong.c's law).
+  int64_t rays_first[SW_MAX_WHEELS];
+  int64_t rays_end[SW_MAX_WHEELS];
 } SwBinding;
 
 // The bodies from the world down to a binding's wheels and belly body, each after its parent (wong.c's place):
