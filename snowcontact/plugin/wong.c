@@ -36,11 +36,11 @@ static inline double round_down(double v) {
   return truncated > v ? truncated - 1.0 : truncated;
 }
 
-// np.interp's bracket: x[j] <= value < x[j + 1] inside the grid.
-static int64_t bracket(const double* x, int64_t n, double value) {
-  int64_t j = (int64_t)round_down((value - x[0]) / (x[1] - x[0]));
-  if (j < 0) j = 0;
-  if (j > n - 2) j = n - 2;
+// np.interp's bracket: x[j] <= value < x[j + 1] inside the grid. The first guess takes the samples as evenly
+// spaced, per_sample = 1 / (x[1] - x[0]) (a product, not a division: the walk after it makes j exact).
+static int64_t bracket(const double* x, int64_t n, double per_sample, double value) {
+  double guess = (value - x[0]) * per_sample;
+  int64_t j = guess >= (double)(n - 2) ? n - 2 : (guess > 0.0 ? (int64_t)guess : 0);  // NaN: 0
   while (j > 0 && value < x[j]) j--;
   while (j < n - 2 && value >= x[j + 1]) j++;
   return j;
@@ -738,6 +738,7 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
   rebase = rebase && b->radial && b->linear_stages && !linear;
   int64_t n = b->samples, rays = b->rays, wheels = b->wheels;
   const double* sx = b->surface_x;
+  double per_sample = 1.0 / (sx[1] - sx[0]);
   double* scratch = b->scratch;
   double* out = b->output;
   int64_t columns = SW_OUTPUTS * wheels;
@@ -748,7 +749,7 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
     double ox = b->belly_offset[0], oy = b->belly_offset[1], oz = b->belly_offset[2];
     double belly_x = poses->belly_pos[0] + ((m9[0] * ox + m9[1] * oy) + m9[2] * oz);
     double belly_z = poses->belly_pos[2] + ((m9[6] * ox + m9[7] * oy) + m9[8] * oz);
-    int64_t j = bracket(sx, n, belly_x);
+    int64_t j = bracket(sx, n, per_sample, belly_x);
     double penetration = larger(interpolate(sx, b->snow_top, n, belly_x, j) - belly_z, 0.0);
     double belly_sinkage = interpolate(sx, b->max_sinkage, n, belly_x, j);
     double strength = interpolate(sx, b->strength, n, belly_x, j);
@@ -777,7 +778,7 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
       if (qfrc) apply_force(b, d, wheel, kept_fx, kept_fz, qfrc);
       continue;
     }
-    int64_t j = bracket(sx, n, x);
+    int64_t j = bracket(sx, n, per_sample, x);
     double max_sinkage = interpolate(sx, b->max_sinkage, n, x, j);
     double ray_fx, fz, sinkage, normal, area;
     double read_x = x;  // where a snow field's strips are read for the compaction resistance
@@ -805,8 +806,8 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
       double* out_x = out + columns + wheel * rays;
       double* out_sinkage = out + columns + (wheels + wheel) * rays;
       // The highest surface within the tyre's reach: a ray tip above it is clear without looking closer.
-      int64_t first_block = bracket(sx, n, x - b->radius) / SW_SURFACE_BLOCK;
-      int64_t last_block = (bracket(sx, n, x + b->radius) + 1) / SW_SURFACE_BLOCK;
+      int64_t first_block = bracket(sx, n, per_sample, x - b->radius) / SW_SURFACE_BLOCK;
+      int64_t last_block = (bracket(sx, n, per_sample, x + b->radius) + 1) / SW_SURFACE_BLOCK;
       double reach_top = -INFINITY;
       for (int64_t k = first_block; k <= last_block; k++) reach_top = larger(reach_top, b->block_top[k]);
       // The rays at either end of the fan clear of it are left out (their columns as they were, their forces
@@ -829,7 +830,7 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
         int64_t jt = 0;
         int clear = tip_z > reach_top + SW_RAY_CLEARANCE_M;
         if (!clear) {
-          jt = bracket(sx, n, tip_x);
+          jt = bracket(sx, n, per_sample, tip_x);
           double top = larger(b->block_top[jt / SW_SURFACE_BLOCK], b->block_top[(jt + 1) / SW_SURFACE_BLOCK]);
           clear = tip_z > top + SW_RAY_CLEARANCE_M;
         }
@@ -853,11 +854,16 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
         double tip_max_sinkage = interpolate_gradient(sx, b->max_sinkage, n, tip_x, jt, &tip_max_sinkage_gradient);
         int through = overlap > tip_max_sinkage;
         double pressed = larger(overlap - tip_max_sinkage, 0.0);
-        double column_x = tip_x - pressed / incidence * sin_angle;
-        Motion d_column;
-        d_column.x = 1.0 - sin_angle * ((through ? motion.overlap.x - tip_max_sinkage_gradient : 0.0) -
-                                        pressed * motion.incidence.x / incidence) / incidence;
-        d_column.z = -sin_angle * (through ? -1.0 : 0.0) / incidence;
+        // A ray that presses nothing through has its column under its tip: what the expressions below give for a
+        // zero `pressed`, to the bit, without their divisions.
+        double column_x = tip_x;
+        Motion d_column = {1.0, copysign(0.0, -sin_angle)};
+        if (pressed != 0.0) {
+          column_x = tip_x - pressed / incidence * sin_angle;
+          d_column.x = 1.0 - sin_angle * ((through ? motion.overlap.x - tip_max_sinkage_gradient : 0.0) -
+                                          pressed * motion.incidence.x / incidence) / incidence;
+          d_column.z = -sin_angle * (through ? -1.0 : 0.0) / incidence;
+        }
         double gr;
         double column_rut = rut_gradient_at(b, b->rut, column_x, &gr);
         // On a snow field the square-root rays' columns press each strip under the footprint from its own level.
@@ -866,7 +872,7 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
         double column_top = column_rut;  // the shallowest level the column meets
         if (strips.count > 0) {
           // A strip pressed below the column's z_w holds it at z_w (strips_law's levels).
-          double cap = interpolate(sx, b->max_sinkage, n, column_x, bracket(sx, n, column_x));
+          double cap = interpolate(sx, b->max_sinkage, n, column_x, bracket(sx, n, per_sample, column_x));
           column_top = INFINITY;
           for (int64_t row = 0; row < strips.count; row++) {
             double g;
@@ -882,7 +888,7 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
           continue;
         }
         // A column under its tip (the ray not through the snow) reads the samples the tip read.
-        int64_t jc = column_x == tip_x ? jt : bracket(sx, n, column_x);
+        int64_t jc = column_x == tip_x ? jt : bracket(sx, n, per_sample, column_x);
         double gm = tip_max_sinkage_gradient, gk, gl = 0.0, column_log = 0.0;
         double column_max_sinkage = column_x == tip_x ? tip_max_sinkage
                                                       : interpolate_gradient(sx, b->max_sinkage, n, column_x, jc, &gm);
@@ -978,7 +984,7 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
         // A tyre buried past its centre bulldozes the snow a radius ahead between its centre and its top, over the
         // rut it meets and above the ground (WongContact._wheel_forces).
         double ahead_x = x + b->radius;
-        int64_t ja = bracket(sx, n, ahead_x);
+        int64_t ja = bracket(sx, n, per_sample, ahead_x);
         double met_ahead = rut_at(b, b->met_rut[wheel], ahead_x);
         double centre_depth = interpolate(sx, b->snow_top, n, ahead_x, ja) - met_ahead - z;
         if (centre_depth > 0.0) {  // else it meets nothing to push
@@ -1048,6 +1054,35 @@ static void deepen(double* const* targets, int64_t count, int64_t i, double valu
   }
 }
 
+// The nodes a press deepens, buffered: each chunk of values goes into every target in one loop each (deepen's
+// test without its branch, which the compiler vectorises).
+#define SW_PRESS_CHUNK 256
+typedef struct {
+  double* const* targets;
+  int64_t count;
+  int64_t start;  // the node index of values[0]
+  int64_t filled;
+  double values[SW_PRESS_CHUNK];
+} Deepening;
+
+static void deepen_flush(Deepening* p) {
+  const double* restrict values = p->values;
+  for (int64_t row = 0; row < p->count; row++) {
+    double* restrict node = p->targets[row] + p->start;
+    for (int64_t k = 0; k < p->filled; k++) {
+      double old = node[k], value = values[k];
+      node[k] = (!(old >= value) & (old == old)) ? value : old;
+    }
+  }
+  p->start += p->filled;
+  p->filled = 0;
+}
+
+static inline void deepen_next(Deepening* p, double value) {
+  p->values[p->filled++] = value;
+  if (p->filled == SW_PRESS_CHUNK) deepen_flush(p);
+}
+
 // RutMemory.commit: the nodes passed between two step ends. Returns 0 if none, else the span in first/last.
 static int commit_nodes(const SwBinding* b, double* const* targets, int64_t target_count, double x0, double x1,
                         double s0, double s1, int64_t* first_out, int64_t* last_out) {
@@ -1105,10 +1140,15 @@ static int press_nodes(const SwBinding* b, double* const* targets, int64_t targe
   // np.interp of the columns at the nodes: those before the first column and from the last on take their ends'
   // sinkage; those between, from the last column at or before them, the slope to the next (duplicate columns
   // leave no nodes between them), as np.interp's precomputed slopes.
+  Deepening deepening;  // its values are written before they are read
+  deepening.targets = targets;
+  deepening.count = target_count;
+  deepening.start = first - b->rut_first;
+  deepening.filled = 0;
   int64_t k = first;
   double node_x = b->rut_start + b->rut_spacing * (double)k;
   for (; k <= last && node_x < xp[0]; node_x = b->rut_start + b->rut_spacing * (double)++k) {
-    deepen(targets, target_count, k - b->rut_first, fp[0]);
+    deepen_next(&deepening, fp[0]);
   }
   for (int64_t j = 0; j + 1 < count && k <= last; j++) {
     if (!(node_x < xp[j + 1])) continue;
@@ -1122,10 +1162,11 @@ static int press_nodes(const SwBinding* b, double* const* targets, int64_t targe
           if (value != value && fp[j] == fp[j + 1]) value = fp[j];
         }
       }
-      deepen(targets, target_count, k - b->rut_first, value);
+      deepen_next(&deepening, value);
     }
   }
-  for (; k <= last; k++) deepen(targets, target_count, k - b->rut_first, fp[count - 1]);
+  for (; k <= last; k++) deepen_next(&deepening, fp[count - 1]);
+  deepen_flush(&deepening);
   *first_out = first;
   *last_out = last;
   return last >= first;
