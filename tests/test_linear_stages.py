@@ -1,11 +1,12 @@
 """The radial tyre's RK4 stages linearised about the step's start (``WongContact.stage_forces``).
 
 Evaluating 180 rays at each of RK4's four stages is what made the default tyre slow; a step now evaluates them
-once, at the state it starts from, with the Jacobian of their resultant, and the later stages move that
-resultant by the Jacobian. Checked here: the Jacobian is the rays' own derivative (central differences), a
-base serves one step only, and whole runs over bumps 1-3 keep their peak forces within 0.1 % of the tyre
-evaluated in full at every stage. That the plugin linearises exactly as the Python reference does is the
-whole-run agreement of ``test_native_setups``.
+at most once, at the state it starts from, with the Jacobian of their resultant, and the later stages move that
+resultant by the Jacobian; where the last base predicted the forces at the end of its span well, the next one
+serves two steps (``step_end_forces``). Checked here: the Jacobian is the rays' own derivative (central
+differences), a base serves one step, or two after a prediction that fitted, and whole runs over bumps 1-3 keep
+their peak forces within 0.1 % of the tyre evaluated in full at every stage. That the plugin linearises exactly
+as the Python reference does is the whole-run agreement of ``test_native_setups``.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ import numpy as np
 import pytest
 
 from snowcontact import SnowCover, VehicleSetup, obstacle_scenario, vehicle
-from snowcontact.multibody.contact import LINEAR_STAGES
+from snowcontact.multibody import contact as contact_module
+from snowcontact.multibody.contact import LINEAR_SPAN_STEPS, LINEAR_STAGES
 from snowcontact.multibody.prepare import prepare_run
 from snowcontact.multibody.stepping import _step_blocks
 from snowcontact.runs import resolve_run
@@ -104,6 +106,78 @@ def test_a_base_serves_one_step_and_the_reach():
     contact.rebase(x, z, contact.evaluate(x, z))
     far_x = x + 0.06
     np.testing.assert_array_equal(contact.stage_forces(far_x, z).fz_n, contact.evaluate(far_x, z).fz_n)
+
+
+def _served_one_step(contact, x, z):
+    """Rebase at (x, z) and use the base for one step's stages near it."""
+    contact.rebase(x, z, contact.evaluate(x, z))
+    for _ in range(LINEAR_STAGES):
+        contact.stage_forces(x + 1e-3, z)
+
+
+def test_a_base_that_predicted_well_serves_two_steps():
+    """At a step's end the forces are evaluated in full unless the base has served one step and the last base's
+    prediction fitted: then they are linearised about it, nothing is evaluated, and its stages serve a second
+    step; after that, or where the prediction was off, or farther than the reach, a full evaluation."""
+    _, contact = _contact()
+    x, z = np.array([1.02, -2.28]), np.array([0.47, 0.47])
+    ahead = x + 2e-3
+    contact.span_fits = True
+    _served_one_step(contact, x, z)
+    forces, in_full = contact.step_end_forces(ahead, z)
+    assert not in_full and contact.stage_base_span == LINEAR_SPAN_STEPS
+    base = contact.stage_base[2]
+    np.testing.assert_allclose(forces.fz_n, contact.evaluate(ahead, z).fz_n, rtol=1e-3)
+    expected = base.fz_n + base.ray_jacobian[:, 1, 0] * 2e-3
+    np.testing.assert_allclose(forces.fz_n, expected, rtol=1e-15)
+    linear = [contact.stage_forces(ahead + 1e-3, z).fz_n for _ in range(LINEAR_STAGES)]  # the second step's
+    assert all(np.array_equal(linear[0], values) for values in linear)
+    assert contact.stage_base[2] is base
+    forces, in_full = contact.step_end_forces(ahead + 2e-3, z)  # the span is over
+    assert in_full and np.array_equal(forces.fz_n, contact.evaluate(ahead + 2e-3, z).fz_n)
+    assert contact.stage_base_span == 1 and contact.stage_base[2] is not base
+    for fits, reach_m in ((False, 2e-3), (True, 0.06)):
+        contact.span_fits = fits
+        _served_one_step(contact, x, z)
+        assert contact.step_end_forces(x + reach_m, z)[1]
+
+
+def test_a_span_fits_where_its_prediction_was_within_the_tolerance(monkeypatch):
+    """The check at a full evaluation: the base's linearised fz against the full one, to a quarter of the
+    tolerance after one step (the error grows as the span's square); the floor keeps a wheel in the air from
+    judging by its own vanishing force."""
+    _, contact = _contact()
+    x, z = np.array([1.02, -2.28]), np.array([0.47, 0.47])
+    _served_one_step(contact, x, z)
+    base = contact.stage_base[2]
+    moved = x + 2e-3
+    full = contact.evaluate(moved, z)
+    predicted = base.fz_n + (base.ray_jacobian[:, 1, 0] * 2e-3 + base.ray_jacobian[:, 1, 1] * 0.0)
+    error = np.max(np.abs(full.fz_n - predicted) / (np.abs(full.fz_n) + contact_module.LINEAR_SPAN_FORCE_FLOOR_N))
+    assert error > 0.0
+    for tolerance, fits in ((4.01 * error, True), (3.99 * error, False)):
+        monkeypatch.setattr(contact_module, "LINEAR_SPAN_TOLERANCE", tolerance)
+        assert contact._span_fits(moved, z, full) is fits
+    contact.rebase(x, z, contact.evaluate(x, z))  # a base that served no stage yet checks nothing
+    assert not contact._span_fits(moved, z, full)
+
+
+def test_without_the_check_every_step_ends_in_full(monkeypatch):
+    """A zero tolerance takes no base past one step: every step's end is then evaluated in full (the stages
+    alone linearised), as before spans; with the tolerance, on level snow every other step's end is not."""
+    x0, z = np.array([0.0, -3.3]), np.array([0.47, 0.47])  # on the level before bump 1
+    for tolerance, most_in_full in ((contact_module.LINEAR_SPAN_TOLERANCE, 0.6), (0.0, 1.0)):
+        monkeypatch.setattr(contact_module, "LINEAR_SPAN_TOLERANCE", tolerance)
+        _, contact = _contact()
+        in_full = []
+        for step in range(40):
+            x = x0 + 2e-3 * step
+            in_full.append(contact.step_end_forces(x, z)[1])
+            for _ in range(LINEAR_STAGES):
+                contact.stage_forces(x + 1e-3, z)
+        assert in_full[0] and np.mean(in_full) <= most_in_full
+        if tolerance == 0.0:
+            assert all(in_full)
 
 
 @pytest.mark.parametrize("obstacle", ["bump1", "bump2", "bump3"])

@@ -233,6 +233,13 @@ RUN_SETUPS = {
     "radial-normal-torque": VehicleSetup(),
     "radial-normal-constant-speed": VehicleSetup("radial", "normal", "constant-speed"),
 }
+SENSOR_TOLERANCE = 1e-11
+"""The wheel's acceleration under the radial tyre, a sensor. Where a column stands exactly on the rut (a quarter
+car at rest in its own run-in rut, pressed from that very sinkage) the law has two one-sided derivatives, and the
+plugin and the reference take either as their last bits fall: the base's Jacobian then differs by 1e-4 in one
+entry. It moves the stages' forces and, where a base serves two steps, gives the outputs at the end of the first:
+the forces and ruts still agree to 1e-12 (the normal force to 6e-13), the wheel's acceleration in the first steps
+of the quarter car's run to 7.5e-12 of its range."""
 RUN_OUTPUTS = (
     "normal_force_n",
     "sinkage_m",
@@ -283,7 +290,11 @@ def test_compiled_plastic_run_records_and_ruts_as_the_python_run(model, setup_na
         assert np.max(reference["sinkage_m"]) > 0.01
         for name in RUN_OUTPUTS:
             floor = 1e-6 if name == "sinkage_m" else 1.0
-            assert _close(reference[name], native[name], floor) <= TOLERANCE, (wheel, name)
+            radial_sensor = name == "wheel_accel_mps2" and setup.tire_model == "radial"
+            assert _close(reference[name], native[name], floor) <= (SENSOR_TOLERANCE if radial_sensor else TOLERANCE), (
+                wheel,
+                name,
+            )
         # Compaction resistance is recorded for both tyres: above the rolling resistance where the snow is new.
         assert np.max(native["motion_resistance_n"] - ROLLING_RESISTANCE_COEFFICIENT * native["normal_force_n"]) > 1.0
     np.testing.assert_allclose(ruts["compiled"].sinkage_nodes_m, ruts["python"].sinkage_nodes_m, rtol=0, atol=1e-14)

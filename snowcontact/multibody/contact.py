@@ -59,6 +59,20 @@ each), after which the rays are evaluated in full until the step loop rebases.""
 LINEAR_REACH_M = 0.05
 """Farthest a wheel may stand from the base for its forces to be linearised about it, m: beyond the stages of any
 step (``scenario.MAX_TRAVEL_PER_STEP_M``), so that an ``mj_forward`` elsewhere evaluates the rays anew."""
+LINEAR_SPAN_STEPS = 2
+"""Steps a base may serve (``step_end_forces``): the stages of the step it began and of the next, where the last
+base's prediction fitted."""
+LINEAR_SPAN_TOLERANCE = 3e-5
+"""How close a base's linearised vertical force must come to the full evaluation at the end of a two-step span
+(a quarter of it after one step: the error grows as the span's square) for the next base to span two steps, of
+each wheel's force plus ``LINEAR_SPAN_FORCE_FLOOR_N``. Chosen (an assumption of ours, measured on the half car
+with the defaults over bumps 1-3) so that the peak normal forces stay within 0.011 % of the tyre evaluated at
+every stage under 14.5 cm of snow, 0.021 % at 8-40 km/h in 14.5-30 cm (the issue's bound: 0.1 %; two-step spans
+without the check leave 0.1 % on bump 1), and the normal-force history within 0.5 % of its range, while 37-43 %
+of the steps end without a full evaluation (at most half can)."""
+LINEAR_SPAN_FORCE_FLOOR_N = 1000.0
+"""Added to a wheel's vertical force in that comparison, N: a wheel leaving the ground (force near zero) is judged
+by a twentieth of its static load, not by its own vanishing force."""
 
 
 @contextlib.contextmanager
@@ -291,10 +305,15 @@ class WongContact:
         self.linear_stages = True
         """The radial tyre's stages are linearised about the step's start (``stage_forces``); False: each stage
         is evaluated in full."""
-        self.stage_base: tuple[np.ndarray, np.ndarray, WheelForces] | None = None
-        """(wheel x, wheel z, full evaluation) the stages linearise about (``rebase``)."""
+        self.stage_base: tuple[np.ndarray, np.ndarray, WheelForces, np.ndarray] | None = None
+        """(wheel x, wheel z, full evaluation, where its compaction was read) the stages linearise about
+        (``rebase``)."""
         self.stage_base_uses = 0
         """The stages linearised about it so far."""
+        self.stage_base_span = 1
+        """The steps whose stages it serves: 1, or ``LINEAR_SPAN_STEPS`` once extended (``step_end_forces``)."""
+        self.span_fits = False
+        """The last base's prediction at the step end that replaced it was within ``LINEAR_SPAN_TOLERANCE``."""
         self.belly_body_id: int | None = None
         self.belly_offset_m = np.zeros(3)
         """The belly point in the body frame: under its middle at the static clearance, m (set by ``prepare_run``)."""
@@ -455,7 +474,18 @@ class WongContact:
             contact_area_m2=area,
         )
 
-    def _wheel_forces(self, wheel_x_m, wheel_z_m, ray_fx, fz, normal, sinkage, area, belly, **columns) -> WheelForces:
+    @staticmethod
+    def _read_x_m(wheel_x_m, column_x_m, column_sinkage_m) -> np.ndarray:
+        """Where a tyre's compaction resistance is read: the radial tyre's leading loaded column, else (the
+        point tyre, a wheel in the air) its centre, m."""
+        if column_x_m is None:
+            return wheel_x_m
+        leading = np.where(np.isfinite(column_sinkage_m), column_x_m, -np.inf).max(axis=-1)
+        return np.where(np.isfinite(leading), leading, wheel_x_m)
+
+    def _wheel_forces(
+        self, wheel_x_m, wheel_z_m, ray_fx, fz, normal, sinkage, area, belly, read_x_m=None, **columns
+    ) -> WheelForces:
         """The forces on the wheels from their tyres' reaction (ray_fx, fz; normal, sinkage and loaded area):
         resistance, and with the torque drive traction, applied along the track.
 
@@ -475,13 +505,11 @@ class WongContact:
                 self.trailing_coefficient, fz, met, max_sinkage, strength, self.scenario.snow_law.final_density_gcc
             )
             not_by_rays = not_by_rays + trailing
-            # Read ahead of where the tyre presses: its centre, or the radial tyre's leading loaded column (at a
-            # linearised stage, its centre).
-            read_x = wheel_x_m
-            if columns.get("column_x_m") is not None:
-                loaded = np.isfinite(columns["column_sinkage_m"])
-                leading = np.where(loaded, columns["column_x_m"], -np.inf).max(axis=-1)
-                read_x = np.where(np.isfinite(leading), leading, wheel_x_m)
+            # Read ahead of where the tyre presses: its centre, or the radial tyre's leading loaded column (where
+            # linearised, the base's moved with the wheel: ``read_x_m``).
+            read_x = read_x_m
+            if read_x is None:
+                read_x = self._read_x_m(wheel_x_m, columns.get("column_x_m"), columns.get("column_sinkage_m"))
             if self.ruts.field_strips and (setup.tire_model == "point" or self.tire.law == "square-root"):
                 # Each strip from its own level.
                 work = self.ruts.strips_compaction_work_j_per_m2(read_x, sinkage, strength)
@@ -491,7 +519,7 @@ class WongContact:
                 # pressed already (climbing a bump's face), from the track's rut there, as the strips are read:
                 # a run on a lane field (what a recording shows) records the resistance its ruts would.
                 from_m = met
-                if columns.get("column_x_m") is not None and self.tire.law == "square-root":
+                if setup.tire_model == "radial" and self.tire.law == "square-root":
                     from_m = self.ruts.rut_ahead_m(read_x)
                 compaction = compaction_resistance_n(self.tire_width_m, sinkage, from_m, max_sinkage, strength)
             ahead_x = wheel_x_m + self.tire.radius_m
@@ -534,8 +562,51 @@ class WongContact:
         """Take a full evaluation (``evaluate``) at the state a step starts from as what its stages linearise
         about (``stage_forces``), as the plugin's ``advance`` does; nothing for the point tyre."""
         if forces.ray_jacobian is not None and self.linear_stages:
-            self.stage_base = (np.array(wheel_x_m, dtype=float), np.array(wheel_z_m, dtype=float), forces)
+            x = np.array(wheel_x_m, dtype=float)
+            self.stage_base = (
+                x,
+                np.array(wheel_z_m, dtype=float),
+                forces,
+                self._read_x_m(x, forces.column_x_m, forces.column_sinkage_m),
+            )
             self.stage_base_uses = 0
+            self.stage_base_span = 1
+
+    def step_end_forces(self, wheel_x_m: np.ndarray, wheel_z_m: np.ndarray, belly=None) -> tuple[WheelForces, bool]:
+        """The forces at the state a step reached, as the plugin's ``advance`` finds them, and whether they were
+        evaluated in full (then they are the next step's base, and the ruts are pressed from them). A base that
+        served one step spans the next too (``LINEAR_SPAN_STEPS``) where the last base's prediction fitted and
+        every wheel stands within ``LINEAR_REACH_M`` of it: the forces here are then linearised about it, and
+        nothing is pressed until the next full evaluation."""
+        base = self.stage_base
+        if (
+            base is not None
+            and self.span_fits
+            and self.stage_base_span == 1
+            and self.stage_base_uses == LINEAR_STAGES
+            and np.all(np.abs(wheel_x_m - base[0]) <= LINEAR_REACH_M)
+            and np.all(np.abs(wheel_z_m - base[1]) <= LINEAR_REACH_M)
+        ):
+            self.stage_base_span = LINEAR_SPAN_STEPS
+            return self._linear_forces(wheel_x_m, wheel_z_m, belly), False
+        forces = self.evaluate(wheel_x_m, wheel_z_m, belly)
+        self.span_fits = self._span_fits(wheel_x_m, wheel_z_m, forces)
+        self.rebase(wheel_x_m, wheel_z_m, forces)
+        return forces, True
+
+    def _span_fits(self, wheel_x_m: np.ndarray, wheel_z_m: np.ndarray, forces: WheelForces) -> bool:
+        """Whether the base, having served its whole span, predicted the full evaluation ``forces`` at the step's
+        end to within the span's tolerance (``LINEAR_SPAN_TOLERANCE``)."""
+        base = self.stage_base
+        if base is None or self.stage_base_uses != LINEAR_STAGES * self.stage_base_span:
+            return False
+        dx, dz = wheel_x_m - base[0], wheel_z_m - base[1]
+        jacobian = base[2].ray_jacobian
+        predicted = base[2].fz_n + (jacobian[:, 1, 0] * dx + jacobian[:, 1, 1] * dz)
+        span = float(self.stage_base_span)
+        tolerance = LINEAR_SPAN_TOLERANCE * (span * span) / float(LINEAR_SPAN_STEPS * LINEAR_SPAN_STEPS)
+        error = np.abs(forces.fz_n - predicted) / (np.abs(forces.fz_n) + LINEAR_SPAN_FORCE_FLOOR_N)
+        return bool(np.all(error <= tolerance))
 
     def stage_forces(self, wheel_x_m: np.ndarray, wheel_z_m: np.ndarray, belly=None) -> WheelForces:
         """The forces at a stage of a step, shape (wheels,). The radial tyre's rays are linearised about the full
@@ -544,25 +615,39 @@ class WongContact:
         displacement, its loaded area and sinkage held. Otherwise a full evaluation; without any base (the
         first step of a loop that does not rebase) that becomes the base, as the first of its stages."""
         base = self.stage_base
-        if base is not None and self.stage_base_uses < LINEAR_STAGES:
+        if base is not None and self.stage_base_uses < LINEAR_STAGES * self.stage_base_span:
             dx, dz = wheel_x_m - base[0], wheel_z_m - base[1]
             if np.all(np.abs(dx) <= LINEAR_REACH_M) and np.all(np.abs(dz) <= LINEAR_REACH_M):
                 self.stage_base_uses += 1
-                at_base = base[2]
-                jacobian = at_base.ray_jacobian
-                ray_fx = at_base.ray_fx_n + (jacobian[:, 0, 0] * dx + jacobian[:, 0, 1] * dz)
-                fz = at_base.fz_n + (jacobian[:, 1, 0] * dx + jacobian[:, 1, 1] * dz)
-                if self.unilateral:  # the rays push: a resultant that would pull is the tyre leaving the ground
-                    ray_fx, fz = np.where(fz < 0.0, 0.0, ray_fx), np.maximum(fz, 0.0)
-                normal = np.hypot(ray_fx, fz)
-                return self._wheel_forces(
-                    wheel_x_m, wheel_z_m, ray_fx, fz, normal, at_base.sinkage_m, at_base.contact_area_m2, belly
-                )
+                return self._linear_forces(wheel_x_m, wheel_z_m, belly)
         forces = self.evaluate(wheel_x_m, wheel_z_m, belly)
         if base is None:
             self.rebase(wheel_x_m, wheel_z_m, forces)
             self.stage_base_uses = 1
         return forces
+
+    def _linear_forces(self, wheel_x_m: np.ndarray, wheel_z_m: np.ndarray, belly=None) -> WheelForces:
+        """The forces linearised about the base: its resultant plus the Jacobian times the wheels' displacement,
+        its loaded area and sinkage held."""
+        base_x, base_z, at_base, base_read_x = self.stage_base
+        dx, dz = wheel_x_m - base_x, wheel_z_m - base_z
+        jacobian = at_base.ray_jacobian
+        ray_fx = at_base.ray_fx_n + (jacobian[:, 0, 0] * dx + jacobian[:, 0, 1] * dz)
+        fz = at_base.fz_n + (jacobian[:, 1, 0] * dx + jacobian[:, 1, 1] * dz)
+        if self.unilateral:  # the rays push: a resultant that would pull is the tyre leaving the ground
+            ray_fx, fz = np.where(fz < 0.0, 0.0, ray_fx), np.maximum(fz, 0.0)
+        normal = np.hypot(ray_fx, fz)
+        return self._wheel_forces(
+            wheel_x_m,
+            wheel_z_m,
+            ray_fx,
+            fz,
+            normal,
+            at_base.sinkage_m,
+            at_base.contact_area_m2,
+            belly,
+            read_x_m=base_read_x + dx,  # the base's leading column, moved with the wheel
+        )
 
     def wheel_positions(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         centres = data.xpos[self.wheel_body_ids]

@@ -55,6 +55,9 @@ MAX_CHAIN = 8
 """Joints from the world to a wheel: a driven half-car has travel, heave, pitch, longitudinal, suspension, spin."""
 MAX_STRIPS = 128
 """A snow field's strips under one track an instance takes (the C ``SW_MAX_STRIPS``)."""
+SCRATCH_PER_RAY = 7
+"""The radial tyre's working room per ray in the plugin (the C ``SW_SCRATCH_PER_RAY``): its forces, loaded area
+and Jacobian terms, summed once the fan is through."""
 SURFACE_BLOCK = 16
 """Samples of the surface whose highest point bounds a radial tyre's ray: a ray whose tip clears it does not
 touch, and is not evaluated."""
@@ -76,13 +79,15 @@ STATE_HAS_PREVIOUS = STATE_PREVIOUS_SINKAGE + MAX_WHEELS
 STATE_INTEGRAL = STATE_HAS_PREVIOUS + 1
 STATE_HAS_BASE = STATE_INTEGRAL + 1
 STATE_BASE_USES = STATE_HAS_BASE + 1
-BASE_VALUES = 10
+BASE_VALUES = 11
 """What the radial tyre's stages linearise about, per wheel (the C enum ``SW_BASE_*``)."""
 STATE_PREVIOUS_Z = STATE_BASE_USES + 1 + BASE_VALUES * MAX_WHEELS
 STATE_PREVIOUS_TIME = STATE_PREVIOUS_Z + MAX_WHEELS
 STATE_KEPT_RUT = STATE_PREVIOUS_TIME + 1
 STATE_DRIVE_AT_LIMIT = STATE_KEPT_RUT + MAX_WHEELS
-STATE_SIZE = STATE_DRIVE_AT_LIMIT + 1
+STATE_BASE_SPAN = STATE_DRIVE_AT_LIMIT + 1
+STATE_SPAN_FITS = STATE_BASE_SPAN + 1
+STATE_SIZE = STATE_SPAN_FITS + 1
 """The instance's plugin state (the C enum ``SW_STATE_*``)."""
 
 _double_p = ctypes.POINTER(ctypes.c_double)
@@ -273,7 +278,7 @@ class BoundContact:
         self.block_top = block_tops(window.virgin_surface_m)
         # The same numpy calls as evaluate's: the same values, bit for bit.
         self.ray_sin, self.ray_cos = np.sin(tire.angle_rad), np.cos(tire.angle_rad)
-        self.scratch = np.zeros(3 * tire.ray_count)  # this data's own: one thread at a time
+        self.scratch = np.zeros(SCRATCH_PER_RAY * tire.ray_count)  # this data's own: one thread at a time
         self.output = np.zeros(len(OUTPUT_NAMES) * wheels + 2 * wheels * tire.ray_count)
         track = window.track
         binding.samples = samples
@@ -393,6 +398,7 @@ class BoundContact:
         self.state[STATE_PREVIOUS_SINKAGE : STATE_PREVIOUS_SINKAGE + wheels] = sinkage
         self.state[STATE_HAS_PREVIOUS] = 1.0
         self.state[STATE_BASE_USES] = 0.0  # the first step's stages linearise about the start, as the loop's
+        self.state[STATE_SPAN_FITS] = 0.0  # no span ended yet: the first base serves one step
         self.state[STATE_KEPT_RUT : STATE_KEPT_RUT + MAX_WHEELS] = np.nan  # advance's own forces alone are taken again
 
     def refresh(self) -> None:

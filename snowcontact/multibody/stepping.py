@@ -178,6 +178,8 @@ def _python_steps(run: PreparedRun, ground_contact: str, controller, progress, b
     last_step = int(steps * STUCK_TIME_FACTOR) if controller is not None else steps
     rows = _empty_rows(mj_model, _wheel_count(run), block_steps)
     previous = None  # per track: (x, forces) of the last state
+    for contact in contacts:  # the run's first evaluation is its first base, as the plugin's start
+        contact.stage_base = None
     count = 0
     for step in range(last_step + 1):
         moving = previous is not None and previous[0][0][0] > contacts[0].window.move_at_m
@@ -204,9 +206,8 @@ def _python_steps(run: PreparedRun, ground_contact: str, controller, progress, b
             tracks = []
             for track, contact in enumerate(contacts):
                 x, z = contact.wheel_positions(data)
-                forces = contact.evaluate(x, z, contact.belly_point(data))
-                contact.rebase(x, z, forces)  # what the step's stages linearise about, as the plugin's advance
-                if previous is not None:
+                forces, in_full = contact.step_end_forces(x, z, contact.belly_point(data))  # as the plugin's advance
+                if previous is not None and in_full:
                     contact.ruts.commit(previous[track][0], x, previous[track][1], forces)
                 tracks.append((x, forces))
             outputs = {name: np.concatenate([getattr(f, name) for _, f in tracks]) for name in OUTPUTS}

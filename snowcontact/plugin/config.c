@@ -649,7 +649,7 @@ int sw_configure(const mjModel* m, mjtNum* state, int instance, SwInstance* self
 
   // The arrays: the track's samples (8 x samples) and block tops, the rays (4 x rays), scratch and outputs.
   int64_t n = s.samples, rays = s.rays, blocks = n / SW_SURFACE_BLOCK + 1;
-  int64_t total = 8 * n + blocks + 4 * rays + 3 * rays + SW_OUTPUTS * wheels + 2 * wheels * rays + s.rut_nodes;
+  int64_t total = 8 * n + blocks + 4 * rays + SW_SCRATCH_PER_RAY * rays + SW_OUTPUTS * wheels + 2 * wheels * rays + s.rut_nodes;
   self->owned = (double*)calloc((size_t)total, sizeof(double));
   if (!self->owned) return fail(&r, "track_end_m", text(&r, "track_end_m"), "a track that fits in memory");
   double* cursor = self->owned;
@@ -667,7 +667,7 @@ int sw_configure(const mjModel* m, mjtNum* state, int instance, SwInstance* self
   double* ray_cos = take(&cursor, rays);
   double* ray_stiffness_each = take(&cursor, rays);
   double* ray_area = take(&cursor, rays);
-  b->scratch = take(&cursor, 3 * rays);
+  b->scratch = take(&cursor, SW_SCRATCH_PER_RAY * rays);
   b->output = take(&cursor, SW_OUTPUTS * wheels + 2 * wheels * rays);
   // tire.radial_tire's rays: the centres of equal sectors, each column the ground under its arc element.
   double half_angle = half_angle_deg * SW_DEGREE, sector = 2.0 * half_angle / (double)rays;

@@ -498,8 +498,7 @@ static double bulldozing(const SwBinding* b, double width, double strength, doub
 static void slack_ray(double* scratch, int64_t rays, int64_t i, double sin_angle, double column_x, double* out_x,
                       double* out_sinkage) {
   scratch[i] = -0.0 * sin_angle;
-  scratch[rays + i] = 0.0;
-  scratch[2 * rays + i] = 0.0;
+  for (int k = 1; k < SW_SCRATCH_PER_RAY; k++) scratch[k * rays + i] = 0.0;
   out_x[i] = column_x;
   out_sinkage[i] = NAN;
 }
@@ -690,7 +689,7 @@ static void apply_force(const SwBinding* b, const mjData* d, int64_t wheel, doub
 // the stages of the step that began there, every wheel within SW_LINEAR_REACH_M of it.
 static int near_base(const SwBinding* b, const mjData* d, const mjtNum* state) {
   if (!b->radial || !b->linear_stages || state[SW_STATE_HAS_BASE] == 0) return 0;
-  if (state[SW_STATE_BASE_USES] >= SW_LINEAR_STAGES) return 0;
+  if (state[SW_STATE_BASE_USES] >= SW_LINEAR_STAGES * state[SW_STATE_BASE_SPAN]) return 0;
   const mjtNum* base = state + SW_STATE_BASE;
   for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
     const mjtNum* centre = d->xpos + 3 * b->wheel_body[wheel];
@@ -766,8 +765,9 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
   if (rebase) {
     state[SW_STATE_HAS_BASE] = 1;
     state[SW_STATE_BASE_USES] = uses;
+    state[SW_STATE_BASE_SPAN] = 1;
   }
-  if (linear) state[SW_STATE_BASE_USES] += 1;
+  if (linear && qfrc) state[SW_STATE_BASE_USES] += 1;  // a stage's (advance's linear outputs use none)
   for (int64_t wheel = 0; wheel < wheels; wheel++) {
     double x = poses->centre[wheel][0], z = poses->centre[wheel][2];
     if (forces_only && !b->radial && at_kept_forces(b, d, state, wheel, x, z)) {
@@ -794,8 +794,8 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
       normal = hypot(ray_fx, fz);
       sinkage = BASE(SW_BASE_SINKAGE);
       area = BASE(SW_BASE_AREA);
+      read_x = BASE(SW_BASE_READ_X) + dx;  // the base's leading column, moved with the wheel
     } else if (b->radial) {
-      Motion d_fx = {0.0, 0.0}, d_fz = {0.0, 0.0};
       double deepest = -INFINITY, leading = -INFINITY;  // the deepest loaded column, the one furthest ahead
       // The roots of the last rays solved one after the other (NAN: none), the latest first, and its ray: the next
       // ray's first guess extrapolates them, the roots varying smoothly from ray to ray (2.3 evaluations a solved
@@ -915,11 +915,12 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
           solved[0] = r.law_t;
           latest = i;
         }
-        d_fz.x += r.d_fz.x;
-        d_fz.z += r.d_fz.z;
-        double tan_angle = sin_angle / cos_angle;
-        d_fx.x += -r.d_fz.x * tan_angle;
-        d_fx.z += -r.d_fz.z * tan_angle;
+        // The Jacobian's terms, summed as WongContact._radial sums them (d fx = -d fz / cos * sin, np.sum): its
+        // terms of either sign largely cancel, and a sum in another order would differ in its last digits.
+        scratch[3 * rays + i] = r.d_fz.x;
+        scratch[4 * rays + i] = r.d_fz.z;
+        scratch[5 * rays + i] = -r.d_fz.x / cos_angle * sin_angle;
+        scratch[6 * rays + i] = -r.d_fz.z / cos_angle * sin_angle;
         scratch[i] = r.fx;
         scratch[rays + i] = r.fz;
         scratch[2 * rays + i] = r.fz > 0.0 ? b->ray_area[i] : 0.0;
@@ -934,6 +935,10 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
       fz = sum_within(scratch + rays, rays, first_ray, end_ray);
       normal = hypot(ray_fx, fz);
       area = sum_within(scratch + 2 * rays, rays, first_ray, end_ray);
+      Motion d_fz = {sum_within(scratch + 3 * rays, rays, first_ray, end_ray),
+                     sum_within(scratch + 4 * rays, rays, first_ray, end_ray)};
+      Motion d_fx = {sum_within(scratch + 5 * rays, rays, first_ray, end_ray),
+                     sum_within(scratch + 6 * rays, rays, first_ray, end_ray)};
       // The deepest loaded column; a wheel in the air stands over the rut under its centre.
       sinkage = isfinite(deepest) ? deepest : rut_at(b, b->rut, x);
       if (isfinite(leading)) read_x = leading;
@@ -948,6 +953,7 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
         BASE(SW_BASE_FZ_Z) = d_fz.z;
         BASE(SW_BASE_SINKAGE) = sinkage;
         BASE(SW_BASE_AREA) = area;
+        BASE(SW_BASE_READ_X) = read_x;
       }
     } else {
       double overlap = interpolate(sx, b->surface_z, n, x, j) - (z - b->radius);
@@ -1009,9 +1015,9 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
           }
           resistance = not_by_rays + b->tire_width * (total / (double)b->field_strips);
         } else {
-          // The square-root rays' leading column (their stages excepted) from the track's rut there, as the
-          // strips are read (WongContact._wheel_forces, TrackRuts.rut_ahead_m).
-          double from = b->radial && b->square_root_rays && !linear ? b->rut[node] : met;
+          // The square-root rays' leading column (linearised: the base's, moved) from the track's rut there, as
+          // the strips are read (WongContact._wheel_forces, TrackRuts.rut_ahead_m).
+          double from = b->radial && b->square_root_rays ? b->rut[node] : met;
           double pressed = compaction_work(sinkage, max_sinkage, strength);
           double already = compaction_work(from, max_sinkage, strength);
           resistance = not_by_rays + b->tire_width * larger(pressed - already, 0.0);
@@ -1391,6 +1397,45 @@ static int evaluates_at_advance(const SwBinding* b) {
   return b && b->bound && (b->commits || (b->radial && b->linear_stages));
 }
 
+// The radial tyre's base spans two steps (WongContact.step_end_forces): at the end of the first step it served, its
+// prediction at the end of the last span having fitted, every wheel within SW_LINEAR_REACH_M of it.
+static int extends_span(const SwBinding* b, const Poses* poses, const mjtNum* state) {
+  if (!b->radial || !b->linear_stages || state[SW_STATE_HAS_BASE] == 0 || state[SW_STATE_SPAN_FITS] == 0) return 0;
+  if (state[SW_STATE_BASE_SPAN] != 1 || state[SW_STATE_BASE_USES] != SW_LINEAR_STAGES) return 0;
+  const mjtNum* base = state + SW_STATE_BASE;
+  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
+    if (!(fabs(poses->centre[wheel][0] - base[SW_BASE_X * SW_MAX_WHEELS + wheel]) <= SW_LINEAR_REACH_M)) return 0;
+    if (!(fabs(poses->centre[wheel][2] - base[SW_BASE_Z * SW_MAX_WHEELS + wheel]) <= SW_LINEAR_REACH_M)) return 0;
+  }
+  return 1;
+}
+
+// The base's linearised fz of each wheel at the step end, where it served its whole span (WongContact._span_fits);
+// returns the span, in steps, or 0 where there is none to check.
+static double predict_at_step_end(const SwBinding* b, const Poses* poses, const mjtNum* state, double* predicted) {
+  if (!b->radial || !b->linear_stages || state[SW_STATE_HAS_BASE] == 0) return 0.0;
+  if (state[SW_STATE_BASE_USES] != SW_LINEAR_STAGES * state[SW_STATE_BASE_SPAN]) return 0.0;
+  const mjtNum* base = state + SW_STATE_BASE;
+  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
+#define BASE(k) base[(k) * SW_MAX_WHEELS + wheel]
+    double dx = poses->centre[wheel][0] - BASE(SW_BASE_X), dz = poses->centre[wheel][2] - BASE(SW_BASE_Z);
+    predicted[wheel] = BASE(SW_BASE_FZ) + (BASE(SW_BASE_FZ_X) * dx + BASE(SW_BASE_FZ_Z) * dz);
+#undef BASE
+  }
+  return state[SW_STATE_BASE_SPAN];
+}
+
+// Whether the full evaluation just made (b->output) is the prediction of a base that served `span` steps to within
+// its tolerance: the linearisation error grows as the square of the span, one step's within a quarter of two's.
+static int span_fits(const SwBinding* b, double span, const double* predicted) {
+  double tolerance = SW_LINEAR_SPAN_TOLERANCE * (span * span) / (double)(SW_LINEAR_SPAN_STEPS * SW_LINEAR_SPAN_STEPS);
+  for (int64_t wheel = 0; wheel < b->wheels; wheel++) {
+    double fz = b->output[SW_FZ * b->wheels + wheel];
+    if (!(fabs(fz - predicted[wheel]) / (fabs(fz) + SW_LINEAR_SPAN_FORCE_FLOOR_N) <= tolerance)) return 0;
+  }
+  return 1;
+}
+
 // A configured instance's wheel past either end of its track meets the ground and snow of the track's end, and
 // leaves no rut there: one warning line a run (until compute sees the next start); the run goes on. (A bound
 // instance's track window moves with the vehicle: snowcontact's step loop keeps the wheels on it.)
@@ -1421,8 +1466,17 @@ static void advance(const mjModel* m, mjData* d, int instance) {
     poses_of(b, d, &poses);
   }
   if (self->configured && !self->warned_off_track) warn_if_off_track(m, instance, self, &poses);
-  // In full: the next step's stages linearise about the state it starts from.
-  law(b, d, &poses, state, 0, 1, 0, 0, NULL);
+  int in_full = !extends_span(b, &poses, state);
+  if (in_full) {
+    // The next step's stages linearise about the state it starts from; the base it replaces is checked first.
+    double predicted[SW_MAX_WHEELS];
+    double span = predict_at_step_end(b, &poses, state, predicted);
+    law(b, d, &poses, state, 0, 1, 0, 0, NULL);
+    state[SW_STATE_SPAN_FITS] = span > 0.0 && span_fits(b, span, predicted);
+  } else {  // the base serves this step's stages too: the outputs here are linearised about it, nothing pressed
+    state[SW_STATE_BASE_SPAN] = SW_LINEAR_SPAN_STEPS;
+    law(b, d, &poses, state, 1, 0, 0, 0, NULL);
+  }
   if (!b->commits) return;
   // The point tyre's force without torque drive depends on the wheel's x and z and on the rut there: the next
   // step's first stage, at this state, may take the forces just found (at_kept_forces), given the rut they saw.
@@ -1431,7 +1485,7 @@ static void advance(const mjModel* m, mjData* d, int instance) {
   for (int64_t wheel = 0; keeps_forces && wheel < b->wheels; wheel++) {
     seen[wheel] = rut_at(b, b->rut, poses.centre[wheel][0]);
   }
-  if (state[SW_STATE_HAS_PREVIOUS] != 0 && b->rut_nodes > 0) commit(b, &poses, state);
+  if (in_full && state[SW_STATE_HAS_PREVIOUS] != 0 && b->rut_nodes > 0) commit(b, &poses, state);
   keep_outputs(d, b, &poses, state);
   for (int64_t wheel = 0; keeps_forces && wheel < b->wheels; wheel++) state[SW_STATE_KEPT_RUT + wheel] = seen[wheel];
   if (!b->torque_drive) return;

@@ -19,14 +19,19 @@
 #define SW_MAX_STRIPS 128  // plugin.MAX_STRIPS: a snow field's strips under one track
 #define SW_RAY_CLEARANCE_M 1e-9
 #define SW_OUTPUTS 8
+#define SW_SCRATCH_PER_RAY 7  // plugin.SCRATCH_PER_RAY: wong.c's law
 #define SW_LINEAR_REACH_M 0.05  // contact.LINEAR_REACH_M
 #define SW_LINEAR_STAGES 4      // contact.LINEAR_STAGES
+#define SW_LINEAR_SPAN_STEPS 2  // contact.LINEAR_SPAN_STEPS
+#define SW_LINEAR_SPAN_TOLERANCE 3e-5       // contact.LINEAR_SPAN_TOLERANCE
+#define SW_LINEAR_SPAN_FORCE_FLOOR_N 1000.0  // contact.LINEAR_SPAN_FORCE_FLOOR_N
 #define SW_STRIP_LOOKAHEAD_NODES 2  // contact.STRIP_LOOKAHEAD_NODES
 
 // The base the radial tyre's stages linearise about (contact.WongContact.stage_forces): per wheel its centre,
-// the rays' resultant and its Jacobian d(fx, fz)/d(x, z), the deepest loaded column and the loaded area.
+// the rays' resultant and its Jacobian d(fx, fz)/d(x, z), the deepest loaded column, the loaded area, and where
+// the compaction resistance was read (the leading loaded column, or the centre).
 enum { SW_BASE_X, SW_BASE_Z, SW_BASE_FX, SW_BASE_FZ, SW_BASE_FX_X, SW_BASE_FX_Z, SW_BASE_FZ_X, SW_BASE_FZ_Z,
-       SW_BASE_SINKAGE, SW_BASE_AREA, SW_BASE_VALUES };
+       SW_BASE_SINKAGE, SW_BASE_AREA, SW_BASE_READ_X, SW_BASE_VALUES };
 
 // Plugin state of one instance (mjtNum entries).
 enum {
@@ -47,6 +52,8 @@ enum {
   // 1 where the drive gave all it could over the step that reached this state (in the instance holding the
   // integral): a traction short of its command, or a command at the driveline's largest.
   SW_STATE_DRIVE_AT_LIMIT = SW_STATE_KEPT_RUT + SW_MAX_WHEELS,
+  SW_STATE_BASE_SPAN,  // the steps whose stages the base serves: 1, or SW_LINEAR_SPAN_STEPS once extended
+  SW_STATE_SPAN_FITS,  // 1: the last base's prediction at the step end that replaced it was within tolerance
   SW_STATE_SIZE
 };
 
@@ -115,7 +122,7 @@ typedef struct {
   const double* field_caps;   // field_strips x rut_nodes
 
   // This mjData's own buffers.
-  double* scratch;  // 3 x rays: each ray's fx, fz, loaded column area
+  double* scratch;  // SW_SCRATCH_PER_RAY x rays: each ray's fx, fz, loaded area, d fz / d(x, z), d fx / d(x, z)
   double* output;   // SW_OUTPUTS x wheels, then column x and column sinkage (wheels x rays each)
 
   // The speed controller (drive.pi_step), run by the last instance for every track's wheels.
