@@ -246,7 +246,8 @@ def _contact_seconds_per_step(scenario, model: str, setup: VehicleSetup, states:
     less without, at ``states`` states taken evenly from a compiled run of the scenario, each timed over many
     repeats (with the point tyre the contact is a few microseconds of a step), times the full evaluations a
     step makes: the point tyre's at RK4's four stages and at the step's end, the radial tyre's at the step's
-    end only (its stages move that evaluation by its Jacobian, about a hundredth of its cost)."""
+    end only (its stages move that evaluation by its Jacobian, about a hundredth of its cost; counted at every
+    step end, although a base spanning two steps leaves 37-43 % of them without it)."""
     from snowcontact.multibody.stepping import _step_blocks
 
     blocks = list(_step_blocks(prepare_run(resolve_run(scenario, model, "wong", setup)), "wong", "compiled"))

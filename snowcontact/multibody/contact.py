@@ -6,7 +6,8 @@ on the wheel centres (``evaluate``, pure: a function of the wheels' positions an
 MuJoCo side, the reference of the snow contact plugin (``multibody.plugin``). It reads, but never writes, the ruts:
 MuJoCo calls it inside every ``mj_forward`` and at each RK4 stage; the step loop commits them once per step
 (``TrackRuts.commit``). The radial tyre's stages take the full evaluation at the step's start moved by its
-Jacobian (``stage_forces``): the only state the callback keeps, its base, which the step loop sets (``rebase``).
+Jacobian (``stage_forces``): the only state the callback keeps, its base, which the step loop sets
+(``step_end_forces``, which lets a base that predicted well serve two steps).
 """
 
 from __future__ import annotations

@@ -4,7 +4,8 @@
 // qfrc_passive: the point tyre (vertical or along the surface normal) or the radial tyre's rays, and with torque
 // drive the clipped traction, rolling and compaction resistance and the belly's drag along the track. Its
 // `advance`, once per step after integration, records the contact's outputs at the new state, presses the ruts
-// over the step just completed and runs the speed controller: the step loop of
+// over the step just completed (the radial tyre: at its full evaluations, which a base spanning two steps skips
+// at the first step's end) and runs the speed controller: the step loop of
 // `snowcontact.multibody.stepping._python_steps`, in the same order and with the same arithmetic.
 //
 // An instance is bound one of two ways. Configured from MJCF (`<config>` keys naming its wheels, config.c),
