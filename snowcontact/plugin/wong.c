@@ -69,42 +69,69 @@ static double interpolate(const double* x, const double* y, int64_t n, double va
 static inline int64_t smaller_index(int64_t a, int64_t b) { return b < a ? b : a; }
 static inline int64_t larger_index(int64_t a, int64_t b) { return b > a ? b : a; }
 
-// numpy's sum of one block (eight running sums combined as a tree, then the tail) of v[0, count) where only
-// v[first, end) may differ from zero: each lane's sum in its order without adding the zeros (x + 0 is x; a zero's
-// sign is lost, which sum_within's 0.0 + loses too).
-static double block_sum_within(const double* v, int64_t count, int64_t first, int64_t end) {
+// numpy's sum of one block (eight running sums combined as a tree, then the tail) of each of `rows` arrays
+// v[row * stride + (0, count)] where only [first, end) may differ from zero, into totals: each lane's sum in its
+// order without adding the zeros (x + 0 is x; a zero's sign is lost, which sums_within's 0.0 + loses too).
+static void block_sums_within(const double* v, int64_t stride, int rows, int64_t count, int64_t first, int64_t end,
+                              double* totals) {
   if (first < 0) first = 0;
   if (end > count) end = count;
-  double total = 0.0;
+  for (int row = 0; row < rows; row++) totals[row] = 0.0;
   if (count < 8) {
-    for (int64_t i = first; i < end; i++) total += v[i];
-    return total;
+    for (int row = 0; row < rows; row++) {
+      for (int64_t i = first; i < end; i++) totals[row] += v[row * stride + i];
+    }
+    return;
   }
-  double r[8] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  double r[SW_SCRATCH_PER_RAY][8];
+  for (int row = 0; row < rows; row++) {
+    for (int k = 0; k < 8; k++) r[row][k] = 0.0;
+  }
   int64_t blocked = count - count % 8;
   int64_t i = first, stop = smaller_index(end, blocked);  // i >= 0: its lane is i & 7
-  for (; i < stop && (i & 7) != 0; i++) r[i & 7] += v[i];
-  for (; i + 8 <= stop; i += 8) {
-    for (int k = 0; k < 8; k++) r[k] += v[i + k];
+  for (; i < stop && (i & 7) != 0; i++) {
+    for (int row = 0; row < rows; row++) r[row][i & 7] += v[row * stride + i];
   }
-  for (; i < stop; i++) r[i & 7] += v[i];
-  total = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
-  for (int64_t i = larger_index(first, blocked); i < end; i++) total += v[i];
-  return total;
+  for (; i + 8 <= stop; i += 8) {
+    for (int row = 0; row < rows; row++) {
+      for (int k = 0; k < 8; k++) r[row][k] += v[row * stride + i + k];
+    }
+  }
+  for (; i < stop; i++) {
+    for (int row = 0; row < rows; row++) r[row][i & 7] += v[row * stride + i];
+  }
+  for (int row = 0; row < rows; row++) {
+    const double* lane = r[row];
+    totals[row] = ((lane[0] + lane[1]) + (lane[2] + lane[3])) + ((lane[4] + lane[5]) + (lane[6] + lane[7]));
+    for (int64_t j = larger_index(first, blocked); j < end; j++) totals[row] += v[row * stride + j];
+  }
 }
 
-// numpy's pairwise sum (blocks, halves rounded down to eight) of such a v.
-static double pairwise_within(const double* v, int64_t count, int64_t first, int64_t end) {
-  if (end <= 0 || first >= count || first >= end) return 0.0;
-  if (count <= SW_PAIRWISE_BLOCK) return block_sum_within(v, count, first, end);
+// numpy's pairwise sum (blocks, halves rounded down to eight) of each such array.
+static void pairwise_within(const double* v, int64_t stride, int rows, int64_t count, int64_t first, int64_t end,
+                            double* totals) {
+  if (end <= 0 || first >= count || first >= end) {
+    for (int row = 0; row < rows; row++) totals[row] = 0.0;
+    return;
+  }
+  if (count <= SW_PAIRWISE_BLOCK) {
+    block_sums_within(v, stride, rows, count, first, end, totals);
+    return;
+  }
   int64_t half = count / 2;
   half -= half % 8;
-  return pairwise_within(v, half, first, end) + pairwise_within(v + half, count - half, first - half, end - half);
+  double right[SW_SCRATCH_PER_RAY];
+  pairwise_within(v, stride, rows, half, first, end, totals);
+  pairwise_within(v + half, stride, rows, count - half, first - half, end - half, right);
+  for (int row = 0; row < rows; row++) totals[row] += right[row];
 }
 
-// np.sum of v[0, count), only v[first, end) of which may differ from zero: pairwise plus add's identity.
-static double sum_within(const double* v, int64_t count, int64_t first, int64_t end) {
-  return 0.0 + pairwise_within(v, count, first, end);
+// np.sum of each of `rows` (at most SW_SCRATCH_PER_RAY) arrays v[row * stride + (0, count)], only [first, end)
+// of which may differ from zero: pairwise plus add's identity, one pass over them all.
+static void sums_within(const double* v, int64_t stride, int rows, int64_t count, int64_t first, int64_t end,
+                        double* totals) {
+  pairwise_within(v, stride, rows, count, first, end, totals);
+  for (int row = 0; row < rows; row++) totals[row] = 0.0 + totals[row];
 }
 
 // max and min of Python's builtins (and of numpy's for numbers): inline, unlike libm's fmax and fmin.
@@ -932,14 +959,14 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
         out_x[i] = column_x;
         out_sinkage[i] = r.fz > 0.0 ? r.sinkage : NAN;
       }
-      ray_fx = sum_within(scratch, rays, first_ray, end_ray);
-      fz = sum_within(scratch + rays, rays, first_ray, end_ray);
+      double totals[SW_SCRATCH_PER_RAY];
+      sums_within(scratch, rays, SW_SCRATCH_PER_RAY, rays, first_ray, end_ray, totals);
+      ray_fx = totals[0];
+      fz = totals[1];
       normal = hypot(ray_fx, fz);
-      area = sum_within(scratch + 2 * rays, rays, first_ray, end_ray);
-      Motion d_fz = {sum_within(scratch + 3 * rays, rays, first_ray, end_ray),
-                     sum_within(scratch + 4 * rays, rays, first_ray, end_ray)};
-      Motion d_fx = {sum_within(scratch + 5 * rays, rays, first_ray, end_ray),
-                     sum_within(scratch + 6 * rays, rays, first_ray, end_ray)};
+      area = totals[2];
+      Motion d_fz = {totals[3], totals[4]};
+      Motion d_fx = {totals[5], totals[6]};
       // The deepest loaded column; a wheel in the air stands over the rut under its centre.
       sinkage = isfinite(deepest) ? deepest : rut_at(b, b->rut, x);
       if (isfinite(leading)) read_x = leading;
@@ -1544,7 +1571,9 @@ mjPLUGIN_LIB_INIT(snowcontact_wong) {
 double snowcontact_wong_wright_omega(double x) { return wright_omega(x); }
 
 double snowcontact_wong_sum_within(const double* v, int64_t count, int64_t first, int64_t end) {
-  return sum_within(v, count, first, end);
+  double total;
+  sums_within(v, count, 1, count, first, end, &total);
+  return total;
 }
 
 static SwBinding rut_layout(int64_t count, int64_t first_node, double start, double spacing) {
