@@ -649,7 +649,8 @@ int sw_configure(const mjModel* m, mjtNum* state, int instance, SwInstance* self
 
   // The arrays: the track's samples (8 x samples) and block tops, the rays (4 x rays), scratch and outputs.
   int64_t n = s.samples, rays = s.rays, blocks = n / SW_SURFACE_BLOCK + 1;
-  int64_t total = 8 * n + blocks + 4 * rays + SW_SCRATCH_PER_RAY * rays + SW_OUTPUTS * wheels + 2 * wheels * rays + s.rut_nodes;
+  int64_t total =
+      8 * n + blocks + 4 * rays + SW_SCRATCH_PER_RAY * rays + SW_OUTPUTS * wheels + 2 * wheels * rays + s.rut_nodes;
   self->owned = (double*)calloc((size_t)total, sizeof(double));
   if (!self->owned) return fail(&r, "track_end_m", text(&r, "track_end_m"), "a track that fits in memory");
   double* cursor = self->owned;
