@@ -54,7 +54,7 @@ from snowcontact import (
 )
 from snowcontact.multibody import mjcf
 from snowcontact.multibody.contact import LINEAR_STAGES, passive_callback
-from snowcontact.multibody.plugin import STATE_BASE_USES, bound_contacts
+from snowcontact.multibody.plugin import STATE_BASE_SPAN, STATE_BASE_USES, bound_contacts
 from snowcontact.multibody.prepare import prepare_run, run_steps
 from snowcontact.multibody.scenes import configured_scene
 from snowcontact.quarter_car import simulate_quarter_car_batch
@@ -264,6 +264,7 @@ def _contact_seconds_per_step(scenario, model: str, setup: VehicleSetup, states:
             data.qpos[:], data.qvel[:] = qpos[i], qvel[i]
             for track in bound:  # no step began here: every evaluation is in full
                 track.state[STATE_BASE_USES] = LINEAR_STAGES
+                track.state[STATE_BASE_SPAN] = 1
             start = time.perf_counter()
             for _ in range(repeats):
                 mujoco.mj_forward(mj_model, data)

@@ -55,8 +55,8 @@ STRIP_LOOKAHEAD_NODES = 2
 (2 mm each) past the one at or behind its centre (the radial tyre's leading loaded column), nodes it has not
 pressed (``strips_compaction_work_j_per_m2``; the plugin's SW_STRIP_LOOKAHEAD_NODES)."""
 LINEAR_STAGES = 4
-"""Evaluations of the contact a base serves: the stages of one RK4 step (``mj_step`` calls the passive force at
-each), after which the rays are evaluated in full until the step loop rebases."""
+"""Evaluations of the contact a base serves per step it spans: the stages of one RK4 step (``mj_step`` calls the
+passive force at each), after which the rays are evaluated in full until the step loop rebases."""
 LINEAR_REACH_M = 0.05
 """Farthest a wheel may stand from the base for its forces to be linearised about it, m: beyond the stages of any
 step (``scenario.MAX_TRAVEL_PER_STEP_M``), so that an ``mj_forward`` elsewhere evaluates the rays anew."""
@@ -611,7 +611,7 @@ class WongContact:
 
     def stage_forces(self, wheel_x_m: np.ndarray, wheel_z_m: np.ndarray, belly=None) -> WheelForces:
         """The forces at a stage of a step, shape (wheels,). The radial tyre's rays are linearised about the full
-        evaluation at the state the step began from (``rebase``) for the step's ``LINEAR_STAGES`` stages, while
+        evaluation at the state the step began from (``rebase``) for ``LINEAR_STAGES`` stages a step it spans, while
         every wheel stands within ``LINEAR_REACH_M`` of it: its resultant plus the Jacobian times the wheels'
         displacement, its loaded area and sinkage held. Otherwise a full evaluation; without any base (the
         first step of a loop that does not rebase) that becomes the base, as the first of its stages."""

@@ -13,8 +13,9 @@ controller's integral) are the instance's plugin state, which ``mj_resetData``, 
 ``mujoco.rollout`` carry.
 
 Per step MuJoCo calls the instance's ``compute`` (at each RK4 stage: the forces; the radial tyre's linearised about
-the step's start, ``WongContact.stage_forces``) and, after integration, its ``advance``: the full evaluation at the
-new state (the outputs, and the next step's base), the rut presses over the step, the speed controller's next
+the step's start, ``WongContact.stage_forces``) and, after integration, its ``advance``: the evaluation at the
+new state (in full: the outputs, the next step's base and the rut presses over the step; or, where a base serves
+two steps, linearised about it, nothing pressed: ``WongContact.step_end_forces``), the speed controller's next
 command; the order of ``stepping._python_steps``, the Python reference.
 """
 
@@ -252,7 +253,8 @@ class BoundContact:
         state: the instance's plugin state, a view of ``data.plugin_state`` (``STATE_*``).
         outputs: the plugin state's outputs, (len(OUTPUT_NAMES), wheels), a view.
         output: the buffer each evaluation writes: the outputs, then for the radial tyre each wheel's column x
-            and column sinkage (NaN: not loaded).
+            and column sinkage (NaN: not loaded), written for every ray by ``record`` (a full evaluation
+            elsewhere leaves the rays clear at either end of the fan as they were).
     """
 
     def __init__(

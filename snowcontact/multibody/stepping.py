@@ -141,7 +141,8 @@ def _speed_controller(run: PreparedRun) -> SpeedController:
 
 
 def _step_blocks(run: PreparedRun, ground_contact: str, backend: str, progress=None, block_steps: int = BLOCK_STEPS):
-    """Step by step, committing the rut after every step and driving the wheels (``drive="torque"``).
+    """Step by step, committing the rut after every step (the radial tyre's at its full evaluations) and driving
+    the wheels (``drive="torque"``).
 
     Per step: the contact's outputs at the state (from ``mj_kinematics``; native contact needs
     ``mj_forward``), the rut commit over the step just completed, the driver's next command,

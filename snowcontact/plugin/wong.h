@@ -42,7 +42,7 @@ enum {
   SW_STATE_HAS_PREVIOUS = SW_STATE_PREVIOUS_SINKAGE + SW_MAX_WHEELS,
   SW_STATE_INTEGRAL,                                           // the speed controller's integral, m
   SW_STATE_HAS_BASE,   // 1: the base holds a full evaluation of the radial tyre
-  SW_STATE_BASE_USES,  // the stages linearised about it since the step began there
+  SW_STATE_BASE_USES,  // the stages linearised about it since it was taken
   SW_STATE_BASE,      // SW_BASE_VALUES x SW_MAX_WHEELS, value-major
   SW_STATE_PREVIOUS_Z = SW_STATE_BASE + SW_BASE_VALUES * SW_MAX_WHEELS,  // each wheel's z at the last state, m
   SW_STATE_PREVIOUS_TIME = SW_STATE_PREVIOUS_Z + SW_MAX_WHEELS,          // the last state's time, s
