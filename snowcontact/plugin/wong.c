@@ -1080,16 +1080,8 @@ static void law(SwBinding* b, const mjData* d, const Poses* poses, mjtNum* state
 // ---------------------------------------------------------------------------------------------------------
 // The ruts (snow.RutMemory.commit and .press, TrackRuts.press)
 
-// np.maximum into `count` node arrays at node index i: the deeper, NaN if either.
-static void deepen(double* const* targets, int64_t count, int64_t i, double value) {
-  for (int64_t row = 0; row < count; row++) {
-    double* node = targets[row] + i;
-    if (!(*node >= value) && *node == *node) *node = value;
-  }
-}
-
-// The nodes a press deepens, buffered: each chunk of values goes into every target in one loop each (deepen's
-// test without its branch, which the compiler vectorises).
+// The nodes a commit or press deepens (np.maximum into each target: the deeper, NaN if either), buffered: each
+// chunk of values goes into every target in one branch-free loop, which the compiler vectorises.
 #define SW_PRESS_CHUNK 256
 typedef struct {
   double* const* targets;
@@ -1117,6 +1109,14 @@ static inline void deepen_next(Deepening* p, double value) {
   if (p->filled == SW_PRESS_CHUNK) deepen_flush(p);
 }
 
+// A Deepening of `count` node arrays from node index `start` on (its values are written before they are read).
+static void deepen_from(Deepening* p, double* const* targets, int64_t count, int64_t start) {
+  p->targets = targets;
+  p->count = count;
+  p->start = start;
+  p->filled = 0;
+}
+
 // RutMemory.commit: the nodes passed between two step ends. Returns 0 if none, else the span in first/last.
 static int commit_nodes(const SwBinding* b, double* const* targets, int64_t target_count, double x0, double x1,
                         double s0, double s1, int64_t* first_out, int64_t* last_out) {
@@ -1133,11 +1133,14 @@ static int commit_nodes(const SwBinding* b, double* const* targets, int64_t targ
   if (first < b->rut_first) first = b->rut_first;
   if (last > b->rut_first + b->rut_nodes - 1) last = b->rut_first + b->rut_nodes - 1;
   double span = x1 - x0;
+  Deepening deepening;
+  deepen_from(&deepening, targets, target_count, first - b->rut_first);
   for (int64_t k = first; k <= last; k++) {
     double node_x = b->rut_start + b->rut_spacing * (double)k;
     double weight = span > 0 ? (node_x - x0) / span : 1.0;
-    deepen(targets, target_count, k - b->rut_first, s0 + weight * (s1 - s0));
+    deepen_next(&deepening, s0 + weight * (s1 - s0));
   }
+  deepen_flush(&deepening);
   *first_out = first;
   *last_out = last;
   return last >= first;
@@ -1174,11 +1177,8 @@ static int press_nodes(const SwBinding* b, double* const* targets, int64_t targe
   // np.interp of the columns at the nodes: those before the first column and from the last on take their ends'
   // sinkage; those between, from the last column at or before them, the slope to the next (duplicate columns
   // leave no nodes between them), as np.interp's precomputed slopes.
-  Deepening deepening;  // its values are written before they are read
-  deepening.targets = targets;
-  deepening.count = target_count;
-  deepening.start = first - b->rut_first;
-  deepening.filled = 0;
+  Deepening deepening;
+  deepen_from(&deepening, targets, target_count, first - b->rut_first);
   int64_t k = first;
   double node_x = b->rut_start + b->rut_spacing * (double)k;
   for (; k <= last && node_x < xp[0]; node_x = b->rut_start + b->rut_spacing * (double)++k) {
